@@ -1,0 +1,42 @@
+//! Argument definitions and dispatch for every subcommand.
+
+mod analyze;
+mod chem;
+mod heat;
+mod nav;
+
+use clap::{Parser, Subcommand};
+
+/// gomdp: goal-oriented Markov decision problems, their solvers and the thesis's experiments.
+#[derive(Debug, Parser)]
+#[command(name = "gomdp", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Model heat engine experiments (thesis chapter 4).
+    #[command(subcommand)]
+    Heat(heat::HeatCommand),
+    /// Nautical navigation experiments (thesis chapter 5).
+    #[command(subcommand)]
+    Nav(nav::NavCommand),
+    /// ChemGymRL benches and workflows (thesis chapter 6).
+    #[command(subcommand)]
+    Chem(chem::ChemCommand),
+    /// Difficulty analysis: topology, path classes, sample-complexity bounds (thesis chapter 3).
+    #[command(subcommand)]
+    Analyze(analyze::AnalyzeCommand),
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Heat(cmd) => heat::run(cmd),
+        Command::Nav(cmd) => nav::run(cmd),
+        Command::Chem(cmd) => chem::run(cmd),
+        Command::Analyze(cmd) => analyze::run(cmd),
+    }
+}

@@ -1,0 +1,215 @@
+//! The Env/VecEnv contract on a small test environment: errors, autoreset, seeding.
+
+use gomdp_core::{
+    Action, AutoresetMode, Checked, Env, EnvOptions, EnvRng, EnvSpec, Error, Info, InfoValue, Registry, Result,
+    Space, StepResult, VecEnv,
+};
+use rand::RngExt;
+
+/// A noisy random walk on 0..=10 that terminates at 10 (success) or 0 (failure).
+struct Walk {
+    pos: i64,
+    rng: EnvRng,
+    obs_space: Space,
+    act_space: Space,
+}
+
+impl Walk {
+    fn new() -> Self {
+        Walk {
+            pos: 5,
+            rng: EnvRng::default(),
+            obs_space: Space::boxed(vec![0.0, 0.0], vec![10.0, 1.0]).unwrap(),
+            act_space: Space::Discrete { n: 2 },
+        }
+    }
+    fn write(&self, obs: &mut [f32]) {
+        obs[0] = self.pos as f32;
+        obs[1] = 0.5;
+    }
+}
+
+impl Env for Walk {
+    fn observation_space(&self) -> &Space {
+        &self.obs_space
+    }
+    fn action_space(&self) -> &Space {
+        &self.act_space
+    }
+    fn reset_into(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<Info> {
+        self.rng.reseed(seed);
+        self.pos = self.rng.rng().random_range(3..8);
+        self.write(obs);
+        Ok(Info::new())
+    }
+    fn step_into(&mut self, action: &Action, obs: &mut [f32]) -> Result<StepResult> {
+        let a = self.act_space.check_discrete(action)?;
+        let slip = self.rng.rng().random_bool(0.3);
+        let dir = if (a == 1) != slip { 1 } else { -1 };
+        self.pos = (self.pos + dir).clamp(0, 10);
+        self.write(obs);
+        let terminated = self.pos == 0 || self.pos == 10;
+        let mut info = Info::new();
+        if terminated {
+            info.insert("outcome", InfoValue::Text(if self.pos == 10 { "success" } else { "failure" }.into()));
+        }
+        Ok(StepResult { reward: if self.pos == 10 { 1.0 } else { 0.0 }, terminated, truncated: false, info })
+    }
+}
+
+fn make_walk(_: &EnvOptions) -> Result<Box<dyn Env>> {
+    Ok(Box::new(Walk::new()))
+}
+
+fn registry() -> Registry {
+    let mut reg = Registry::new();
+    reg.register(EnvSpec { id: "test/Walk-v0", description: "walk", max_episode_steps: Some(20), constructor: make_walk });
+    reg
+}
+
+#[test]
+fn misuse_is_an_error_not_a_panic() {
+    let mut env = Checked::new(Walk::new(), Some(3));
+    assert!(matches!(env.step(&Action::Discrete(1)), Err(Error::StepBeforeReset)));
+    env.reset(Some(1)).unwrap();
+    assert!(matches!(env.step(&Action::Discrete(2)), Err(Error::ActionOutOfSpace { .. })));
+    assert!(matches!(env.step(&Action::Continuous(vec![f32::NAN])), Err(Error::ActionOutOfSpace { .. })));
+    let mut ended = false;
+    for _ in 0..3 {
+        let (_, _, term, trunc, _) = env.step(&Action::Discrete(1)).unwrap();
+        ended = term || trunc;
+        if ended {
+            break;
+        }
+    }
+    assert!(ended, "a 3-step limit must end the episode");
+    assert!(matches!(env.step(&Action::Discrete(1)), Err(Error::StepAfterEnd)));
+    let mut short = vec![0.0; 1];
+    assert!(matches!(env.reset_into(None, &mut short), Err(Error::BufferLength { expected: 2, got: 1 })));
+}
+
+#[test]
+fn same_seed_same_run() {
+    let reg = registry();
+    let run = |seed| {
+        let mut env = reg.make("test/Walk-v0", &EnvOptions::new()).unwrap();
+        let (mut trace, _) = env.reset(Some(seed)).unwrap();
+        loop {
+            let (obs, r, term, trunc, _) = env.step(&Action::Discrete(1)).unwrap();
+            trace.extend(obs);
+            trace.push(r as f32);
+            if term || trunc {
+                return trace;
+            }
+        }
+    };
+    assert_eq!(run(9), run(9));
+    assert_ne!(run(9), run(10));
+}
+
+#[test]
+fn unknown_id_names_the_known_ones() {
+    let err = registry().make("test/Nope-v0", &EnvOptions::new()).err().unwrap().to_string();
+    assert_eq!(err, "unknown environment id `test/Nope-v0`; registered: test/Walk-v0");
+}
+
+fn vec_env(n: usize, mode: AutoresetMode) -> VecEnv {
+    let reg = registry();
+    VecEnv::new((0..n).map(|_| reg.make("test/Walk-v0", &EnvOptions::new()).unwrap()).collect(), mode).unwrap()
+}
+
+fn trace(n: usize, mode: AutoresetMode, threads: usize) -> Vec<f32> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let mut venv = vec_env(n, mode);
+        let mut out = venv.reset(Some(123)).unwrap().to_vec();
+        let actions: Vec<Action> = (0..n).map(|i| Action::Discrete(i % 2)).collect();
+        for _ in 0..200 {
+            venv.step(&actions).unwrap();
+            out.extend_from_slice(venv.observations());
+            out.extend(venv.rewards().iter().map(|r| *r as f32));
+            out.extend(venv.terminated().iter().map(|t| f32::from(u8::from(*t))));
+        }
+        out
+    })
+}
+
+#[test]
+fn vec_env_is_bitwise_reproducible_across_thread_counts() {
+    for mode in [AutoresetMode::NextStep, AutoresetMode::SameStep] {
+        assert_eq!(trace(16, mode, 1), trace(16, mode, 2));
+        assert_eq!(trace(16, mode, 1), trace(16, mode, 4));
+    }
+}
+
+#[test]
+fn vec_env_rows_match_single_envs() {
+    // Row i of a VecEnv is exactly the single env seeded with derive_seed(seed, i).
+    let n = 4;
+    let mut venv = vec_env(n, AutoresetMode::NextStep);
+    venv.reset(Some(5)).unwrap();
+    let reg = registry();
+    let mut singles: Vec<_> = (0..n)
+        .map(|i| {
+            let mut e = reg.make("test/Walk-v0", &EnvOptions::new()).unwrap();
+            let (obs, _) = e.reset(Some(gomdp_core::derive_seed(5, i as u64))).unwrap();
+            assert_eq!(obs, venv.observations()[2 * i..2 * i + 2]);
+            e
+        })
+        .collect();
+    for _ in 0..5 {
+        venv.step(&vec![Action::Discrete(1); n]).unwrap();
+        for (i, e) in singles.iter_mut().enumerate() {
+            if let Ok((obs, r, ..)) = e.step(&Action::Discrete(1)) {
+                if venv.rewards()[i] == r {
+                    assert_eq!(obs, venv.observations()[2 * i..2 * i + 2]);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn next_step_autoreset_ignores_the_action_and_returns_zero_reward() {
+    let mut venv = vec_env(1, AutoresetMode::NextStep);
+    venv.reset(Some(0)).unwrap();
+    let mut steps = 0;
+    while !(venv.terminated()[0] || venv.truncated()[0]) {
+        venv.step(&[Action::Discrete(1)]).unwrap();
+        steps += 1;
+        assert!(steps <= 20);
+    }
+    // The following step is the reset: action ignored (even an invalid one), reward 0, not done.
+    venv.step(&[Action::Discrete(99)]).unwrap();
+    assert_eq!(venv.rewards()[0], 0.0);
+    assert!(!venv.terminated()[0] && !venv.truncated()[0]);
+    // And a real step then validates the action again.
+    assert!(venv.step(&[Action::Discrete(99)]).is_err());
+}
+
+#[test]
+fn same_step_autoreset_keeps_the_final_observation() {
+    let mut venv = vec_env(1, AutoresetMode::SameStep);
+    venv.reset(Some(0)).unwrap();
+    loop {
+        venv.step(&[Action::Discrete(1)]).unwrap();
+        if venv.terminated()[0] {
+            // Terminated at 0 or 10: the final observation is the boundary, the new obs is a start.
+            let last = venv.final_observations()[0];
+            assert!(last == 0.0 || last == 10.0, "final obs {last}");
+            let start = venv.observations()[0];
+            assert!((3.0..8.0).contains(&start), "reset obs {start}");
+            break;
+        }
+        if venv.truncated()[0] {
+            break;
+        }
+    }
+}
+
+#[test]
+fn wrong_batch_length_is_an_error() {
+    let mut venv = vec_env(3, AutoresetMode::NextStep);
+    venv.reset(Some(0)).unwrap();
+    assert!(matches!(venv.step(&[Action::Discrete(0)]), Err(Error::BatchLength { expected: 3, got: 1 })));
+}

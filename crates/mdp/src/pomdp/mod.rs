@@ -1,0 +1,1 @@
+//! Partially observable models (thesis §2.4).
