@@ -1,4 +1,13 @@
 //! Brief overview
 //!
-//! The thesis's experiments, the plots and the report.
+//! The thesis's experiments, the plots and the report. Each experiment is a module with a
+//! `reproduce(&ReproduceContext) -> Result<Section>` function; [`reproduce`] runs them all and
+//! writes `report/README.md` with every figure and table.
 #![deny(missing_docs)]
+
+mod error;
+pub mod plot;
+mod report;
+
+pub use error::{Error, Result};
+pub use report::{Figure, ReproduceContext, Scale, Section, Table, write_atomic, write_report};

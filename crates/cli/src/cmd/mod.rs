@@ -4,6 +4,8 @@ mod analyze;
 mod chem;
 mod heat;
 mod nav;
+mod pomdp;
+mod solve;
 
 use clap::{Parser, Subcommand};
 
@@ -17,6 +19,13 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Solve a tabular MDP exactly and write values and policy as JSON.
+    Solve(solve::SolveArgs),
+    /// Validate a model file and report the generalized-GOMDP conditions (thesis §3.2).
+    Check(solve::CheckArgs),
+    /// Solve POMDPs (thesis §2.4).
+    #[command(subcommand)]
+    Pomdp(pomdp::PomdpCommand),
     /// Model heat engine experiments (thesis chapter 4).
     #[command(subcommand)]
     Heat(heat::HeatCommand),
@@ -34,6 +43,9 @@ enum Command {
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Solve(args) => solve::run_solve(args),
+        Command::Check(args) => solve::run_check(args),
+        Command::Pomdp(cmd) => pomdp::run(cmd),
         Command::Heat(cmd) => heat::run(cmd),
         Command::Nav(cmd) => nav::run(cmd),
         Command::Chem(cmd) => chem::run(cmd),

@@ -1,0 +1,1 @@
+//! PNG plots with an embedded font (no system fonts needed).

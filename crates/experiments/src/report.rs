@@ -1,0 +1,110 @@
+//! The report that `gomdp reproduce` writes: sections of text, tables and figures.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+
+/// How big an experiment run is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scale {
+    /// About a minute for the whole report on a 2-core machine: fewer seeds, charts, generations.
+    Quick,
+    /// The thesis's sizes.
+    Thesis,
+}
+
+/// What every experiment's `reproduce` gets.
+pub struct ReproduceContext<'a> {
+    /// The report directory; an experiment writes its files under `out_dir/<its name>/`.
+    pub out_dir: PathBuf,
+    /// Quick or thesis scale.
+    pub scale: Scale,
+    /// The run seed; derive every stream from it with `gomdp_core::derive_seed`.
+    pub seed: u64,
+    /// Called with (done, total) as work progresses, for a progress bar.
+    pub progress: &'a (dyn Fn(&str, u64, u64) + Sync),
+}
+
+impl ReproduceContext<'_> {
+    /// `out_dir/name`, created if missing.
+    pub fn subdir(&self, name: &str) -> Result<PathBuf> {
+        let dir = self.out_dir.join(name);
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        Ok(dir)
+    }
+}
+
+/// A figure: a PNG under the report directory.
+#[derive(Debug, Clone)]
+pub struct Figure {
+    /// Path relative to the report directory.
+    pub path: PathBuf,
+    /// What the figure shows, and the thesis figure it reproduces.
+    pub caption: String,
+}
+
+/// A table of the report.
+#[derive(Debug, Clone)]
+pub struct Table {
+    /// What the table shows, and the thesis table or numbers it reproduces.
+    pub caption: String,
+    /// Column headers.
+    pub header: Vec<String>,
+    /// Rows of formatted cells.
+    pub rows: Vec<Vec<String>>,
+}
+
+/// One experiment's part of the report.
+#[derive(Debug, Clone, Default)]
+pub struct Section {
+    /// Heading.
+    pub title: String,
+    /// Markdown paragraphs: what was run, with which parameters, and how it compares to the thesis.
+    pub body: String,
+    /// Tables.
+    pub tables: Vec<Table>,
+    /// Figures.
+    pub figures: Vec<Figure>,
+}
+
+impl Table {
+    /// Renders the table as GitHub markdown.
+    #[must_use]
+    pub fn to_markdown(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(s, "**{}**\n", self.caption);
+        let _ = writeln!(s, "| {} |", self.header.join(" | "));
+        let _ = writeln!(s, "|{}|", vec!["---"; self.header.len()].join("|"));
+        for row in &self.rows {
+            let _ = writeln!(s, "| {} |", row.join(" | "));
+        }
+        s
+    }
+}
+
+/// Writes `out_dir/README.md` from `sections`, atomically (temp file + rename).
+pub fn write_report(out_dir: &Path, title: &str, preamble: &str, sections: &[Section]) -> Result<PathBuf> {
+    std::fs::create_dir_all(out_dir).map_err(|e| Error::io(out_dir, e))?;
+    let mut md = format!("# {title}\n\n{preamble}\n\n");
+    for section in sections {
+        let _ = writeln!(md, "## {}\n\n{}\n", section.title, section.body.trim_end());
+        for table in &section.tables {
+            let _ = writeln!(md, "{}", table.to_markdown());
+        }
+        for fig in &section.figures {
+            let _ = writeln!(md, "![{}]({})\n\n*{}*\n", fig.caption, fig.path.display(), fig.caption);
+        }
+    }
+    let path = out_dir.join("README.md");
+    write_atomic(&path, md.as_bytes())?;
+    Ok(path)
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename, so that an interrupted run
+/// never leaves a half-written file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+}
