@@ -1,1 +1,324 @@
-//! PNG plots with an embedded font (no system fonts needed).
+//! PNG plots with an embedded font (DejaVu Sans via `ab_glyph`), so no system fonts are needed.
+//!
+//! Three shapes cover the thesis's figures: [`line_plot`] (learning curves, efficiency against
+//! cycles, P-V diagrams as coloured segments), [`scatter_plot`] and [`heatmap`] (success rates over
+//! two parameters, value functions over a chart).
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use crate::error::{Error, Result};
+
+/// A named sequence of points, drawn as one line or one set of markers.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend label; empty for none.
+    pub name: String,
+    /// `(x, y)` points in drawing order.
+    pub points: Vec<(f64, f64)>,
+    /// Colour index into the palette ([`palette`]).
+    pub color: usize,
+}
+
+impl Series {
+    /// A series with colour `color`.
+    pub fn new(name: impl Into<String>, points: Vec<(f64, f64)>, color: usize) -> Self {
+        Series { name: name.into(), points, color }
+    }
+}
+
+/// Axes and title of a plot.
+#[derive(Debug, Clone)]
+pub struct Axes {
+    /// Caption above the plot.
+    pub title: String,
+    /// x-axis description, with units.
+    pub x_label: String,
+    /// y-axis description, with units.
+    pub y_label: String,
+    /// Fixed x range; computed from the data when `None`.
+    pub x_range: Option<(f64, f64)>,
+    /// Fixed y range; computed from the data when `None`.
+    pub y_range: Option<(f64, f64)>,
+}
+
+impl Axes {
+    /// Axes with ranges taken from the data.
+    pub fn new(title: impl Into<String>, x_label: impl Into<String>, y_label: impl Into<String>) -> Self {
+        Axes { title: title.into(), x_label: x_label.into(), y_label: y_label.into(), x_range: None, y_range: None }
+    }
+
+    /// Fixes the x range.
+    #[must_use]
+    pub fn with_x_range(mut self, lo: f64, hi: f64) -> Self {
+        self.x_range = Some((lo, hi));
+        self
+    }
+
+    /// Fixes the y range.
+    #[must_use]
+    pub fn with_y_range(mut self, lo: f64, hi: f64) -> Self {
+        self.y_range = Some((lo, hi));
+        self
+    }
+}
+
+/// A value grid drawn as coloured cells: `values[row][col]`, row 0 at the bottom (`y_range.0`).
+#[derive(Debug, Clone)]
+pub struct Grid {
+    /// Cell values; NaN cells are drawn grey (e.g. land, or "not run").
+    pub values: Vec<Vec<f64>>,
+    /// x extent of the grid.
+    pub x_range: (f64, f64),
+    /// y extent of the grid.
+    pub y_range: (f64, f64),
+    /// Colour scale limits; from the data when `None`.
+    pub value_range: Option<(f64, f64)>,
+    /// Write each cell's value in the cell (for small tables such as success rates).
+    pub annotate: bool,
+}
+
+/// The palette used by [`Series::color`]: a colour-blind-friendly set (Okabe-Ito), cycling.
+#[must_use]
+pub fn palette(index: usize) -> RGBColor {
+    const COLORS: [RGBColor; 8] = [
+        RGBColor(0, 114, 178),
+        RGBColor(213, 94, 0),
+        RGBColor(0, 158, 115),
+        RGBColor(204, 121, 167),
+        RGBColor(230, 159, 0),
+        RGBColor(86, 180, 233),
+        RGBColor(240, 228, 66),
+        RGBColor(0, 0, 0),
+    ];
+    COLORS[index % COLORS.len()]
+}
+
+/// A perceptually ordered colour map (viridis, piecewise linear through 5 anchors), `t` in [0, 1].
+#[must_use]
+pub fn viridis(t: f64) -> RGBColor {
+    const ANCHORS: [(f64, f64, f64); 5] =
+        [(68.0, 1.0, 84.0), (59.0, 82.0, 139.0), (33.0, 145.0, 140.0), (94.0, 201.0, 98.0), (253.0, 231.0, 37.0)];
+    let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) } * 4.0;
+    let i = (t.floor() as usize).min(3);
+    let f = t - i as f64;
+    let (a, b) = (ANCHORS[i], ANCHORS[i + 1]);
+    let mix = |x: f64, y: f64| (x + (y - x) * f).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The font is compiled in; registration cannot fail for a valid embedded TTF.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+    });
+}
+
+fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Plot { path: path.to_path_buf(), message: e.to_string() }
+}
+
+fn data_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo < 1e-12 {
+        let pad = if lo.abs() > 1e-12 { lo.abs() * 0.05 } else { 0.5 };
+        return (lo - pad, hi + pad);
+    }
+    let pad = (hi - lo) * 0.04;
+    (lo - pad, hi + pad)
+}
+
+const SIZE: (u32, u32) = (900, 600);
+
+/// Draws `series` as lines (`markers = false`) or markers (`markers = true`) into a PNG at `path`.
+fn xy_plot(path: &Path, axes: &Axes, series: &[Series], markers: bool) -> Result<()> {
+    register_font();
+    let x_range = axes.x_range.unwrap_or_else(|| data_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0))));
+    let y_range = axes.y_range.unwrap_or_else(|| data_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1))));
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(&axes.title, ("sans-serif", 24))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(75)
+        .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)
+        .map_err(|e| plot_err(path, e))?;
+    chart
+        .configure_mesh()
+        .x_desc(&axes.x_label)
+        .y_desc(&axes.y_label)
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()
+        .map_err(|e| plot_err(path, e))?;
+    let mut any_label = false;
+    for s in series {
+        let color = palette(s.color);
+        let drawn = if markers {
+            chart
+                .draw_series(s.points.iter().map(|p| Circle::new(*p, 3, color.filled())))
+                .map_err(|e| plot_err(path, e))?
+        } else {
+            chart.draw_series(LineSeries::new(s.points.iter().copied(), color.stroke_width(2))).map_err(|e| plot_err(path, e))?
+        };
+        if !s.name.is_empty() {
+            any_label = true;
+            drawn.label(&s.name).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
+        }
+    }
+    if any_label {
+        chart
+            .configure_series_labels()
+            .label_font(("sans-serif", 15))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| plot_err(path, e))?;
+    }
+    root.present().map_err(|e| plot_err(path, e))
+}
+
+/// A line plot of `series` written as a PNG to `path`.
+pub fn line_plot(path: &Path, axes: &Axes, series: &[Series]) -> Result<()> {
+    xy_plot(path, axes, series, false)
+}
+
+/// A scatter plot of `series` written as a PNG to `path`.
+pub fn scatter_plot(path: &Path, axes: &Axes, series: &[Series]) -> Result<()> {
+    xy_plot(path, axes, series, true)
+}
+
+/// A heatmap of `grid` with optional line `overlays` (trajectories, contours), written to `path`.
+pub fn heatmap(path: &Path, axes: &Axes, grid: &Grid, overlays: &[Series]) -> Result<()> {
+    register_font();
+    let n_rows = grid.values.len();
+    let n_cols = grid.values.first().map_or(0, Vec::len);
+    if n_rows == 0 || n_cols == 0 || grid.values.iter().any(|r| r.len() != n_cols) {
+        return Err(plot_err(path, "heatmap grid must be a non-empty rectangle"));
+    }
+    let (vmin, vmax) = grid.value_range.unwrap_or_else(|| {
+        let (lo, hi) = data_range(grid.values.iter().flatten().copied());
+        (lo, hi)
+    });
+    let root = BitMapBackend::new(path, (SIZE.0 + 130, SIZE.1)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+    let (main, bar) = root.split_horizontally(SIZE.0);
+    let (x0, x1) = grid.x_range;
+    let (y0, y1) = grid.y_range;
+    let mut chart = ChartBuilder::on(&main)
+        .caption(&axes.title, ("sans-serif", 24))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(75)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| plot_err(path, e))?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(&axes.x_label)
+        .y_desc(&axes.y_label)
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()
+        .map_err(|e| plot_err(path, e))?;
+    let dx = (x1 - x0) / n_cols as f64;
+    let dy = (y1 - y0) / n_rows as f64;
+    let scale = |v: f64| if vmax > vmin { (v - vmin) / (vmax - vmin) } else { 0.5 };
+    chart
+        .draw_series(grid.values.iter().enumerate().flat_map(|(r, row)| {
+            row.iter().enumerate().map(move |(c, v)| {
+                let color = if v.is_finite() { viridis(scale(*v)) } else { RGBColor(170, 170, 170) };
+                let (cx, cy) = (x0 + c as f64 * dx, y0 + r as f64 * dy);
+                Rectangle::new([(cx, cy), (cx + dx, cy + dy)], color.filled())
+            })
+        }))
+        .map_err(|e| plot_err(path, e))?;
+    if grid.annotate {
+        chart
+            .draw_series(grid.values.iter().enumerate().flat_map(|(r, row)| {
+                row.iter().enumerate().map(move |(c, v)| {
+                    let (cx, cy) = (x0 + (c as f64 + 0.35) * dx, y0 + (r as f64 + 0.45) * dy);
+                    let txt = if v.is_finite() { format!("{v:.2}") } else { "-".into() };
+                    let color = if scale(*v) > 0.6 { BLACK } else { WHITE };
+                    Text::new(txt, (cx, cy), ("sans-serif", 14).into_font().color(&color))
+                })
+            }))
+            .map_err(|e| plot_err(path, e))?;
+    }
+    for s in overlays {
+        let color = palette(s.color);
+        chart.draw_series(LineSeries::new(s.points.iter().copied(), color.stroke_width(2))).map_err(|e| plot_err(path, e))?;
+    }
+    // Colour bar.
+    let mut cbar = ChartBuilder::on(&bar)
+        .margin_top(55)
+        .margin_bottom(60)
+        .margin_left(5)
+        .margin_right(30)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0.0..1.0, vmin..vmax.max(vmin + 1e-12))
+        .map_err(|e| plot_err(path, e))?;
+    cbar.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(|e| plot_err(path, e))?;
+    let steps = 100;
+    cbar.draw_series((0..steps).map(|i| {
+        let a = vmin + (vmax - vmin) * i as f64 / steps as f64;
+        let b = vmin + (vmax - vmin) * (i + 1) as f64 / steps as f64;
+        Rectangle::new([(0.0, a), (1.0, b)], viridis(i as f64 / (steps - 1) as f64).filled())
+    }))
+    .map_err(|e| plot_err(path, e))?;
+    root.present().map_err(|e| plot_err(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plots_are_written_as_png() {
+        let dir = std::env::temp_dir().join(format!("gomdp-plot-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let line = dir.join("line.png");
+        let s = Series::new("sin", (0..50).map(|i| (i as f64 / 10.0, (i as f64 / 10.0).sin())).collect(), 0);
+        line_plot(&line, &Axes::new("t", "x (m)", "y (m)"), &[s.clone()]).unwrap();
+        let heat = dir.join("heat.png");
+        let grid = Grid {
+            values: vec![vec![0.0, 0.5], vec![f64::NAN, 1.0]],
+            x_range: (0.0, 2.0),
+            y_range: (0.0, 2.0),
+            value_range: None,
+            annotate: true,
+        };
+        heatmap(&heat, &Axes::new("h", "x", "y"), &grid, &[s]).unwrap();
+        for p in [line, heat] {
+            let bytes = std::fs::read(&p).unwrap();
+            assert_eq!(&bytes[1..4], b"PNG", "{} is not a PNG", p.display());
+            assert!(bytes.len() > 2000);
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn viridis_runs_dark_to_bright() {
+        let dark = viridis(0.0);
+        let bright = viridis(1.0);
+        assert_eq!((dark.0, dark.1, dark.2), (68, 1, 84));
+        assert_eq!((bright.0, bright.1, bright.2), (253, 231, 37));
+    }
+}
