@@ -8,6 +8,7 @@
 mod error;
 pub mod plot;
 mod report;
+pub mod reproduce;
 
 pub use error::{Error, Result};
 pub use report::{Figure, ReproduceContext, Scale, Section, Table, write_atomic, write_report};

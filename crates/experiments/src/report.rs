@@ -36,7 +36,7 @@ impl ReproduceContext<'_> {
 }
 
 /// A figure: a PNG under the report directory.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Figure {
     /// Path relative to the report directory.
     pub path: PathBuf,
@@ -45,7 +45,7 @@ pub struct Figure {
 }
 
 /// A table of the report.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Table {
     /// What the table shows, and the thesis table or numbers it reproduces.
     pub caption: String,
@@ -56,7 +56,7 @@ pub struct Table {
 }
 
 /// One experiment's part of the report.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct Section {
     /// Heading.
     pub title: String,

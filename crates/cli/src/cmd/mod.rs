@@ -5,13 +5,14 @@ mod chem;
 mod heat;
 mod nav;
 mod pomdp;
+mod reproduce;
 mod solve;
 
 use clap::{Parser, Subcommand};
 
 /// gomdp: goal-oriented Markov decision problems, their solvers and the thesis's experiments.
 #[derive(Debug, Parser)]
-#[command(name = "gomdp", version, about, long_about = None, propagate_version = true)]
+#[command(name = "gomdp", version, propagate_version = true)]
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -19,6 +20,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Rerun the thesis's experiments and write a report with figures and tables.
+    Reproduce(reproduce::ReproduceArgs),
     /// Solve a tabular MDP exactly and write values and policy as JSON.
     Solve(solve::SolveArgs),
     /// Validate a model file and report the generalized-GOMDP conditions (thesis §3.2).
@@ -43,6 +46,7 @@ enum Command {
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Reproduce(args) => reproduce::run(args),
         Command::Solve(args) => solve::run_solve(args),
         Command::Check(args) => solve::run_check(args),
         Command::Pomdp(cmd) => pomdp::run(cmd),

@@ -1,0 +1,94 @@
+//! `gomdp reproduce`: every experiment in turn, each section saved as it completes so that an
+//! interrupted run resumes where it stopped.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::report::{ReproduceContext, Scale, Section, write_atomic, write_report};
+
+/// One experiment of the report.
+pub struct Experiment {
+    /// Short name: the section's subdirectory and the `--only` key.
+    pub name: &'static str,
+    /// What it reproduces.
+    pub description: &'static str,
+    /// Runs it.
+    pub run: fn(&ReproduceContext) -> Result<Section>,
+}
+
+/// Every experiment, in report order (data flows: models -> solvers -> environments -> analysis).
+#[must_use]
+pub fn experiments() -> Vec<Experiment> {
+    vec![]
+}
+
+/// A finished section as stored on disk (`<out>/<name>/section.json`).
+#[derive(Serialize, Deserialize)]
+struct SectionRecord {
+    format_version: u32,
+    name: String,
+    scale: String,
+    seed: u64,
+    section: Section,
+}
+
+fn scale_name(scale: Scale) -> &'static str {
+    match scale {
+        Scale::Quick => "quick",
+        Scale::Thesis => "thesis",
+    }
+}
+
+/// Runs the experiments named in `only` (all when empty) and writes `README.md` in `ctx.out_dir`.
+///
+/// With `resume`, a section whose record exists for the same scale and seed is read back instead
+/// of recomputed. `on_section(name, done)` is called before (`false`) and after (`true`) each.
+pub fn reproduce(ctx: &ReproduceContext, only: &[String], resume: bool, on_section: &dyn Fn(&str, bool)) -> Result<std::path::PathBuf> {
+    let all = experiments();
+    for name in only {
+        if !all.iter().any(|e| e.name == name) {
+            let known: Vec<&str> = all.iter().map(|e| e.name).collect();
+            return Err(Error::Config(format!("unknown experiment `{name}`; known: {}", known.join(", "))));
+        }
+    }
+    let mut sections = Vec::new();
+    for exp in all.iter().filter(|e| only.is_empty() || only.iter().any(|o| o == e.name)) {
+        on_section(exp.name, false);
+        let record_path = ctx.subdir(exp.name)?.join("section.json");
+        let cached = if resume { read_record(&record_path, ctx) } else { None };
+        let section = match cached {
+            Some(section) => section,
+            None => {
+                let section = (exp.run)(ctx)?;
+                let record = SectionRecord {
+                    format_version: 1,
+                    name: exp.name.to_owned(),
+                    scale: scale_name(ctx.scale).to_owned(),
+                    seed: ctx.seed,
+                    section: section.clone(),
+                };
+                let json = serde_json::to_vec_pretty(&record).map_err(|e| Error::Json { path: record_path.clone(), source: e })?;
+                write_atomic(&record_path, &json)?;
+                section
+            }
+        };
+        on_section(exp.name, true);
+        sections.push(section);
+    }
+    let preamble = format!(
+        "Reproduction of the experiments of *Understanding Problem Difficulty in Reinforcement Learning* \
+         at {} scale with seed {}. Regenerate with `gomdp reproduce{}`.",
+        scale_name(ctx.scale),
+        ctx.seed,
+        if ctx.scale == Scale::Thesis { " --thesis-scale" } else { "" }
+    );
+    write_report(&ctx.out_dir, "gomdp reproduction report", &preamble, &sections)
+}
+
+fn read_record(path: &Path, ctx: &ReproduceContext) -> Option<Section> {
+    let bytes = std::fs::read(path).ok()?;
+    let record: SectionRecord = serde_json::from_slice(&bytes).ok()?;
+    (record.format_version == 1 && record.scale == scale_name(ctx.scale) && record.seed == ctx.seed).then_some(record.section)
+}
