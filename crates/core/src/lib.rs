@@ -52,6 +52,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod check;
 mod env;
 mod error;
 mod registry;
@@ -60,6 +61,7 @@ mod seed;
 mod space;
 mod vec_env;
 
+pub use check::{EnvReport, check_env};
 pub use env::{Action, Checked, Env, Info, InfoValue, StepResult, Transition};
 pub use error::{Error, Result};
 pub use registry::{EnvOptions, EnvSpec, Registry};

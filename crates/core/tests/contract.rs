@@ -213,3 +213,30 @@ fn wrong_batch_length_is_an_error() {
     venv.reset(Some(0)).unwrap();
     assert!(matches!(venv.step(&[Action::Discrete(0)]), Err(Error::BatchLength { expected: 3, got: 1 })));
 }
+
+#[test]
+fn check_env_passes_a_good_env_and_catches_a_nondeterministic_one() {
+    let reg = registry();
+    let report = gomdp_core::check_env(&|| reg.make("test/Walk-v0", &EnvOptions::new()), 3, 5, 50).unwrap();
+    assert!(report.is_ok(), "{:?}", report.problems);
+    assert!(report.episodes > 0);
+
+    // An env that ignores its seed (draws from a global counter) must be caught.
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    fn make_bad(_: &EnvOptions) -> Result<Box<dyn Env>> {
+        let mut w = Walk::new();
+        w.rng = EnvRng::from_seed(COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed));
+        struct IgnoresSeed(Walk);
+        impl Env for IgnoresSeed {
+            fn observation_space(&self) -> &Space { self.0.observation_space() }
+            fn action_space(&self) -> &Space { self.0.action_space() }
+            fn reset_into(&mut self, _seed: Option<u64>, obs: &mut [f32]) -> Result<Info> { self.0.reset_into(None, obs) }
+            fn step_into(&mut self, a: &Action, obs: &mut [f32]) -> Result<StepResult> { self.0.step_into(a, obs) }
+        }
+        Ok(Box::new(IgnoresSeed(w)))
+    }
+    let mut bad = Registry::new();
+    bad.register(EnvSpec { id: "test/Bad-v0", description: "bad", max_episode_steps: Some(20), constructor: make_bad });
+    let report = gomdp_core::check_env(&|| bad.make("test/Bad-v0", &EnvOptions::new()), 3, 5, 50).unwrap();
+    assert!(report.problems.iter().any(|p| p.contains("differ")), "{:?}", report.problems);
+}
