@@ -4,8 +4,13 @@
 #![deny(missing_docs)]
 
 mod error;
+mod model;
+mod solution;
 mod sparse;
+pub mod validate;
 pub mod pomdp;
 
 pub use error::{Error, Result};
+pub use model::{ContinuousOrigin, DiscountedMdp, FiniteHorizonMdp, RewardModel};
+pub use solution::{FiniteHorizonSolution, Policy, Solution, ValueFunction};
 pub use sparse::SparseMatrix;
