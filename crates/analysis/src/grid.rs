@@ -1,0 +1,262 @@
+//! Occupancy grids: the discretised navigation space that Algorithm 8.1 turns into a cubical complex.
+//!
+//! Text format (one row per line, top row first, `x` to the right, `y` downwards):
+//! `.` (also ` `, `0`, `S`, `G`) is a free cell, `#` (also `1`, `X`, `@`) is a blocked cell;
+//! lines starting with `;` are comments; trailing empty lines are ignored; all rows must have the
+//! same length.
+
+use std::path::Path;
+
+use crate::error::{Error, Result};
+
+/// How the edges of the grid are glued.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Boundary {
+    /// A rectangle in the plane: no wrap-around.
+    Planar,
+    /// A flat torus: column `W-1` touches column 0 and row `H-1` touches row 0 (the nautical charts
+    /// of thesis chapter 5). Needs `W, H >= 3` so that wrap-around neighbours are distinct.
+    Periodic,
+}
+
+/// A `width x height` grid of free (navigable) and blocked cells; cell `(x, y)` has index `y * width + x`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OccupancyGrid {
+    width: usize,
+    height: usize,
+    free: Vec<bool>,
+}
+
+impl OccupancyGrid {
+    /// Builds a grid from a row-major free mask (`free[y * width + x]`).
+    pub fn new(width: usize, height: usize, free: Vec<bool>) -> Result<Self> {
+        if width == 0 || height == 0 {
+            return Err(Error::InvalidGrid(format!("grid must be at least 1 x 1, got {width} x {height}")));
+        }
+        if free.len() != width * height {
+            return Err(Error::InvalidGrid(format!("{} cells for a {width} x {height} grid", free.len())));
+        }
+        Ok(OccupancyGrid { width, height, free })
+    }
+
+    /// An obstacle-free grid.
+    pub fn open(width: usize, height: usize) -> Result<Self> {
+        OccupancyGrid::new(width, height, vec![true; width * height])
+    }
+
+    /// Samples a membership oracle `chi(x, y) -> bool` (thesis Algorithm 8.1, line 4): cell `(i, j)`
+    /// covers `[x0 + i h, x0 + (i+1) h] x [y0 + j h, y0 + (j+1) h]` and is free iff one of its
+    /// `samples x samples` sample points (cell-centred sub-grid) lies in the space.
+    ///
+    /// Deviation: the thesis tests `C ∩ X ≠ ∅` exactly; a sampled oracle can only approximate it, so
+    /// features thinner than `h / samples` may be missed.
+    pub fn from_oracle(
+        width: usize,
+        height: usize,
+        origin: (f64, f64),
+        step: f64,
+        samples: usize,
+        chi: impl Fn(f64, f64) -> bool,
+    ) -> Result<Self> {
+        if !(step.is_finite() && step > 0.0) {
+            return Err(Error::InvalidGrid(format!("grid step must be positive, got {step}")));
+        }
+        let samples = samples.max(1);
+        let mut free = vec![false; width * height];
+        for j in 0..height {
+            for i in 0..width {
+                let mut hit = false;
+                'cell: for a in 0..samples {
+                    for b in 0..samples {
+                        let x = origin.0 + (i as f64 + (a as f64 + 0.5) / samples as f64) * step;
+                        let y = origin.1 + (j as f64 + (b as f64 + 0.5) / samples as f64) * step;
+                        if chi(x, y) {
+                            hit = true;
+                            break 'cell;
+                        }
+                    }
+                }
+                free[j * width + i] = hit;
+            }
+        }
+        OccupancyGrid::new(width, height, free)
+    }
+
+    /// Parses the text format described in the module docs.
+    pub fn parse(text: &str) -> Result<Self> {
+        let mut rows: Vec<Vec<bool>> = Vec::new();
+        for (line_no, line) in text.lines().enumerate() {
+            let line = line.trim_end_matches('\r');
+            if line.starts_with(';') {
+                continue;
+            }
+            let mut row = Vec::with_capacity(line.len());
+            for (col, ch) in line.chars().enumerate() {
+                row.push(match ch {
+                    '.' | ' ' | '0' | 'S' | 'G' => true,
+                    '#' | '1' | 'X' | '@' => false,
+                    other => {
+                        return Err(Error::InvalidGrid(format!(
+                            "line {}, column {}: unknown cell character {other:?} (use '.' free, '#' blocked)",
+                            line_no + 1,
+                            col + 1
+                        )));
+                    }
+                });
+            }
+            rows.push(row);
+        }
+        while rows.last().is_some_and(Vec::is_empty) {
+            rows.pop();
+        }
+        let height = rows.len();
+        let width = rows.first().map_or(0, Vec::len);
+        if height == 0 || width == 0 {
+            return Err(Error::InvalidGrid("empty grid".into()));
+        }
+        for (y, row) in rows.iter().enumerate() {
+            if row.len() != width {
+                return Err(Error::InvalidGrid(format!("row {} has {} cells, expected {width}", y + 1, row.len())));
+            }
+        }
+        OccupancyGrid::new(width, height, rows.concat())
+    }
+
+    /// Reads a grid file in the text format.
+    pub fn read(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::File { path: path.to_path_buf(), message: e.to_string() })?;
+        OccupancyGrid::parse(&text).map_err(|e| Error::File { path: path.to_path_buf(), message: e.to_string() })
+    }
+
+    /// The grid in the text format (`.` free, `#` blocked), one line per row.
+    #[must_use]
+    pub fn to_text(&self) -> String {
+        let mut s = String::with_capacity((self.width + 1) * self.height);
+        for y in 0..self.height {
+            for x in 0..self.width {
+                s.push(if self.is_free(x, y) { '.' } else { '#' });
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    /// Number of columns.
+    #[must_use]
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Number of rows.
+    #[must_use]
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Whether cell `(x, y)` is free; cells outside the grid are blocked.
+    #[must_use]
+    pub fn is_free(&self, x: usize, y: usize) -> bool {
+        x < self.width && y < self.height && self.free[y * self.width + x]
+    }
+
+    /// Whether the cell with index `cell` is free.
+    #[must_use]
+    pub fn is_free_index(&self, cell: usize) -> bool {
+        self.free.get(cell).copied().unwrap_or(false)
+    }
+
+    /// The row-major free mask.
+    #[must_use]
+    pub fn free_mask(&self) -> &[bool] {
+        &self.free
+    }
+
+    /// Number of free cells.
+    #[must_use]
+    pub fn n_free(&self) -> usize {
+        self.free.iter().filter(|f| **f).count()
+    }
+
+    /// Blocks or frees cell `(x, y)`.
+    pub fn set(&mut self, x: usize, y: usize, free: bool) -> Result<()> {
+        if x >= self.width || y >= self.height {
+            return Err(Error::InvalidCell { x, y, reason: format!("outside the {} x {} grid", self.width, self.height) });
+        }
+        self.free[y * self.width + x] = free;
+        Ok(())
+    }
+
+    /// Blocks the axis-aligned rectangle `[x0, x1) x [y0, y1)` (clipped to the grid).
+    pub fn block_rect(&mut self, x0: usize, y0: usize, x1: usize, y1: usize) {
+        for y in y0..y1.min(self.height) {
+            for x in x0..x1.min(self.width) {
+                self.free[y * self.width + x] = false;
+            }
+        }
+    }
+
+    /// The same grid with only the cells of `part` free (the induced sub-complex `K[P]` of
+    /// Algorithm 8.5).
+    pub fn restricted_to(&self, part: &[bool]) -> Result<Self> {
+        if part.len() != self.free.len() {
+            return Err(Error::InvalidGrid(format!("part mask has {} cells, grid {}", part.len(), self.free.len())));
+        }
+        let free = self.free.iter().zip(part).map(|(a, b)| *a && *b).collect();
+        OccupancyGrid::new(self.width, self.height, free)
+    }
+
+    /// Index of cell `(x, y)`.
+    #[must_use]
+    pub fn index(&self, x: usize, y: usize) -> usize {
+        y * self.width + x
+    }
+
+    /// Coordinates of the cell with index `cell`.
+    #[must_use]
+    pub fn coords(&self, cell: usize) -> (usize, usize) {
+        (cell % self.width, cell / self.width)
+    }
+
+    /// Checks that `(x, y)` is a free cell and returns its index.
+    pub fn free_cell(&self, x: usize, y: usize) -> Result<usize> {
+        if x >= self.width || y >= self.height {
+            return Err(Error::InvalidCell { x, y, reason: format!("outside the {} x {} grid", self.width, self.height) });
+        }
+        if !self.is_free(x, y) {
+            return Err(Error::InvalidCell { x, y, reason: "blocked".into() });
+        }
+        Ok(self.index(x, y))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parse_round_trips_and_rejects_bad_input() {
+        let g = OccupancyGrid::parse("; ring\n...\n.#.\n...\n\n").unwrap();
+        assert_eq!((g.width(), g.height(), g.n_free()), (3, 3, 8));
+        assert!(!g.is_free(1, 1));
+        assert_eq!(OccupancyGrid::parse(&g.to_text()).unwrap(), g);
+        let err = OccupancyGrid::parse("..\n.?\n").unwrap_err().to_string();
+        assert!(err.contains("line 2, column 2"), "{err}");
+        let err = OccupancyGrid::parse("...\n..\n").unwrap_err().to_string();
+        assert!(err.contains("row 2 has 2 cells"), "{err}");
+        assert!(OccupancyGrid::parse("\n\n").is_err());
+    }
+
+    #[test]
+    fn oracle_sampling_finds_a_disk_obstacle() {
+        // Free space = plane minus the disk of radius 1.5 around (5, 5).
+        let g = OccupancyGrid::from_oracle(10, 10, (0.0, 0.0), 1.0, 3, |x, y| {
+            (x - 5.0).powi(2) + (y - 5.0).powi(2) > 1.5f64.powi(2)
+        })
+        .unwrap();
+        assert!(!g.is_free(4, 4) || !g.is_free(5, 5));
+        assert!(g.is_free(0, 0));
+        assert!(OccupancyGrid::from_oracle(2, 2, (0.0, 0.0), -1.0, 1, |_, _| true).is_err());
+    }
+}
