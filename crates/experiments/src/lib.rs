@@ -7,8 +7,10 @@
 
 mod error;
 pub mod plot;
+mod registry;
 mod report;
 pub mod reproduce;
 
 pub use error::{Error, Result};
+pub use registry::registry;
 pub use report::{Figure, ReproduceContext, Scale, Section, Table, write_atomic, write_report};

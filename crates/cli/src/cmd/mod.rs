@@ -2,6 +2,7 @@
 
 mod analyze;
 mod chem;
+mod envs;
 mod heat;
 mod nav;
 mod pomdp;
@@ -29,6 +30,9 @@ enum Command {
     /// Solve POMDPs (thesis §2.4).
     #[command(subcommand)]
     Pomdp(pomdp::PomdpCommand),
+    /// List the registered environments and check them against the Env contract.
+    #[command(subcommand)]
+    Envs(envs::EnvsCommand),
     /// Model heat engine experiments (thesis chapter 4).
     #[command(subcommand)]
     Heat(heat::HeatCommand),
@@ -50,6 +54,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Solve(args) => solve::run_solve(args),
         Command::Check(args) => solve::run_check(args),
         Command::Pomdp(cmd) => pomdp::run(cmd),
+        Command::Envs(cmd) => envs::run(cmd),
         Command::Heat(cmd) => heat::run(cmd),
         Command::Nav(cmd) => nav::run(cmd),
         Command::Chem(cmd) => chem::run(cmd),
