@@ -1,0 +1,726 @@
+//! A memory-bandwidth-bound value-iteration kernel over a state-major packed model.
+//!
+//! [`PackedMdp`] stores a discounted MDP (thesis eq. (2.6)) as one CSR matrix whose rows are the
+//! state-action pairs `(s, a)` in state-major order (row `s * n_actions + a`), with `u32`
+//! successor indices, probabilities in `f64` or `f32` ([`Probability`]) and the expected rewards
+//! `r(s, a) = sum_s' P_ss'(a) r(s, a, s')` beside them. One Bellman sweep (thesis eq. (2.19)) then
+//! reads every array exactly once, front to back, and fuses the maximum over actions into the same
+//! pass: the value vector is the only thing read at random, and it stays in cache. The sweep runs
+//! in parallel over blocks of states (rayon); each state is computed by one thread with a fixed
+//! summation order, so results do not depend on the number of threads.
+//!
+//! [`PackedMdp::random`] builds the random sparse models of the speed benchmark (issue 2, item 6),
+//! and [`PackedMdp::value_iteration`] runs value iteration with either the thesis's sup-norm
+//! stopping rule (eq. (2.20)) or pymdptoolbox's span rule, so that the benchmark can compare both
+//! toolboxes at the same tolerance.
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use gomdp_core::derive_seed;
+
+use crate::error::{Error, Result};
+
+/// Storage type of transition probabilities in a [`PackedMdp`]: `f64`, or `f32` to cut the bytes
+/// a sweep reads from 12 to 8 per stored transition.
+///
+/// Sums are always accumulated in `f64`.
+pub trait Probability: Copy + Send + Sync + PartialOrd + 'static {
+    /// Short name used in bench ids and reports (`"f64"`, `"f32"`).
+    const NAME: &'static str;
+    /// Widens to `f64`.
+    fn to_f64(self) -> f64;
+    /// Rounds an `f64` probability to this type.
+    fn from_f64(value: f64) -> Self;
+}
+
+impl Probability for f64 {
+    const NAME: &'static str = "f64";
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn from_f64(value: f64) -> Self {
+        value
+    }
+}
+
+impl Probability for f32 {
+    const NAME: &'static str = "f32";
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+    #[inline(always)]
+    fn from_f64(value: f64) -> Self {
+        value as f32
+    }
+}
+
+/// A discounted MDP packed state-major for fast value iteration (thesis eq. (2.6), (2.19)).
+///
+/// Row `s * n_actions + a` holds the successors of `(s, a)`: columns
+/// `successors[row_ptr[row]..row_ptr[row + 1]]` with probabilities `probabilities[..]` (same
+/// range). γ = `discount`; `rewards[s * n_actions + a]` is the expected one-step reward.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PackedMdp<P: Probability = f64> {
+    n_states: usize,
+    n_actions: usize,
+    discount: f64,
+    row_ptr: Vec<u32>,
+    successors: Vec<u32>,
+    probabilities: Vec<P>,
+    rewards: Vec<f64>,
+}
+
+/// Parameters of a random sparse MDP (the models of the speed benchmark, issue 2 item 6).
+///
+/// Each pair `(s, a)` gets `k` distinct successors, `k` uniform in
+/// `min_successors..=max_successors`, chosen uniformly; their probabilities are independent
+/// uniform weights in (0, 1] normalised to sum to 1; the expected reward is uniform in [0, 1).
+/// State `s` draws from the stream `derive_seed(seed, s)`, so the model depends only on these
+/// fields, never on the thread count.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RandomMdpConfig {
+    /// Number of states S.
+    pub n_states: usize,
+    /// Number of actions A.
+    pub n_actions: usize,
+    /// Fewest successors of a state-action pair (at least 1).
+    pub min_successors: usize,
+    /// Most successors of a state-action pair (at most `n_states`).
+    pub max_successors: usize,
+    /// Discount factor γ in [0, 1).
+    pub discount: f64,
+    /// Run seed; state `s` uses the stream `derive_seed(seed, s)`.
+    pub seed: u64,
+}
+
+/// When value iteration stops.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StoppingRule {
+    /// Stop when `max_s |V_n(s) - V_{n-1}(s)| <= epsilon`, thesis eq. (2.20); then
+    /// `max_s |V_n(s) - V(s)| <= epsilon γ / (1 - γ)`, eq. (2.21).
+    SupNorm {
+        /// Tolerance ε on the sup-norm of the last change.
+        epsilon: f64,
+    },
+    /// pymdptoolbox's and mdptoolbox-hiive's rule: stop when
+    /// `span(V_n - V_{n-1}) < epsilon (1 - γ) / γ`, which makes the greedy policy ε-optimal
+    /// (Puterman 1994, Theorem 6.6.6) but can leave `V_n` far from V* by a near-constant offset.
+    /// [`SweepSolution::midpoint_values`] removes most of that offset.
+    Span {
+        /// Tolerance ε, as pymdptoolbox's `epsilon` argument.
+        epsilon: f64,
+    },
+}
+
+/// Options of [`PackedMdp::value_iteration`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepConfig {
+    /// Stopping rule and its tolerance.
+    pub stopping: StoppingRule,
+    /// Upper limit on the number of sweeps; reaching it is reported, not an error.
+    pub max_iterations: usize,
+}
+
+/// Largest and smallest change of one sweep, `max_s` and `min_s` of `V_n(s) - V_{n-1}(s)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweepDelta {
+    /// `max_s (V_n(s) - V_{n-1}(s))`.
+    pub max: f64,
+    /// `min_s (V_n(s) - V_{n-1}(s))`.
+    pub min: f64,
+}
+
+impl SweepDelta {
+    /// Sup-norm of the change, `max_s |V_n(s) - V_{n-1}(s)|`.
+    #[must_use]
+    pub fn sup_norm(&self) -> f64 {
+        self.max.abs().max(self.min.abs())
+    }
+
+    /// Span of the change, `max - min`.
+    #[must_use]
+    pub fn span(&self) -> f64 {
+        self.max - self.min
+    }
+}
+
+/// Result of [`PackedMdp::value_iteration`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepSolution {
+    /// `V_n`, the values after the last sweep (from `V_0 = 0`).
+    pub values: Vec<f64>,
+    /// The greedy policy of the last sweep (eq. (2.19)); ties go to the lowest action index, as
+    /// numpy's `argmax`.
+    pub policy: Vec<u32>,
+    /// Number of sweeps n.
+    pub iterations: usize,
+    /// The last change.
+    pub delta: SweepDelta,
+    /// Whether the stopping rule was met (false: `max_iterations` was reached first).
+    pub converged: bool,
+    /// A-posteriori bound on `max_s |V_n(s) - V*(s)|`: `γ/(1-γ) · max_s |V_n(s) - V_{n-1}(s)|`,
+    /// thesis eq. (2.21) with the measured residual in place of ε.
+    pub bound: f64,
+    /// Discount γ of the model (kept for [`SweepSolution::midpoint_values`]).
+    pub discount: f64,
+}
+
+impl SweepSolution {
+    /// Values shifted into the middle of MacQueen's bounds
+    /// `V_n + γ/(1-γ)·min Δ <= V* <= V_n + γ/(1-γ)·max Δ` (Puterman 1994, Theorem 6.6.3), with the
+    /// error bound `γ/(1-γ)·span(Δ)/2`.
+    ///
+    /// Deviation: not in the thesis; it turns the span rule's values into values within a
+    /// stated distance of V*.
+    #[must_use]
+    pub fn midpoint_values(&self) -> (Vec<f64>, f64) {
+        let factor = self.discount / (1.0 - self.discount);
+        let shift = factor * 0.5 * (self.delta.max + self.delta.min);
+        (self.values.iter().map(|v| v + shift).collect(), factor * 0.5 * self.delta.span())
+    }
+}
+
+/// States per parallel task of a sweep: large enough to amortise scheduling, small enough to
+/// balance two to a few dozen threads.
+const STATES_PER_TASK: usize = 1024;
+
+impl PackedMdp<f64> {
+    /// Builds a packed model from state-major CSR parts, checking every invariant.
+    ///
+    /// `row_ptr` has `n_states * n_actions + 1` entries; row `s * n_actions + a` lists the
+    /// successors of `(s, a)`. Probabilities must lie in [0, 1] and each row must sum to 1 within
+    /// 1e-9; rewards must be finite; the discount must lie in [0, 1).
+    pub fn from_state_major(
+        n_states: usize,
+        n_actions: usize,
+        discount: f64,
+        row_ptr: Vec<u64>,
+        successors: Vec<u32>,
+        probabilities: Vec<f64>,
+        rewards: Vec<f64>,
+    ) -> Result<Self> {
+        let n_rows = checked_rows(n_states, n_actions)?;
+        if row_ptr.len() != n_rows + 1 {
+            return Err(Error::InvalidSparse(format!("row_ptr has length {}, expected {}", row_ptr.len(), n_rows + 1)));
+        }
+        if successors.len() != probabilities.len() {
+            return Err(Error::InvalidSparse(format!(
+                "{} successor indices for {} probabilities",
+                successors.len(),
+                probabilities.len()
+            )));
+        }
+        if rewards.len() != n_rows {
+            return Err(Error::InvalidSparse(format!("{} rewards, expected {n_rows}", rewards.len())));
+        }
+        if successors.len() > u32::MAX as usize {
+            return Err(Error::InvalidSparse(format!("{} transitions exceed the u32 index range", successors.len())));
+        }
+        if row_ptr[0] != 0 || row_ptr[n_rows] != successors.len() as u64 {
+            return Err(Error::InvalidSparse("row_ptr must start at 0 and end at the number of transitions".into()));
+        }
+        check_discount(discount)?;
+        for row in 0..n_rows {
+            let (lo, hi) = (row_ptr[row], row_ptr[row + 1]);
+            let (state, action) = (row / n_actions, row % n_actions);
+            if lo > hi {
+                return Err(Error::InvalidSparse(format!("state {state} action {action}: row_ptr decreases")));
+            }
+            let (lo, hi) = (lo as usize, hi as usize);
+            let mut sum = 0.0;
+            for (col, p) in successors[lo..hi].iter().zip(&probabilities[lo..hi]) {
+                if *col as usize >= n_states {
+                    return Err(Error::InvalidSparse(format!(
+                        "state {state} action {action}: successor {col} out of range 0..{n_states}"
+                    )));
+                }
+                if !(0.0..=1.0).contains(p) {
+                    return Err(Error::InvalidSparse(format!(
+                        "state {state} action {action}: probability {p} of successor {col} outside [0, 1]"
+                    )));
+                }
+                sum += p;
+            }
+            if (sum - 1.0).abs() > 1e-9 {
+                return Err(Error::InvalidSparse(format!(
+                    "state {state} action {action}: probabilities sum to {sum}, not 1 (tolerance 1e-9)"
+                )));
+            }
+            if !rewards[row].is_finite() {
+                return Err(Error::InvalidSparse(format!("state {state} action {action}: reward {} is not finite", rewards[row])));
+            }
+        }
+        let row_ptr: Vec<u32> = row_ptr.into_iter().map(|x| x as u32).collect();
+        Ok(PackedMdp { n_states, n_actions, discount, row_ptr, successors, probabilities, rewards })
+    }
+
+    /// Builds a packed model from one CSR matrix per action (the layout of
+    /// [`crate::SparseMatrix`] models and of pymdptoolbox's `P[a]`), stacked action-major: row
+    /// `a * n_states + s` is `P(a)[s, :]`. `rewards` is state-major (`rewards[s * n_actions + a]`).
+    pub fn from_action_major(
+        n_states: usize,
+        n_actions: usize,
+        discount: f64,
+        row_ptr: &[u64],
+        successors: &[u32],
+        probabilities: &[f64],
+        rewards: Vec<f64>,
+    ) -> Result<Self> {
+        let n_rows = checked_rows(n_states, n_actions)?;
+        if row_ptr.len() != n_rows + 1 {
+            return Err(Error::InvalidSparse(format!("row_ptr has length {}, expected {}", row_ptr.len(), n_rows + 1)));
+        }
+        let nnz = successors.len().min(probabilities.len());
+        let mut packed_ptr = Vec::with_capacity(n_rows + 1);
+        packed_ptr.push(0u64);
+        let mut packed_cols = Vec::with_capacity(nnz);
+        let mut packed_probs = Vec::with_capacity(nnz);
+        for state in 0..n_states {
+            for action in 0..n_actions {
+                let row = action * n_states + state;
+                let (lo, hi) = (row_ptr[row] as usize, row_ptr[row + 1] as usize);
+                if lo > hi || hi > nnz {
+                    return Err(Error::InvalidSparse(format!(
+                        "state {state} action {action}: row range {lo}..{hi} outside 0..{nnz}"
+                    )));
+                }
+                packed_cols.extend_from_slice(&successors[lo..hi]);
+                packed_probs.extend_from_slice(&probabilities[lo..hi]);
+                packed_ptr.push(packed_cols.len() as u64);
+            }
+        }
+        PackedMdp::from_state_major(n_states, n_actions, discount, packed_ptr, packed_cols, packed_probs, rewards)
+    }
+
+    /// A random sparse MDP (see [`RandomMdpConfig`]), generated in parallel.
+    pub fn random(config: &RandomMdpConfig) -> Result<Self> {
+        let RandomMdpConfig { n_states, n_actions, min_successors, max_successors, discount, seed: _ } = *config;
+        let n_rows = checked_rows(n_states, n_actions)?;
+        if min_successors == 0 || min_successors > max_successors || max_successors > n_states {
+            return Err(Error::InvalidConfig(format!(
+                "successors per pair {min_successors}..={max_successors} must satisfy 1 <= min <= max <= n_states = {n_states}"
+            )));
+        }
+        if (n_rows as u128) * (max_successors as u128) > u32::MAX as u128 {
+            return Err(Error::InvalidConfig(format!(
+                "up to {} transitions exceed the u32 index range",
+                n_rows as u128 * max_successors as u128
+            )));
+        }
+        check_discount(discount)?;
+        let n_blocks = n_states.div_ceil(STATES_PER_TASK);
+        let blocks: Vec<RandomBlock> =
+            (0..n_blocks).into_par_iter().map(|block| random_block(config, block * STATES_PER_TASK)).collect();
+        let nnz: usize = blocks.iter().map(|b| b.successors.len()).sum();
+        let mut row_ptr = Vec::with_capacity(n_rows + 1);
+        row_ptr.push(0u32);
+        let mut successors = Vec::with_capacity(nnz);
+        let mut probabilities = Vec::with_capacity(nnz);
+        let mut rewards = Vec::with_capacity(n_rows);
+        for block in blocks {
+            let base = successors.len() as u32;
+            row_ptr.extend(block.row_len.iter().scan(base, |acc, len| {
+                *acc += *len;
+                Some(*acc)
+            }));
+            successors.extend_from_slice(&block.successors);
+            probabilities.extend_from_slice(&block.probabilities);
+            rewards.extend_from_slice(&block.rewards);
+        }
+        Ok(PackedMdp { n_states, n_actions, discount, row_ptr, successors, probabilities, rewards })
+    }
+
+    /// The same model with probabilities rounded to `f32` (8 instead of 12 bytes per transition).
+    ///
+    /// Deviation: rows are not renormalised after rounding, so they sum to 1 within about 1e-7;
+    /// values move by up to about `1e-7 · max|r| / (1 - γ)²`, and states whose best two actions are
+    /// closer than that may pick the other one.
+    #[must_use]
+    pub fn to_f32(&self) -> PackedMdp<f32> {
+        PackedMdp {
+            n_states: self.n_states,
+            n_actions: self.n_actions,
+            discount: self.discount,
+            row_ptr: self.row_ptr.clone(),
+            successors: self.successors.clone(),
+            probabilities: self.probabilities.iter().map(|p| *p as f32).collect(),
+            rewards: self.rewards.clone(),
+        }
+    }
+}
+
+impl<P: Probability> PackedMdp<P> {
+    /// Number of states S.
+    #[must_use]
+    pub fn n_states(&self) -> usize {
+        self.n_states
+    }
+
+    /// Number of actions A.
+    #[must_use]
+    pub fn n_actions(&self) -> usize {
+        self.n_actions
+    }
+
+    /// Discount factor γ.
+    #[must_use]
+    pub fn discount(&self) -> f64 {
+        self.discount
+    }
+
+    /// Number of stored transitions (non-zeros).
+    #[must_use]
+    pub fn nnz(&self) -> usize {
+        self.successors.len()
+    }
+
+    /// Expected reward r(s, a).
+    #[must_use]
+    pub fn reward(&self, state: usize, action: usize) -> f64 {
+        self.rewards[state * self.n_actions + action]
+    }
+
+    /// Successors of `(state, action)` and their probabilities.
+    #[must_use]
+    pub fn successors(&self, state: usize, action: usize) -> (&[u32], &[P]) {
+        let row = state * self.n_actions + action;
+        let (lo, hi) = (self.row_ptr[row] as usize, self.row_ptr[row + 1] as usize);
+        (&self.successors[lo..hi], &self.probabilities[lo..hi])
+    }
+
+    /// Row pointers of the state-major layout (length `S·A + 1`).
+    #[must_use]
+    pub fn row_ptr(&self) -> &[u32] {
+        &self.row_ptr
+    }
+
+    /// Successor indices of all transitions.
+    #[must_use]
+    pub fn successor_indices(&self) -> &[u32] {
+        &self.successors
+    }
+
+    /// Probabilities of all transitions.
+    #[must_use]
+    pub fn probabilities(&self) -> &[P] {
+        &self.probabilities
+    }
+
+    /// Expected rewards, state-major (`rewards[s * n_actions + a]`).
+    #[must_use]
+    pub fn rewards(&self) -> &[f64] {
+        &self.rewards
+    }
+
+    /// Bytes one [`PackedMdp::sweep`] reads and writes from memory: every transition's successor
+    /// index and probability, the row pointers, the rewards, the value vector read once and the
+    /// new values and policy written once.
+    #[must_use]
+    pub fn bytes_per_sweep(&self) -> u64 {
+        let nnz = self.nnz() as u64;
+        let rows = (self.n_states * self.n_actions) as u64;
+        let states = self.n_states as u64;
+        nnz * (4 + std::mem::size_of::<P>() as u64) + (rows + 1) * 4 + rows * 8 + states * (8 + 8 + 4)
+    }
+
+    /// One Bellman optimality sweep, thesis eq. (2.19):
+    /// `next[s] = max_a r(s, a) + γ sum_s' P_ss'(a) values[s']`, with the maximising action (the
+    /// lowest index among ties) in `policy[s]`. Returns the largest and smallest change.
+    ///
+    /// Parallel over blocks of states; the result does not depend on the thread count.
+    pub fn sweep(&self, values: &[f64], next: &mut [f64], policy: &mut [u32]) -> Result<SweepDelta> {
+        let n = self.n_states;
+        if values.len() != n || next.len() != n || policy.len() != n {
+            return Err(Error::InvalidConfig(format!(
+                "sweep buffers have lengths {}, {}, {}; the model has {n} states",
+                values.len(),
+                next.len(),
+                policy.len()
+            )));
+        }
+        let delta = next
+            .par_chunks_mut(STATES_PER_TASK)
+            .zip(policy.par_chunks_mut(STATES_PER_TASK))
+            .enumerate()
+            .map(|(block, (next_block, policy_block))| self.sweep_block(block * STATES_PER_TASK, values, next_block, policy_block))
+            .reduce(
+                || SweepDelta { max: f64::NEG_INFINITY, min: f64::INFINITY },
+                |a, b| SweepDelta { max: a.max.max(b.max), min: a.min.min(b.min) },
+            );
+        Ok(delta)
+    }
+
+    /// Value iteration from `V_0 = 0` (thesis eq. (2.19)) with the given stopping rule.
+    pub fn value_iteration(&self, config: &SweepConfig) -> Result<SweepSolution> {
+        let epsilon = match config.stopping {
+            StoppingRule::SupNorm { epsilon } | StoppingRule::Span { epsilon } => epsilon,
+        };
+        if !(epsilon > 0.0 && epsilon.is_finite()) {
+            return Err(Error::InvalidConfig(format!("epsilon {epsilon} must be positive and finite")));
+        }
+        if config.max_iterations == 0 {
+            return Err(Error::InvalidConfig("max_iterations 0 must be at least 1".into()));
+        }
+        let gamma = self.discount;
+        let mut values = vec![0.0; self.n_states];
+        let mut next = vec![0.0; self.n_states];
+        let mut policy = vec![0u32; self.n_states];
+        let mut delta = SweepDelta { max: 0.0, min: 0.0 };
+        let mut iterations = 0;
+        let mut converged = false;
+        while iterations < config.max_iterations {
+            delta = self.sweep(&values, &mut next, &mut policy)?;
+            std::mem::swap(&mut values, &mut next);
+            iterations += 1;
+            converged = match config.stopping {
+                StoppingRule::SupNorm { epsilon } => delta.sup_norm() <= epsilon,
+                // gamma = 0: one sweep is exact.
+                StoppingRule::Span { epsilon } => gamma == 0.0 || delta.span() < epsilon * (1.0 - gamma) / gamma,
+            };
+            if converged {
+                break;
+            }
+        }
+        let bound = gamma / (1.0 - gamma) * delta.sup_norm();
+        Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma })
+    }
+
+    fn sweep_block(&self, first_state: usize, values: &[f64], next: &mut [f64], policy: &mut [u32]) -> SweepDelta {
+        let n_actions = self.n_actions;
+        let gamma = self.discount;
+        let mut max_delta = f64::NEG_INFINITY;
+        let mut min_delta = f64::INFINITY;
+        let first_row = first_state * n_actions;
+        let last_row = first_row + next.len() * n_actions;
+        let ptr = &self.row_ptr[first_row..=last_row];
+        let rewards = &self.rewards[first_row..last_row];
+        for (local, (next_value, best_action)) in next.iter_mut().zip(policy.iter_mut()).enumerate() {
+            let mut best = f64::NEG_INFINITY;
+            let mut best_idx = 0u32;
+            let rows = local * n_actions..(local + 1) * n_actions;
+            for (action, row) in rows.enumerate() {
+                let (lo, hi) = (ptr[row] as usize, ptr[row + 1] as usize);
+                let acc = row_sum(&self.successors[lo..hi], &self.probabilities[lo..hi], values);
+                let q = rewards[row] + gamma * acc;
+                if q > best {
+                    best = q;
+                    best_idx = action as u32;
+                }
+            }
+            let change = best - values[first_state + local];
+            max_delta = max_delta.max(change);
+            min_delta = min_delta.min(change);
+            *next_value = best;
+            *best_action = best_idx;
+        }
+        SweepDelta { max: max_delta, min: min_delta }
+    }
+}
+
+/// `sum_k probabilities[k] · values[successors[k]]` over one row, in storage order.
+#[inline(always)]
+fn row_sum<P: Probability>(successors: &[u32], probabilities: &[P], values: &[f64]) -> f64 {
+    let mut acc = 0.0;
+    for (col, p) in successors.iter().zip(probabilities) {
+        acc += p.to_f64() * values[*col as usize];
+    }
+    acc
+}
+
+/// The transitions of one block of consecutive states of a random model.
+struct RandomBlock {
+    row_len: Vec<u32>,
+    successors: Vec<u32>,
+    probabilities: Vec<f64>,
+    rewards: Vec<f64>,
+}
+
+fn random_block(config: &RandomMdpConfig, first_state: usize) -> RandomBlock {
+    let last_state = (first_state + STATES_PER_TASK).min(config.n_states);
+    let n_rows = (last_state - first_state) * config.n_actions;
+    let mut block = RandomBlock {
+        row_len: Vec::with_capacity(n_rows),
+        successors: Vec::with_capacity(n_rows * (config.min_successors + config.max_successors) / 2),
+        probabilities: Vec::with_capacity(n_rows * (config.min_successors + config.max_successors) / 2),
+        rewards: Vec::with_capacity(n_rows),
+    };
+    let mut chosen: Vec<u32> = Vec::with_capacity(config.max_successors);
+    let mut weights: Vec<f64> = Vec::with_capacity(config.max_successors);
+    for state in first_state..last_state {
+        let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(config.seed, state as u64));
+        for _ in 0..config.n_actions {
+            let k = rng.random_range(config.min_successors..=config.max_successors);
+            chosen.clear();
+            while chosen.len() < k {
+                let candidate = rng.random_range(0..config.n_states) as u32;
+                if !chosen.contains(&candidate) {
+                    chosen.push(candidate);
+                }
+            }
+            chosen.sort_unstable();
+            weights.clear();
+            weights.extend((0..k).map(|_| 1.0 - rng.random::<f64>()));
+            let total: f64 = weights.iter().sum();
+            block.row_len.push(k as u32);
+            block.successors.extend_from_slice(&chosen);
+            block.probabilities.extend(weights.iter().map(|w| w / total));
+            block.rewards.push(rng.random::<f64>());
+        }
+    }
+    block
+}
+
+fn checked_rows(n_states: usize, n_actions: usize) -> Result<usize> {
+    if n_states == 0 || n_actions == 0 {
+        return Err(Error::InvalidConfig(format!("a model needs states and actions, got {n_states} states and {n_actions} actions")));
+    }
+    if n_states > u32::MAX as usize {
+        return Err(Error::InvalidConfig(format!("{n_states} states exceed the u32 index range")));
+    }
+    n_states
+        .checked_mul(n_actions)
+        .ok_or_else(|| Error::InvalidConfig(format!("{n_states} states times {n_actions} actions overflow")))
+}
+
+fn check_discount(discount: f64) -> Result<()> {
+    if !(0.0..1.0).contains(&discount) {
+        return Err(Error::InvalidConfig(format!("discount {discount} outside [0, 1)")));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small(seed: u64) -> PackedMdp {
+        PackedMdp::random(&RandomMdpConfig {
+            n_states: 50,
+            n_actions: 3,
+            min_successors: 1,
+            max_successors: 4,
+            discount: 0.9,
+            seed,
+        })
+        .unwrap()
+    }
+
+    /// Plain dense value iteration on the same model, one action at a time, as a reference.
+    fn dense_sweep(model: &PackedMdp, values: &[f64]) -> (Vec<f64>, Vec<u32>) {
+        let mut next = vec![f64::NEG_INFINITY; model.n_states()];
+        let mut policy = vec![0; model.n_states()];
+        for a in 0..model.n_actions() {
+            for s in 0..model.n_states() {
+                let (cols, ps) = model.successors(s, a);
+                let q = model.reward(s, a) + model.discount() * cols.iter().zip(ps).map(|(c, p)| p * values[*c as usize]).sum::<f64>();
+                if q > next[s] {
+                    next[s] = q;
+                    policy[s] = a as u32;
+                }
+            }
+        }
+        (next, policy)
+    }
+
+    #[test]
+    fn random_models_are_stochastic_and_reproducible() {
+        let model = small(3);
+        assert_eq!(model, small(3));
+        assert_ne!(model, small(4));
+        for s in 0..model.n_states() {
+            for a in 0..model.n_actions() {
+                let (cols, ps) = model.successors(s, a);
+                assert!((1..=4).contains(&cols.len()));
+                assert!(cols.windows(2).all(|w| w[0] < w[1]));
+                assert!((ps.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+                assert!((0.0..1.0).contains(&model.reward(s, a)));
+            }
+        }
+        // Validation accepts what the generator wrote.
+        let rebuilt = PackedMdp::from_state_major(
+            50,
+            3,
+            0.9,
+            model.row_ptr().iter().map(|x| u64::from(*x)).collect(),
+            model.successor_indices().to_vec(),
+            model.probabilities().to_vec(),
+            model.rewards().to_vec(),
+        )
+        .unwrap();
+        assert_eq!(rebuilt, model);
+    }
+
+    #[test]
+    fn sweep_matches_a_dense_reference() {
+        let model = small(1);
+        let values: Vec<f64> = (0..50).map(|i| (i as f64 * 0.37).sin()).collect();
+        let (expected, expected_policy) = dense_sweep(&model, &values);
+        let mut next = vec![0.0; 50];
+        let mut policy = vec![0; 50];
+        let delta = model.sweep(&values, &mut next, &mut policy).unwrap();
+        assert_eq!(next, expected);
+        assert_eq!(policy, expected_policy);
+        let changes: Vec<f64> = next.iter().zip(&values).map(|(n, v)| n - v).collect();
+        assert_eq!(delta.max, changes.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+        assert_eq!(delta.min, changes.iter().cloned().fold(f64::INFINITY, f64::min));
+    }
+
+    #[test]
+    fn sup_norm_rule_meets_its_bound() {
+        let model = small(2);
+        let eps = 1e-6;
+        let sol = model.value_iteration(&SweepConfig { stopping: StoppingRule::SupNorm { epsilon: eps }, max_iterations: 10_000 }).unwrap();
+        assert!(sol.converged);
+        // A much tighter run stands in for V*; its own bound is below 1e-12.
+        let exact = model.value_iteration(&SweepConfig { stopping: StoppingRule::SupNorm { epsilon: 1e-13 }, max_iterations: 10_000 }).unwrap();
+        let err = sol.values.iter().zip(&exact.values).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(err <= eps * 0.9 / 0.1, "error {err} above the eq. (2.21) bound");
+        assert!(err <= sol.bound + 1e-12, "error {err} above the a-posteriori bound {}", sol.bound);
+        // The span rule stops earlier, its midpoint values are within their bound of V*.
+        let span = model.value_iteration(&SweepConfig { stopping: StoppingRule::Span { epsilon: 1e-3 }, max_iterations: 10_000 }).unwrap();
+        assert!(span.iterations < sol.iterations);
+        let (mid, mid_bound) = span.midpoint_values();
+        let mid_err = mid.iter().zip(&exact.values).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(mid_err <= mid_bound + 1e-12, "midpoint error {mid_err} above {mid_bound}");
+    }
+
+    #[test]
+    fn action_major_round_trip_and_f32() {
+        let model = small(5);
+        let (n, m) = (model.n_states(), model.n_actions());
+        let mut ptr = vec![0u64];
+        let mut cols = Vec::new();
+        let mut ps = Vec::new();
+        for a in 0..m {
+            for s in 0..n {
+                let (c, p) = model.successors(s, a);
+                cols.extend_from_slice(c);
+                ps.extend_from_slice(p);
+                ptr.push(cols.len() as u64);
+            }
+        }
+        let rebuilt = PackedMdp::from_action_major(n, m, 0.9, &ptr, &cols, &ps, model.rewards().to_vec()).unwrap();
+        assert_eq!(rebuilt, model);
+        let config = SweepConfig { stopping: StoppingRule::SupNorm { epsilon: 1e-10 }, max_iterations: 10_000 };
+        let (v64, v32) = (model.value_iteration(&config).unwrap(), model.to_f32().value_iteration(&config).unwrap());
+        let diff = v64.values.iter().zip(&v32.values).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(diff < 1e-4 && diff > 0.0, "f32 rounding moved values by {diff}");
+    }
+
+    #[test]
+    fn bad_models_are_rejected_with_the_offending_row() {
+        let err = PackedMdp::from_state_major(2, 1, 0.9, vec![0, 1, 2], vec![0, 1], vec![0.5, 1.0], vec![0.0, 0.0]).unwrap_err();
+        assert_eq!(err.to_string(), "invalid sparse matrix: state 0 action 0: probabilities sum to 0.5, not 1 (tolerance 1e-9)");
+        let err = PackedMdp::from_state_major(2, 1, 0.9, vec![0, 1, 2], vec![0, 2], vec![1.0, 1.0], vec![0.0, 0.0]).unwrap_err();
+        assert_eq!(err.to_string(), "invalid sparse matrix: state 1 action 0: successor 2 out of range 0..2");
+        let err = PackedMdp::from_state_major(1, 1, 1.0, vec![0, 1], vec![0], vec![1.0], vec![0.0]).unwrap_err();
+        assert_eq!(err.to_string(), "invalid solver option: discount 1 outside [0, 1)");
+        let err = PackedMdp::from_state_major(1, 1, 0.5, vec![0, 1], vec![0], vec![1.0], vec![f64::NAN]).unwrap_err();
+        assert_eq!(err.to_string(), "invalid sparse matrix: state 0 action 0: reward NaN is not finite");
+    }
+}
