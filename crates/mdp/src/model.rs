@@ -94,27 +94,27 @@ impl RewardModel {
         (lo, hi)
     }
 
-    fn check(&self, n_states: usize, n_actions: usize, prefix: &str, findings: &mut Vec<Finding>) {
+    fn check(&self, n_states: usize, n_actions: usize, name: &str, findings: &mut Vec<Finding>) {
         match self {
             RewardModel::StateAction(r) => {
                 if r.len() != n_actions {
-                    findings.push(Finding::new(format!("{prefix}rewards"), format!("{} action rows, expected {n_actions}", r.len())));
+                    findings.push(Finding::new(name.to_string(), format!("{} action rows, expected {n_actions}", r.len())));
                 }
                 for (action, row) in r.iter().enumerate() {
                     if row.len() != n_states {
-                        findings.push(Finding::new(format!("{prefix}rewards[action {action}]"), format!("{} entries, expected {n_states}", row.len())));
+                        findings.push(Finding::new(format!("{name}[action {action}]"), format!("{} entries, expected {n_states}", row.len())));
                     }
-                    check_finite(row, "reward", &|s| format!("{prefix}rewards[action {action}][state {s}]"), findings);
+                    check_finite(row, "reward", &|s| format!("{name}[action {action}][state {s}]"), findings);
                 }
             }
             RewardModel::Transition(r) => {
                 if r.len() != n_actions {
-                    findings.push(Finding::new(format!("{prefix}rewards"), format!("{} action matrices, expected {n_actions}", r.len())));
+                    findings.push(Finding::new(name.to_string(), format!("{} action matrices, expected {n_actions}", r.len())));
                 }
                 for (action, m) in r.iter().enumerate() {
                     if m.n_rows() != n_states || m.n_cols() != n_states {
                         findings.push(Finding::new(
-                            format!("{prefix}rewards[action {action}]"),
+                            format!("{name}[action {action}]"),
                             format!("matrix is {} x {}, expected {n_states} x {n_states}", m.n_rows(), m.n_cols()),
                         ));
                         continue;
@@ -124,7 +124,7 @@ impl RewardModel {
                         for (next, v) in cols.iter().zip(vals) {
                             if !v.is_finite() {
                                 findings.push(Finding::new(
-                                    format!("{prefix}rewards[action {action}][state {state}]"),
+                                    format!("{name}[action {action}][state {state}]"),
                                     format!("reward {v} for successor {next} is not finite"),
                                 ));
                             }
@@ -156,16 +156,16 @@ impl RewardModel {
 }
 
 /// Checks shapes and stochasticity of one set of per-action matrices.
-fn check_transitions(transitions: &[SparseMatrix], n_states: usize, prefix: &str, findings: &mut Vec<Finding>) {
+fn check_transitions(transitions: &[SparseMatrix], n_states: usize, name: &str, findings: &mut Vec<Finding>) {
     for (action, p) in transitions.iter().enumerate() {
         if p.n_rows() != n_states || p.n_cols() != n_states {
             findings.push(Finding::new(
-                format!("{prefix}transitions[action {action}]"),
+                format!("{name}[action {action}]"),
                 format!("matrix is {} x {}, expected {n_states} x {n_states}", p.n_rows(), p.n_cols()),
             ));
             continue;
         }
-        check_stochastic_rows(p, &|s| format!("{prefix}transitions[action {action}][state {s}]"), findings);
+        check_stochastic_rows(p, &|s| format!("{name}[action {action}][state {s}]"), findings);
     }
 }
 
@@ -210,8 +210,8 @@ impl DiscountedMdp {
         } else if n_states == 0 {
             findings.push(Finding::new("transitions", "no states"));
         }
-        check_transitions(&transitions, n_states, "", &mut findings);
-        rewards.check(n_states, transitions.len(), "", &mut findings);
+        check_transitions(&transitions, n_states, "transitions", &mut findings);
+        rewards.check(n_states, transitions.len(), "rewards", &mut findings);
         check_discount(discount, &mut findings);
         if !findings.is_empty() {
             return Err(Error::InvalidModel(findings));
@@ -331,16 +331,16 @@ impl FiniteHorizonMdp {
         if rewards.len() != 1 && rewards.len() != horizon {
             findings.push(Finding::new("rewards", format!("{} time steps, expected 1 (time-homogeneous) or the horizon {horizon}", rewards.len())));
         }
-        let time_indexed = |len: usize, t: usize| if len == 1 { String::new() } else { format!("[t {t}]") };
+        let time_indexed = |base: &str, len: usize, t: usize| if len == 1 { base.to_string() } else { format!("{base}[t {t}]") };
         for (t, layer) in transitions.iter().enumerate() {
-            let prefix = time_indexed(transitions.len(), t);
+            let name = time_indexed("transitions", transitions.len(), t);
             if layer.len() != n_actions {
-                findings.push(Finding::new(format!("transitions{prefix}"), format!("{} actions, expected {n_actions}", layer.len())));
+                findings.push(Finding::new(name.clone(), format!("{} actions, expected {n_actions}", layer.len())));
             }
-            check_transitions(layer, n_states, &prefix, &mut findings);
+            check_transitions(layer, n_states, &name, &mut findings);
         }
         for (t, r) in rewards.iter().enumerate() {
-            r.check(n_states, n_actions, &time_indexed(rewards.len(), t), &mut findings);
+            r.check(n_states, n_actions, &time_indexed("rewards", rewards.len(), t), &mut findings);
         }
         if terminal_reward.len() != n_states {
             findings.push(Finding::new("terminal_reward", format!("{} entries, expected {n_states}", terminal_reward.len())));

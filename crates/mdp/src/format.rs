@@ -1,0 +1,510 @@
+//! The model file format (JSON, or TOML with the same fields), documented in
+//! `docs/model-format.md`.
+//!
+//! Every file is one object `{"format_version": 1, "kind": ..., ...}`; this module reads the MDP
+//! kinds `discounted_mdp` (thesis eq. (2.6)) and `finite_horizon_mdp` (eq. (2.5)), the POMDP
+//! kinds live in [`crate::pomdp`]. The serde types here are the boundary only: [`read_model`]
+//! turns them into the validated core types, and [`check_model_text`] returns every finding
+//! (file-level ones such as out-of-range indices and model-level ones such as row sums) at once.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::model::{DiscountedMdp, FiniteHorizonMdp, RewardModel};
+use crate::sparse::SparseMatrix;
+use crate::validate::Finding;
+
+/// The format version this build reads and writes.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Kind tag of discounted MDP files.
+pub const KIND_DISCOUNTED_MDP: &str = "discounted_mdp";
+/// Kind tag of finite-horizon MDP files.
+pub const KIND_FINITE_HORIZON_MDP: &str = "finite_horizon_mdp";
+
+/// Syntax of a model file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileSyntax {
+    /// JSON (`.json`).
+    Json,
+    /// TOML (`.toml`), which unlike JSON can spell `nan` and `inf`.
+    Toml,
+}
+
+/// A tabular MDP read from a file: either kind.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum TabularModel {
+    /// `"kind": "discounted_mdp"`, thesis eq. (2.6).
+    Discounted(DiscountedMdp),
+    /// `"kind": "finite_horizon_mdp"`, thesis eq. (2.5).
+    FiniteHorizon(FiniteHorizonMdp),
+}
+
+/// A model file's model with its optional labels.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelDocument {
+    /// The validated model.
+    pub model: TabularModel,
+    /// Free text describing the model.
+    pub description: Option<String>,
+    /// One name per state, if given.
+    pub state_names: Option<Vec<String>>,
+    /// One name per action, if given.
+    pub action_names: Option<Vec<String>>,
+}
+
+/// The outcome of checking a model file: every finding, and the model when there are none.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelCheck {
+    /// Every broken rule; empty for a valid file.
+    pub findings: Vec<Finding>,
+    /// The model, when the file is valid.
+    pub document: Option<ModelDocument>,
+}
+
+/// One row of a transition (or transition-reward) matrix in a file: either dense, one number per
+/// state, or sparse, an object from successor index (as a string) to value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum RowSpec {
+    /// `[0.0, 0.5, 0.5]`.
+    Dense(Vec<f64>),
+    /// `{"1": 0.5, "2": 0.5}`.
+    Sparse(BTreeMap<String, f64>),
+}
+
+/// Rewards in a file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum RewardSpec {
+    /// `{"state_action": [[r(s, a) for s] for a]}`.
+    StateAction(Vec<Vec<f64>>),
+    /// `{"transition": [[row r(s, a, .) for s] for a]}`, rows as in [`RowSpec`].
+    Transition(Vec<Vec<RowSpec>>),
+}
+
+/// The serde form of a model file (both MDP kinds; fields not used by a kind must be absent).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MdpFile {
+    /// Must be [`FORMAT_VERSION`].
+    pub format_version: u32,
+    /// [`KIND_DISCOUNTED_MDP`] or [`KIND_FINITE_HORIZON_MDP`].
+    pub kind: String,
+    /// Free text.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// Number of states S.
+    pub n_states: usize,
+    /// Number of actions A.
+    pub n_actions: usize,
+    /// gamma in [0, 1) (discounted only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub discount: Option<f64>,
+    /// T (finite horizon only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub horizon: Option<usize>,
+    /// `transitions[a][s]` = row P_s(a) (time-homogeneous).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transitions: Option<Vec<Vec<RowSpec>>>,
+    /// `transitions_by_time[t][a][s]` = row P_s(a, t) (finite horizon only, T entries).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transitions_by_time: Option<Vec<Vec<Vec<RowSpec>>>>,
+    /// Rewards used at every t.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rewards: Option<RewardSpec>,
+    /// `rewards_by_time[t]` (finite horizon only, T entries).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rewards_by_time: Option<Vec<RewardSpec>>,
+    /// r_T(s) (finite horizon only; zeros when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub terminal_reward: Option<Vec<f64>>,
+    /// The goal states G of thesis §3.2 (optional; used by the generalized-GOMDP report).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_states: Option<Vec<usize>>,
+    /// One name per state.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub state_names: Option<Vec<String>>,
+    /// One name per action.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub action_names: Option<Vec<String>>,
+}
+
+/// The two fields every model file of the family starts with.
+#[derive(Debug, Clone, Deserialize)]
+pub struct FileHeader {
+    /// The format version.
+    pub format_version: Option<u64>,
+    /// The kind tag.
+    pub kind: Option<String>,
+}
+
+impl TabularModel {
+    /// Number of states.
+    #[must_use]
+    pub fn n_states(&self) -> usize {
+        match self {
+            TabularModel::Discounted(m) => m.n_states(),
+            TabularModel::FiniteHorizon(m) => m.n_states(),
+        }
+    }
+
+    /// Number of actions.
+    #[must_use]
+    pub fn n_actions(&self) -> usize {
+        match self {
+            TabularModel::Discounted(m) => m.n_actions(),
+            TabularModel::FiniteHorizon(m) => m.n_actions(),
+        }
+    }
+
+    /// The kind tag of the model in files.
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self {
+            TabularModel::Discounted(_) => KIND_DISCOUNTED_MDP,
+            TabularModel::FiniteHorizon(_) => KIND_FINITE_HORIZON_MDP,
+        }
+    }
+}
+
+impl FileSyntax {
+    /// TOML for a `.toml` extension, JSON otherwise.
+    #[must_use]
+    pub fn from_path(path: &Path) -> Self {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some(ext) if ext.eq_ignore_ascii_case("toml") => FileSyntax::Toml,
+            _ => FileSyntax::Json,
+        }
+    }
+}
+
+/// Reads the header (`format_version`, `kind`) of a file of the model family, so callers can
+/// dispatch between MDP and POMDP readers.
+pub fn read_header(text: &str, syntax: FileSyntax) -> Result<FileHeader> {
+    let parsed = match syntax {
+        FileSyntax::Json => serde_json::from_str::<FileHeader>(text).map_err(|e| e.to_string()),
+        FileSyntax::Toml => toml::from_str::<FileHeader>(text).map_err(|e| e.to_string()),
+    };
+    parsed.map_err(|message| Error::ModelFile { path: "<text>".into(), message })
+}
+
+/// Reads and validates a model file (JSON, or TOML for `.toml`).
+pub fn read_model(path: &Path) -> Result<ModelDocument> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::ModelFile { path: path.display().to_string(), message: e.to_string() })?;
+    let check = check_model_text(&text, FileSyntax::from_path(path)).map_err(|e| match e {
+        Error::ModelFile { message, .. } => Error::ModelFile { path: path.display().to_string(), message },
+        other => other,
+    })?;
+    match check.document {
+        Some(doc) if check.findings.is_empty() => Ok(doc),
+        _ => Err(Error::InvalidModel(check.findings)),
+    }
+}
+
+/// Parses and validates a model text; a syntax error is an [`Error::ModelFile`], every broken
+/// rule of a well-formed file is a finding.
+pub fn check_model_text(text: &str, syntax: FileSyntax) -> Result<ModelCheck> {
+    let parsed = match syntax {
+        FileSyntax::Json => serde_json::from_str::<MdpFile>(text).map_err(|e| e.to_string()),
+        FileSyntax::Toml => toml::from_str::<MdpFile>(text).map_err(|e| e.to_string()),
+    };
+    let file = parsed.map_err(|message| Error::ModelFile { path: "<text>".into(), message })?;
+    Ok(check_model_file(&file))
+}
+
+/// Validates a parsed file and builds its model.
+#[must_use]
+pub fn check_model_file(file: &MdpFile) -> ModelCheck {
+    let mut findings = Vec::new();
+    if file.format_version != FORMAT_VERSION {
+        findings.push(Finding::new("format_version", format!("{} is not supported (expected {FORMAT_VERSION})", file.format_version)));
+    }
+    let n_states = file.n_states;
+    let n_actions = file.n_actions;
+    if n_states == 0 {
+        findings.push(Finding::new("n_states", "0, expected at least 1"));
+    }
+    if n_actions == 0 {
+        findings.push(Finding::new("n_actions", "0, expected at least 1"));
+    }
+    check_names(file.state_names.as_deref(), n_states, "state_names", &mut findings);
+    check_names(file.action_names.as_deref(), n_actions, "action_names", &mut findings);
+    let discounted = match file.kind.as_str() {
+        KIND_DISCOUNTED_MDP => true,
+        KIND_FINITE_HORIZON_MDP => false,
+        other => {
+            let hint = if other.ends_with("pomdp") { "; POMDP files are read by `gomdp pomdp`" } else { "" };
+            findings.push(Finding::new(
+                "kind",
+                format!("\"{other}\" is not an MDP kind (expected \"{KIND_DISCOUNTED_MDP}\" or \"{KIND_FINITE_HORIZON_MDP}\"){hint}"),
+            ));
+            return ModelCheck { findings, document: None };
+        }
+    };
+    if n_states == 0 || n_actions == 0 {
+        return ModelCheck { findings, document: None };
+    }
+    let mut model = if discounted { build_discounted(file, &mut findings) } else { build_finite_horizon(file, &mut findings) };
+    if let (Some(goals), Some(m)) = (&file.goal_states, model.take()) {
+        model = match m {
+            TabularModel::Discounted(d) => d.with_goal_states(goals.clone()).map(TabularModel::Discounted),
+            TabularModel::FiniteHorizon(f) => f.with_goal_states(goals.clone()).map(TabularModel::FiniteHorizon),
+        }
+        .map_err(|e| push_model_error(e, &mut findings))
+        .ok();
+    }
+    let document = model.filter(|_| findings.is_empty()).map(|model| ModelDocument {
+        model,
+        description: file.description.clone(),
+        state_names: file.state_names.clone(),
+        action_names: file.action_names.clone(),
+    });
+    ModelCheck { findings, document }
+}
+
+/// Writes a model in the file format (sparse rows), with optional labels.
+pub fn model_to_file(document: &ModelDocument) -> MdpFile {
+    let rows = |matrices: &[SparseMatrix]| -> Vec<Vec<RowSpec>> {
+        matrices.iter().map(|m| (0..m.n_rows()).map(|s| sparse_row(m, s)).collect()).collect()
+    };
+    let rewards = |r: &RewardModel| match r {
+        RewardModel::StateAction(v) => RewardSpec::StateAction(v.clone()),
+        RewardModel::Transition(m) => RewardSpec::Transition(rows(m)),
+    };
+    let mut file = MdpFile {
+        format_version: FORMAT_VERSION,
+        kind: document.model.kind().to_string(),
+        description: document.description.clone(),
+        n_states: document.model.n_states(),
+        n_actions: document.model.n_actions(),
+        discount: None,
+        horizon: None,
+        transitions: None,
+        transitions_by_time: None,
+        rewards: None,
+        rewards_by_time: None,
+        terminal_reward: None,
+        goal_states: None,
+        state_names: document.state_names.clone(),
+        action_names: document.action_names.clone(),
+    };
+    match &document.model {
+        TabularModel::Discounted(m) => {
+            file.discount = Some(m.discount());
+            file.transitions = Some(rows(m.transitions()));
+            file.rewards = Some(rewards(m.rewards()));
+            file.goal_states = (!m.goal_states().is_empty()).then(|| m.goal_states().to_vec());
+        }
+        TabularModel::FiniteHorizon(m) => {
+            let horizon = m.horizon();
+            file.horizon = Some(horizon);
+            file.terminal_reward = Some(m.terminal_rewards().to_vec());
+            file.goal_states = (!m.goal_states().is_empty()).then(|| m.goal_states().to_vec());
+            // Time-homogeneous parts are written once, time-indexed ones per t.
+            let shared_p = horizon == 0 || (1..horizon).all(|t| std::ptr::eq(m.transitions_at(t), m.transitions_at(0)));
+            let shared_r = horizon == 0 || (1..horizon).all(|t| std::ptr::eq(m.rewards_at(t), m.rewards_at(0)));
+            if shared_p {
+                file.transitions = Some(rows(m.transitions_at(0)));
+            } else {
+                file.transitions_by_time = Some((0..horizon).map(|t| rows(m.transitions_at(t))).collect());
+            }
+            if shared_r {
+                file.rewards = Some(rewards(m.rewards_at(0)));
+            } else {
+                file.rewards_by_time = Some((0..horizon).map(|t| rewards(m.rewards_at(t))).collect());
+            }
+        }
+    }
+    file
+}
+
+/// The model as pretty JSON in the file format.
+pub fn model_to_json(document: &ModelDocument) -> Result<String> {
+    serde_json::to_string_pretty(&model_to_file(document)).map_err(|e| Error::ModelFile { path: "<output>".into(), message: e.to_string() })
+}
+
+fn sparse_row(m: &SparseMatrix, row: usize) -> RowSpec {
+    let (cols, vals) = m.row(row);
+    RowSpec::Sparse(cols.iter().zip(vals).map(|(c, v)| (c.to_string(), *v)).collect())
+}
+
+fn check_names(names: Option<&[String]>, expected: usize, field: &str, findings: &mut Vec<Finding>) {
+    if let Some(names) = names
+        && names.len() != expected
+    {
+        findings.push(Finding::new(field, format!("{} names, expected {expected}", names.len())));
+    }
+}
+
+fn push_model_error(err: Error, findings: &mut Vec<Finding>) {
+    match err {
+        Error::InvalidModel(list) => findings.extend(list),
+        other => findings.push(Finding::new("model", other.to_string())),
+    }
+}
+
+/// Converts `rows[a][s]` into one matrix per action, reporting shape and index problems and
+/// dropping the offending entries. Returns `None` when the number of actions is wrong.
+fn matrices_from_rows(rows: &[Vec<RowSpec>], n_states: usize, n_actions: usize, name: &str, findings: &mut Vec<Finding>) -> Option<Vec<SparseMatrix>> {
+    if rows.len() != n_actions {
+        findings.push(Finding::new(name, format!("{} actions, expected n_actions = {n_actions}", rows.len())));
+        return None;
+    }
+    let mut ok = true;
+    let mut out = Vec::with_capacity(n_actions);
+    for (action, per_state) in rows.iter().enumerate() {
+        if per_state.len() != n_states {
+            findings.push(Finding::new(format!("{name}[action {action}]"), format!("{} rows, expected n_states = {n_states}", per_state.len())));
+            ok = false;
+            continue;
+        }
+        let mut triplets = Vec::new();
+        for (state, row) in per_state.iter().enumerate() {
+            let location = || format!("{name}[action {action}][state {state}]");
+            match row {
+                RowSpec::Dense(values) => {
+                    if values.len() != n_states {
+                        findings.push(Finding::new(location(), format!("dense row has {} entries, expected n_states = {n_states}", values.len())));
+                    }
+                    triplets.extend(values.iter().take(n_states).enumerate().filter(|(_, v)| **v != 0.0).map(|(c, v)| (state, c, *v)));
+                }
+                RowSpec::Sparse(entries) => {
+                    for (key, v) in entries {
+                        match key.parse::<usize>() {
+                            Ok(c) if c < n_states => triplets.push((state, c, *v)),
+                            Ok(c) => findings.push(Finding::new(location(), format!("successor index {c} out of range 0..{n_states}"))),
+                            Err(_) => findings.push(Finding::new(location(), format!("successor key \"{key}\" is not a state index"))),
+                        }
+                    }
+                }
+            }
+        }
+        match SparseMatrix::from_triplets(n_states, n_states, &triplets) {
+            Ok(m) => out.push(m),
+            Err(e) => {
+                findings.push(Finding::new(format!("{name}[action {action}]"), e.to_string()));
+                ok = false;
+            }
+        }
+    }
+    ok.then_some(out)
+}
+
+fn reward_from_spec(spec: &RewardSpec, n_states: usize, n_actions: usize, name: &str, findings: &mut Vec<Finding>) -> Option<RewardModel> {
+    match spec {
+        RewardSpec::StateAction(v) => Some(RewardModel::StateAction(v.clone())),
+        RewardSpec::Transition(rows) => matrices_from_rows(rows, n_states, n_actions, name, findings).map(RewardModel::Transition),
+    }
+}
+
+fn forbid<T>(field: &Option<T>, name: &str, kind: &str, findings: &mut Vec<Finding>) {
+    if field.is_some() {
+        findings.push(Finding::new(name, format!("not a field of kind \"{kind}\"")));
+    }
+}
+
+fn build_discounted(file: &MdpFile, findings: &mut Vec<Finding>) -> Option<TabularModel> {
+    let (n_states, n_actions) = (file.n_states, file.n_actions);
+    forbid(&file.horizon, "horizon", KIND_DISCOUNTED_MDP, findings);
+    forbid(&file.transitions_by_time, "transitions_by_time", KIND_DISCOUNTED_MDP, findings);
+    forbid(&file.rewards_by_time, "rewards_by_time", KIND_DISCOUNTED_MDP, findings);
+    forbid(&file.terminal_reward, "terminal_reward", KIND_DISCOUNTED_MDP, findings);
+    let Some(discount) = file.discount else {
+        findings.push(Finding::new("discount", "missing"));
+        return None;
+    };
+    let Some(rows) = &file.transitions else {
+        findings.push(Finding::new("transitions", "missing"));
+        return None;
+    };
+    let Some(reward_spec) = &file.rewards else {
+        findings.push(Finding::new("rewards", "missing"));
+        return None;
+    };
+    let transitions = matrices_from_rows(rows, n_states, n_actions, "transitions", findings);
+    let rewards = reward_from_spec(reward_spec, n_states, n_actions, "rewards", findings);
+    let (transitions, rewards) = (transitions?, rewards?);
+    DiscountedMdp::new(transitions, rewards, discount).map(TabularModel::Discounted).map_err(|e| push_model_error(e, findings)).ok()
+}
+
+fn build_finite_horizon(file: &MdpFile, findings: &mut Vec<Finding>) -> Option<TabularModel> {
+    let (n_states, n_actions) = (file.n_states, file.n_actions);
+    forbid(&file.discount, "discount", KIND_FINITE_HORIZON_MDP, findings);
+    let Some(horizon) = file.horizon else {
+        findings.push(Finding::new("horizon", "missing"));
+        return None;
+    };
+    let transitions: Option<Vec<Vec<SparseMatrix>>> = match (&file.transitions, &file.transitions_by_time) {
+        (Some(rows), None) => matrices_from_rows(rows, n_states, n_actions, "transitions", findings).map(|m| vec![m]),
+        (None, Some(by_time)) => {
+            let layers: Vec<Option<Vec<SparseMatrix>>> = by_time
+                .iter()
+                .enumerate()
+                .map(|(t, rows)| matrices_from_rows(rows, n_states, n_actions, &format!("transitions[t {t}]"), findings))
+                .collect();
+            layers.into_iter().collect()
+        }
+        (Some(_), Some(_)) => {
+            findings.push(Finding::new("transitions_by_time", "give either transitions or transitions_by_time, not both"));
+            None
+        }
+        (None, None) => {
+            findings.push(Finding::new("transitions", "missing (give transitions or transitions_by_time)"));
+            None
+        }
+    };
+    let rewards: Option<Vec<RewardModel>> = match (&file.rewards, &file.rewards_by_time) {
+        (Some(spec), None) => reward_from_spec(spec, n_states, n_actions, "rewards", findings).map(|r| vec![r]),
+        (None, Some(by_time)) => {
+            let layers: Vec<Option<RewardModel>> = by_time
+                .iter()
+                .enumerate()
+                .map(|(t, spec)| reward_from_spec(spec, n_states, n_actions, &format!("rewards[t {t}]"), findings))
+                .collect();
+            layers.into_iter().collect()
+        }
+        (Some(_), Some(_)) => {
+            findings.push(Finding::new("rewards_by_time", "give either rewards or rewards_by_time, not both"));
+            None
+        }
+        // No rewards at all: r = 0, only the terminal reward counts (as in thesis Figure 2.1).
+        (None, None) => Some(vec![RewardModel::StateAction(vec![vec![0.0; n_states]; n_actions])]),
+    };
+    let terminal_reward = file.terminal_reward.clone().unwrap_or_else(|| vec![0.0; n_states]);
+    let (transitions, rewards) = (transitions?, rewards?);
+    FiniteHorizonMdp::new(horizon, transitions, rewards, terminal_reward).map(TabularModel::FiniteHorizon).map_err(|e| push_model_error(e, findings)).ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_written_model_reads_back_identically() {
+        let text = r#"{"format_version": 1, "kind": "discounted_mdp", "n_states": 2, "n_actions": 2, "discount": 0.9,
+            "transitions": [[[0.5, 0.5], {"1": 1.0}], [{"0": 1.0}, [0.25, 0.75]]],
+            "rewards": {"transition": [[[1.0, 2.0], {}], [{"0": -1.0}, [0.0, 3.0]]]},
+            "goal_states": [1], "state_names": ["a", "b"]}"#;
+        let check = check_model_text(text, FileSyntax::Json).unwrap();
+        assert!(check.findings.is_empty(), "{:?}", check.findings);
+        let doc = check.document.unwrap();
+        let json = model_to_json(&doc).unwrap();
+        let again = check_model_text(&json, FileSyntax::Json).unwrap().document.unwrap();
+        assert_eq!(again, doc);
+        let TabularModel::Discounted(m) = &doc.model else { panic!("kind") };
+        assert_eq!(m.expected_reward(0, 0), 1.5);
+        assert_eq!(m.goal_states(), &[1]);
+    }
+
+    #[test]
+    fn header_dispatch_reads_the_kind() {
+        let h = read_header(r#"{"format_version": 1, "kind": "discounted_pomdp", "other": 3}"#, FileSyntax::Json).unwrap();
+        assert_eq!(h.kind.as_deref(), Some("discounted_pomdp"));
+        assert_eq!(h.format_version, Some(1));
+    }
+}

@@ -1,0 +1,184 @@
+//! Value iteration for discounted MDPs, thesis eqs. (2.17)-(2.21), and the Bellman sweep that
+//! backward induction shares.
+//!
+//! The sweep [`bellman_sweep`] is the one hot loop of the tabular solvers: a Jacobi update
+//! (every new value reads only the previous vector), parallel over blocks of states with rayon.
+//! Each state is computed by one thread with a fixed summation order and the residual is a
+//! maximum, so the result is bit-for-bit the same for any number of threads. Two value buffers
+//! are allocated once and swapped; a sweep allocates nothing.
+
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::model::DiscountedMdp;
+use crate::solution::{Policy, Solution, ValueFunction};
+use crate::sparse::SparseMatrix;
+
+/// States per rayon task in a sweep: large enough to amortise scheduling, small enough to balance.
+const STATES_PER_TASK: usize = 512;
+
+/// Options of [`value_iteration`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValueIterationConfig {
+    /// Stopping tolerance epsilon of thesis eq. (2.20): stop once max_s |V_N(s) - V_{N-1}(s)| <= epsilon.
+    pub epsilon: f64,
+    /// Give up after this many sweeps (the result then has `converged = false`, its bound still holds).
+    pub max_iterations: usize,
+}
+
+impl ValueIterationConfig {
+    /// Checks that epsilon is positive and finite and at least one sweep is allowed.
+    pub fn check(&self) -> Result<()> {
+        if !(self.epsilon.is_finite() && self.epsilon > 0.0) {
+            return Err(Error::InvalidConfig(format!("epsilon {} must be positive and finite", self.epsilon)));
+        }
+        if self.max_iterations == 0 {
+            return Err(Error::InvalidConfig("max_iterations 0 must be at least 1".into()));
+        }
+        Ok(())
+    }
+}
+
+/// One Bellman optimality sweep over all states, thesis eq. (2.19) (and eq. (2.15) with
+/// `discount = 1`):
+///
+/// Q(s, a) = R(s, a) + gamma sum_s' P_ss'(a) V(s'),  V'(s) = max_a Q(s, a),  pi(s) = argmax_a Q(s, a).
+///
+/// `expected_reward` is state-major (`s * n_actions + a`, see
+/// [`DiscountedMdp::expected_rewards`]); ties go to the lowest action index. Writes `next_values`
+/// and `policy` and returns max_s |V'(s) - V(s)|. Parallel over states, deterministic for any
+/// thread count.
+///
+/// # Panics
+/// If the slice lengths do not match the matrices (the solvers guarantee they do).
+pub fn bellman_sweep(
+    transitions: &[SparseMatrix],
+    expected_reward: &[f64],
+    discount: f64,
+    values: &[f64],
+    next_values: &mut [f64],
+    policy: &mut [usize],
+) -> f64 {
+    let n_actions = transitions.len();
+    assert_eq!(next_values.len(), values.len());
+    assert_eq!(policy.len(), values.len());
+    assert_eq!(expected_reward.len(), values.len() * n_actions);
+    next_values
+        .par_chunks_mut(STATES_PER_TASK)
+        .zip(policy.par_chunks_mut(STATES_PER_TASK))
+        .enumerate()
+        .map(|(chunk_idx, (value_chunk, policy_chunk))| {
+            let first_state = chunk_idx * STATES_PER_TASK;
+            let mut residual: f64 = 0.0;
+            for (offset, (value_out, action_out)) in value_chunk.iter_mut().zip(policy_chunk.iter_mut()).enumerate() {
+                let state = first_state + offset;
+                let rewards = &expected_reward[state * n_actions..(state + 1) * n_actions];
+                let mut best_q = f64::NEG_INFINITY;
+                let mut best_action = 0;
+                for (action, p) in transitions.iter().enumerate() {
+                    let (lo, hi) = (p.row_ptr()[state], p.row_ptr()[state + 1]);
+                    let cols = &p.col_idx()[lo..hi];
+                    let probs = &p.values()[lo..hi];
+                    let mut expectation = 0.0;
+                    for (c, prob) in cols.iter().zip(probs) {
+                        expectation += prob * values[*c as usize];
+                    }
+                    let q = rewards[action] + discount * expectation;
+                    if q > best_q {
+                        best_q = q;
+                        best_action = action;
+                    }
+                }
+                residual = residual.max((best_q - values[state]).abs());
+                *value_out = best_q;
+                *action_out = best_action;
+            }
+            residual
+        })
+        .reduce(|| 0.0, f64::max)
+}
+
+/// Value iteration from V_0 = 0, thesis eq. (2.19), stopped by eq. (2.20).
+///
+/// After sweep N with residual max_s |V_N(s) - V_{N-1}(s)| = eps_N, thesis eq. (2.21) gives
+/// max_s |V_N(s) - V*(s)| <= eps_N gamma / (1 - gamma); `bound` is that number. Since eps_N <=
+/// `epsilon` on convergence it is at most the thesis's epsilon gamma / (1 - gamma), and it holds
+/// even when the iteration limit stops the run early. The returned policy is pi_N of eq. (2.19),
+/// greedy with respect to V_{N-1}; ties go to the lowest action index.
+///
+/// `progress(iteration, residual)` is called after every sweep.
+pub fn value_iteration(mdp: &DiscountedMdp, config: &ValueIterationConfig, progress: &dyn Fn(usize, f64)) -> Result<Solution> {
+    config.check()?;
+    let n_states = mdp.n_states();
+    let discount = mdp.discount();
+    let mut values = vec![0.0; n_states];
+    let mut next_values = vec![0.0; n_states];
+    let mut policy = vec![0usize; n_states];
+    let mut residual = f64::INFINITY;
+    let mut iterations = 0;
+    while iterations < config.max_iterations {
+        residual = bellman_sweep(mdp.transitions(), mdp.expected_rewards(), discount, &values, &mut next_values, &mut policy);
+        std::mem::swap(&mut values, &mut next_values);
+        iterations += 1;
+        progress(iterations, residual);
+        if residual <= config.epsilon {
+            break;
+        }
+    }
+    if !residual.is_finite() {
+        return Err(Error::SolverFailed(format!("value iteration residual {residual} after {iterations} sweeps")));
+    }
+    let bound = if discount == 0.0 { 0.0 } else { residual * discount / (1.0 - discount) };
+    Ok(Solution {
+        values: ValueFunction::new(values),
+        policy: Policy::new(policy),
+        iterations,
+        residual,
+        bound,
+        converged: residual <= config.epsilon,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::RewardModel;
+
+    /// Two states; action 0 stays (reward 1 in state 0), action 1 swaps (reward 0).
+    /// V*(0) = 1/(1-g), V*(1) = g/(1-g) (swap, then stay).
+    #[test]
+    fn two_state_values_match_the_closed_form() {
+        let stay = SparseMatrix::from_dense(&[vec![1.0, 0.0], vec![0.0, 1.0]]).unwrap();
+        let swap = SparseMatrix::from_dense(&[vec![0.0, 1.0], vec![1.0, 0.0]]).unwrap();
+        let rewards = RewardModel::StateAction(vec![vec![1.0, 0.0], vec![0.0, 0.0]]);
+        let g = 0.9;
+        let mdp = DiscountedMdp::new(vec![stay, swap], rewards, g).unwrap();
+        let sol = value_iteration(&mdp, &ValueIterationConfig { epsilon: 1e-10, max_iterations: 10_000 }, &|_, _| {}).unwrap();
+        assert!(sol.converged);
+        assert!((sol.values.value(0) - 1.0 / (1.0 - g)).abs() <= sol.bound + 1e-12);
+        assert!((sol.values.value(1) - g / (1.0 - g)).abs() <= sol.bound + 1e-12);
+        assert_eq!(sol.policy.actions(), &[0, 1]);
+    }
+
+    #[test]
+    fn bad_options_are_rejected() {
+        let cfg = ValueIterationConfig { epsilon: 0.0, max_iterations: 3 };
+        assert_eq!(cfg.check().unwrap_err().to_string(), "invalid solver option: epsilon 0 must be positive and finite");
+        let cfg = ValueIterationConfig { epsilon: 1e-3, max_iterations: 0 };
+        assert!(cfg.check().is_err());
+    }
+
+    #[test]
+    fn iteration_limit_keeps_a_valid_bound() {
+        let stay = SparseMatrix::from_dense(&[vec![1.0]]).unwrap();
+        let mdp = DiscountedMdp::new(vec![stay], RewardModel::StateAction(vec![vec![1.0]]), 0.5).unwrap();
+        let calls = std::cell::Cell::new(0);
+        let sol = value_iteration(&mdp, &ValueIterationConfig { epsilon: 1e-12, max_iterations: 3 }, &|n, _| calls.set(n)).unwrap();
+        assert_eq!(calls.get(), 3);
+        assert!(!sol.converged);
+        // V_3 = 1 + 0.5 + 0.25 = 1.75, V* = 2, residual 0.25, bound 0.25.
+        assert_eq!(sol.values.value(0), 1.75);
+        assert_eq!(sol.residual, 0.25);
+        assert!(2.0 - 1.75 <= sol.bound);
+    }
+}
