@@ -1,0 +1,470 @@
+//! The file format of POMDP models: kinds `discounted_pomdp` and `finite_horizon_pomdp` of the
+//! gomdp model format family (`{"format_version": 1, "kind": ...}`, JSON or TOML), documented in
+//! `docs/pomdp.md`.
+//!
+//! The fields follow the MDP kinds (`n_states`, `transitions[a][s]` rows, dense or sparse
+//! [`RowSpec`], [`RewardSpec`] rewards, `*_by_time` variants for finite horizons) and add
+//! `n_observations`, `observation_model[a][s']` (rows over observations), `observation_names` and
+//! `initial_belief`. [`PomdpFile`] is the serde boundary; [`Pomdp::from_file`] validates it and
+//! reports every problem at once, each naming its action and row.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::format::{FORMAT_VERSION, FileSyntax, RewardSpec, RowSpec};
+use crate::pomdp::model::{DiscountedPomdp, FiniteHorizonPomdp, Labels, PomdpStage};
+use crate::sparse::SparseMatrix;
+
+/// Kind tag of discounted POMDP files.
+pub const KIND_DISCOUNTED_POMDP: &str = "discounted_pomdp";
+/// Kind tag of finite-horizon POMDP files.
+pub const KIND_FINITE_HORIZON_POMDP: &str = "finite_horizon_pomdp";
+
+/// A POMDP read from a model file: either kind.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Pomdp {
+    /// `"kind": "finite_horizon_pomdp"`, thesis eq. (2.37).
+    FiniteHorizon(FiniteHorizonPomdp),
+    /// `"kind": "discounted_pomdp"`, thesis eq. (2.38).
+    Discounted(DiscountedPomdp),
+}
+
+/// The serde form of a POMDP file (fields not used by a kind must be absent).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PomdpFile {
+    /// Must be [`FORMAT_VERSION`].
+    pub format_version: u32,
+    /// [`KIND_DISCOUNTED_POMDP`] or [`KIND_FINITE_HORIZON_POMDP`].
+    pub kind: String,
+    /// Free text.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// Number of states S.
+    pub n_states: usize,
+    /// Number of actions A.
+    pub n_actions: usize,
+    /// Number of observations O.
+    pub n_observations: usize,
+    /// γ in [0, 1) (discounted only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub discount: Option<f64>,
+    /// T (finite horizon only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub horizon: Option<usize>,
+    /// ρ_0 (uniform when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_belief: Option<Vec<f64>>,
+    /// `transitions[a][s]` = row `P_s(a)` over next states (time-homogeneous).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transitions: Option<Vec<Vec<RowSpec>>>,
+    /// `transitions_by_time[t][a][s]` (finite horizon only, T entries).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transitions_by_time: Option<Vec<Vec<Vec<RowSpec>>>>,
+    /// `observation_model[a][s']` = row `B_{s'}(a)` over observations (time-homogeneous).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub observation_model: Option<Vec<Vec<RowSpec>>>,
+    /// `observation_model_by_time[t][a][s']` (finite horizon only, T entries).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub observation_model_by_time: Option<Vec<Vec<Vec<RowSpec>>>>,
+    /// Rewards used at every t.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rewards: Option<RewardSpec>,
+    /// `rewards_by_time[t]` (finite horizon only, T entries).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rewards_by_time: Option<Vec<RewardSpec>>,
+    /// r_T(s) (finite horizon only; zeros when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub terminal_reward: Option<Vec<f64>>,
+    /// One name per state.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub state_names: Option<Vec<String>>,
+    /// One name per action.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub action_names: Option<Vec<String>>,
+    /// One name per observation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub observation_names: Option<Vec<String>>,
+}
+
+impl Pomdp {
+    /// Reads a model file (TOML for a `.toml` extension, JSON otherwise).
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::PomdpFile { path: path.display().to_string(), message: e.to_string() })?;
+        Pomdp::from_text(&text, FileSyntax::from_path(path)).map_err(|e| match e {
+            Error::PomdpFile { message, .. } => Error::PomdpFile { path: path.display().to_string(), message },
+            other => other,
+        })
+    }
+
+    /// Parses a model from JSON text.
+    pub fn from_json_str(text: &str) -> Result<Self> {
+        Pomdp::from_text(text, FileSyntax::Json)
+    }
+
+    /// Parses a model from JSON or TOML text: a syntax error is [`Error::PomdpFile`], every broken
+    /// rule of a well-formed file is listed in one [`Error::InvalidPomdp`].
+    pub fn from_text(text: &str, syntax: FileSyntax) -> Result<Self> {
+        let parsed = match syntax {
+            FileSyntax::Json => serde_json::from_str::<PomdpFile>(text).map_err(|e| e.to_string()),
+            FileSyntax::Toml => toml::from_str::<PomdpFile>(text).map_err(|e| e.to_string()),
+        };
+        let file = parsed.map_err(|message| Error::PomdpFile { path: "<text>".into(), message })?;
+        Pomdp::from_file(&file)
+    }
+
+    /// Validates a parsed file and builds its model.
+    pub fn from_file(file: &PomdpFile) -> Result<Self> {
+        let mut findings = Vec::new();
+        if file.format_version != FORMAT_VERSION {
+            findings.push(format!("format_version {} is not supported (expected {FORMAT_VERSION})", file.format_version));
+        }
+        let discounted = match file.kind.as_str() {
+            KIND_DISCOUNTED_POMDP => true,
+            KIND_FINITE_HORIZON_POMDP => false,
+            other => {
+                findings.push(format!(
+                    "kind \"{other}\" is not a POMDP kind (expected \"{KIND_DISCOUNTED_POMDP}\" or \"{KIND_FINITE_HORIZON_POMDP}\")"
+                ));
+                return Err(Error::InvalidPomdp(findings));
+            }
+        };
+        for (n, field) in [(file.n_states, "n_states"), (file.n_actions, "n_actions"), (file.n_observations, "n_observations")] {
+            if n == 0 {
+                findings.push(format!("{field} is 0, expected at least 1"));
+            }
+        }
+        let labels = Labels {
+            states: names(file.state_names.as_deref(), file.n_states, "state_names", &mut findings),
+            actions: names(file.action_names.as_deref(), file.n_actions, "action_names", &mut findings),
+            observations: names(file.observation_names.as_deref(), file.n_observations, "observation_names", &mut findings),
+        };
+        if !findings.is_empty() {
+            return Err(Error::InvalidPomdp(findings));
+        }
+        let n_states = file.n_states;
+        let initial_belief = file.initial_belief.clone().unwrap_or_else(|| vec![1.0 / n_states as f64; n_states]);
+        let kind = &file.kind;
+        let mut forbid = |present: bool, field: &str| {
+            if present {
+                findings.push(format!("{field} is not a field of kind \"{kind}\""));
+            }
+        };
+        if discounted {
+            forbid(file.horizon.is_some(), "horizon");
+            forbid(file.terminal_reward.is_some(), "terminal_reward");
+            forbid(file.transitions_by_time.is_some(), "transitions_by_time");
+            forbid(file.observation_model_by_time.is_some(), "observation_model_by_time");
+            forbid(file.rewards_by_time.is_some(), "rewards_by_time");
+            let discount = file.discount.unwrap_or_else(|| {
+                findings.push("discount is missing".into());
+                0.0
+            });
+            let stage = build_stage(
+                file.transitions.as_ref(),
+                file.observation_model.as_ref(),
+                file.rewards.as_ref(),
+                &labels,
+                "",
+                &mut findings,
+            );
+            match stage {
+                Some(stage) if findings.is_empty() => {
+                    Ok(Pomdp::Discounted(DiscountedPomdp::new(stage, discount, initial_belief, labels)?))
+                }
+                _ => Err(Error::InvalidPomdp(findings)),
+            }
+        } else {
+            forbid(file.discount.is_some(), "discount");
+            let horizon = file.horizon.unwrap_or_else(|| {
+                findings.push("horizon is missing".into());
+                0
+            });
+            let terminal_reward = file.terminal_reward.clone().unwrap_or_else(|| vec![0.0; n_states]);
+            let time_varying = file.transitions_by_time.is_some()
+                || file.observation_model_by_time.is_some()
+                || file.rewards_by_time.is_some();
+            let mut stages = Vec::new();
+            if time_varying {
+                let by_time = |len: Option<usize>, field: &str, findings: &mut Vec<String>| match len {
+                    Some(l) if l != horizon => findings.push(format!("{field} has {l} entries, expected the horizon {horizon}")),
+                    _ => {}
+                };
+                by_time(file.transitions_by_time.as_ref().map(Vec::len), "transitions_by_time", &mut findings);
+                by_time(file.observation_model_by_time.as_ref().map(Vec::len), "observation_model_by_time", &mut findings);
+                by_time(file.rewards_by_time.as_ref().map(Vec::len), "rewards_by_time", &mut findings);
+                if !findings.is_empty() {
+                    return Err(Error::InvalidPomdp(findings));
+                }
+                for t in 0..horizon {
+                    let tr = match &file.transitions_by_time {
+                        Some(v) => v.get(t),
+                        None => file.transitions.as_ref(),
+                    };
+                    let ob = match &file.observation_model_by_time {
+                        Some(v) => v.get(t),
+                        None => file.observation_model.as_ref(),
+                    };
+                    let rw = match &file.rewards_by_time {
+                        Some(v) => v.get(t),
+                        None => file.rewards.as_ref(),
+                    };
+                    stages.extend(build_stage(tr, ob, rw, &labels, &format!("t = {t}: "), &mut findings));
+                }
+            } else {
+                stages.extend(build_stage(
+                    file.transitions.as_ref(),
+                    file.observation_model.as_ref(),
+                    file.rewards.as_ref(),
+                    &labels,
+                    "",
+                    &mut findings,
+                ));
+            }
+            if !findings.is_empty() {
+                return Err(Error::InvalidPomdp(findings));
+            }
+            Ok(Pomdp::FiniteHorizon(FiniteHorizonPomdp::new(horizon, stages, terminal_reward, initial_belief, labels)?))
+        }
+    }
+
+    /// The serde form of this model (sparse rows), which [`Pomdp::from_file`] reads back.
+    #[must_use]
+    pub fn to_file(&self) -> PomdpFile {
+        let labels = self.labels();
+        let rows = |matrices: &[&SparseMatrix]| -> Vec<Vec<RowSpec>> {
+            matrices.iter().map(|m| (0..m.n_rows()).map(|r| sparse_row(m, r)).collect()).collect()
+        };
+        let stage_parts = |stage: &PomdpStage| {
+            let tr: Vec<&SparseMatrix> = (0..stage.n_actions()).map(|a| stage.transition(a)).collect();
+            let ob: Vec<&SparseMatrix> = (0..stage.n_actions()).map(|a| stage.observation(a)).collect();
+            let rw = RewardSpec::StateAction((0..stage.n_actions()).map(|a| stage.reward(a).to_vec()).collect());
+            (rows(&tr), rows(&ob), rw)
+        };
+        let mut file = PomdpFile {
+            format_version: FORMAT_VERSION,
+            kind: String::new(),
+            description: None,
+            n_states: labels.states.len(),
+            n_actions: labels.actions.len(),
+            n_observations: labels.observations.len(),
+            discount: None,
+            horizon: None,
+            initial_belief: Some(self.initial_belief().to_vec()),
+            transitions: None,
+            transitions_by_time: None,
+            observation_model: None,
+            observation_model_by_time: None,
+            rewards: None,
+            rewards_by_time: None,
+            terminal_reward: None,
+            state_names: Some(labels.states.clone()),
+            action_names: Some(labels.actions.clone()),
+            observation_names: Some(labels.observations.clone()),
+        };
+        match self {
+            Pomdp::Discounted(m) => {
+                let (tr, ob, rw) = stage_parts(m.stage());
+                file.kind = KIND_DISCOUNTED_POMDP.into();
+                file.discount = Some(m.discount());
+                file.transitions = Some(tr);
+                file.observation_model = Some(ob);
+                file.rewards = Some(rw);
+            }
+            Pomdp::FiniteHorizon(m) => {
+                file.kind = KIND_FINITE_HORIZON_POMDP.into();
+                file.horizon = Some(m.horizon());
+                file.terminal_reward = Some(m.terminal_reward().to_vec());
+                if m.is_stationary() {
+                    let (tr, ob, rw) = stage_parts(m.stage(0));
+                    file.transitions = Some(tr);
+                    file.observation_model = Some(ob);
+                    file.rewards = Some(rw);
+                } else {
+                    let parts: Vec<_> = (0..m.horizon()).map(|t| stage_parts(m.stage(t))).collect();
+                    file.transitions_by_time = Some(parts.iter().map(|p| p.0.clone()).collect());
+                    file.observation_model_by_time = Some(parts.iter().map(|p| p.1.clone()).collect());
+                    file.rewards_by_time = Some(parts.into_iter().map(|p| p.2).collect());
+                }
+            }
+        }
+        file
+    }
+
+    /// The model as pretty-printed JSON.
+    pub fn to_json(&self) -> Result<String> {
+        serde_json::to_string_pretty(&self.to_file())
+            .map_err(|e| Error::PomdpFile { path: "<text>".into(), message: e.to_string() })
+    }
+
+    /// The discounted model, if this is one.
+    #[must_use]
+    pub fn as_discounted(&self) -> Option<&DiscountedPomdp> {
+        match self {
+            Pomdp::Discounted(m) => Some(m),
+            Pomdp::FiniteHorizon(_) => None,
+        }
+    }
+
+    /// The finite-horizon model, if this is one.
+    #[must_use]
+    pub fn as_finite_horizon(&self) -> Option<&FiniteHorizonPomdp> {
+        match self {
+            Pomdp::FiniteHorizon(m) => Some(m),
+            Pomdp::Discounted(_) => None,
+        }
+    }
+
+    /// The kind tag of the model in files.
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Pomdp::FiniteHorizon(_) => KIND_FINITE_HORIZON_POMDP,
+            Pomdp::Discounted(_) => KIND_DISCOUNTED_POMDP,
+        }
+    }
+
+    /// State, action and observation names.
+    #[must_use]
+    pub fn labels(&self) -> &Labels {
+        match self {
+            Pomdp::FiniteHorizon(m) => m.labels(),
+            Pomdp::Discounted(m) => m.labels(),
+        }
+    }
+
+    /// The initial belief `ρ_0`.
+    #[must_use]
+    pub fn initial_belief(&self) -> &[f64] {
+        match self {
+            Pomdp::FiniteHorizon(m) => m.initial_belief(),
+            Pomdp::Discounted(m) => m.initial_belief(),
+        }
+    }
+}
+
+fn sparse_row(m: &SparseMatrix, row: usize) -> RowSpec {
+    let (cols, vals) = m.row(row);
+    RowSpec::Sparse(cols.iter().zip(vals).map(|(c, v)| (c.to_string(), *v)).collect())
+}
+
+fn names(given: Option<&[String]>, n: usize, field: &str, findings: &mut Vec<String>) -> Vec<String> {
+    match given {
+        Some(list) if list.len() == n => list.to_vec(),
+        Some(list) => {
+            findings.push(format!("{field} has {} names, expected {n}", list.len()));
+            Vec::new()
+        }
+        None => (0..n).map(|i| i.to_string()).collect(),
+    }
+}
+
+fn action_name(labels: &Labels, a: usize) -> String {
+    match labels.actions.get(a) {
+        Some(n) if *n != a.to_string() => format!("{a} `{n}`"),
+        _ => a.to_string(),
+    }
+}
+
+/// Converts `rows[a][r]` into one `n_rows x n_cols` matrix per action, reporting shapes and indices.
+fn matrices(
+    rows: &[Vec<RowSpec>],
+    n_rows: usize,
+    n_cols: usize,
+    name: &str,
+    labels: &Labels,
+    findings: &mut Vec<String>,
+) -> Option<Vec<SparseMatrix>> {
+    let n_actions = labels.actions.len();
+    if rows.len() != n_actions {
+        findings.push(format!("{name} has {} entries, expected one per action ({n_actions})", rows.len()));
+        return None;
+    }
+    let before = findings.len();
+    let mut out = Vec::with_capacity(n_actions);
+    for (a, per_row) in rows.iter().enumerate() {
+        let here = format!("{name}[action {}]", action_name(labels, a));
+        if per_row.len() != n_rows {
+            findings.push(format!("{here} has {} rows, expected {n_rows}", per_row.len()));
+            continue;
+        }
+        let mut triplets = Vec::new();
+        for (r, row) in per_row.iter().enumerate() {
+            match row {
+                RowSpec::Dense(values) => {
+                    if values.len() != n_cols {
+                        findings.push(format!("{here} row {r} has {} entries, expected {n_cols}", values.len()));
+                    }
+                    triplets.extend(values.iter().take(n_cols).enumerate().filter(|(_, v)| **v != 0.0).map(|(c, v)| (r, c, *v)));
+                }
+                RowSpec::Sparse(entries) => {
+                    for (key, v) in entries {
+                        match key.parse::<usize>() {
+                            Ok(c) if c < n_cols => triplets.push((r, c, *v)),
+                            Ok(c) => findings.push(format!("{here} row {r}: index {c} out of range 0..{n_cols}")),
+                            Err(_) => findings.push(format!("{here} row {r}: key \"{key}\" is not an index")),
+                        }
+                    }
+                }
+            }
+        }
+        match SparseMatrix::from_triplets(n_rows, n_cols, &triplets) {
+            Ok(m) => out.push(m),
+            Err(e) => findings.push(format!("{here}: {e}")),
+        }
+    }
+    (findings.len() == before).then_some(out)
+}
+
+fn build_stage(
+    transitions: Option<&Vec<Vec<RowSpec>>>,
+    observations: Option<&Vec<Vec<RowSpec>>>,
+    rewards: Option<&RewardSpec>,
+    labels: &Labels,
+    context: &str,
+    findings: &mut Vec<String>,
+) -> Option<PomdpStage> {
+    let n_states = labels.states.len();
+    let n_obs = labels.observations.len();
+    let before = findings.len();
+    let mut missing = |present: bool, field: &str| {
+        if !present {
+            findings.push(format!("{context}{field} is missing"));
+        }
+    };
+    missing(transitions.is_some(), "transitions");
+    missing(observations.is_some(), "observation_model");
+    missing(rewards.is_some(), "rewards");
+    let tr = transitions.and_then(|t| matrices(t, n_states, n_states, &format!("{context}transitions"), labels, findings));
+    let ob = observations
+        .and_then(|o| matrices(o, n_states, n_obs, &format!("{context}observation_model"), labels, findings));
+    let rw = match (rewards, &tr) {
+        (Some(RewardSpec::StateAction(v)), _) => Some(v.clone()),
+        (Some(RewardSpec::Transition(rows)), Some(p)) => {
+            // r(s, a) = Σ_s' P(s, s'|a) r(s, a, s').
+            matrices(rows, n_states, n_states, &format!("{context}rewards.transition"), labels, findings).map(|r| {
+                r.iter()
+                    .zip(p)
+                    .map(|(r, p)| {
+                        (0..n_states)
+                            .map(|s| {
+                                let (cols, vals) = p.row(s);
+                                cols.iter().zip(vals).map(|(c, q)| q * r.get(s, *c as usize)).sum()
+                            })
+                            .collect()
+                    })
+                    .collect()
+            })
+        }
+        _ => None,
+    };
+    if findings.len() > before {
+        return None;
+    }
+    let (tr, ob, rw) = (tr?, ob?, rw?);
+    PomdpStage::collect(tr, ob, rw, labels, context, findings)
+}
