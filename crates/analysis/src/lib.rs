@@ -18,12 +18,27 @@
 //! ```
 #![deny(missing_docs)]
 
+mod bounds;
 mod complex;
 mod error;
 mod grid;
+mod homotopy;
+mod paths;
 mod topology;
 
+pub use bounds::{
+    Constants, DominantTerm, GAMMA0, KnownDistributionBound, PolicyBound, PolicyRule, PomdpBound, QFunctionBound, SampleSize,
+    ValueFunctionBound, alpha, azar_hard_p, azar_lower_bound, belief_entropy, belief_moment, c_of_gamma, eps_gap, eps_gaps,
+    eps_max_alternative, eps_policy_s, optimal_action, policy_bound, policy_bound_known_distribution, pomdp_bound,
+    pomdp_threshold_m_star, q_function_bound, q_function_bound_known_distribution, q_star, value_function_bound,
+    value_function_bound_known_distribution, visit_threshold, xi_prime_s, xi_s, xi_sa, zeta,
+};
 pub use complex::{ComplexCounts, CubicalComplex};
 pub use error::{Error, Result};
 pub use grid::{Boundary, OccupancyGrid};
+pub use homotopy::{
+    ClassWord, PathClass, PathLabeling, WordConvention, are_homotopic_by_flips, face_flips, flip_classes, geodesic_classes,
+    length_bounded_classes, push_letter,
+};
+pub use paths::{GridPath, ShortestPathDag, UNREACHABLE, binomial};
 pub use topology::{BettiNumbers, Holes, HomotopyType, TcEstimate, betti_numbers, betti_numbers_mod2, estimate_tc};

@@ -1,0 +1,3 @@
+//! Integration tests of gomdp-analysis, built as one binary.
+
+mod bounds_cases;
