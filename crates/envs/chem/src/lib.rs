@@ -1,4 +1,58 @@
 //! Brief overview
 //!
-//! ChemGymRL in Rust: materials, vessels, reaction kinetics and the lab's benches.
+//! ChemGymRL in Rust (thesis chapter 6, appendix 8.5): materials and reactions as data files,
+//! vessels that pass between benches, reaction kinetics integrated with Dormand-Prince 5(4), the
+//! reaction bench (RxN) and the characterization bench (UV-Vis spectrometer).
+//!
+//! - [`Catalog`] reads materials and reaction sets from TOML ([`DataSet::ChemGymRL`] reproduces the
+//!   original, [`DataSet::Corrected`] fixes its physical errors); users add their own files.
+//! - [`Vessel`] holds [`Portion`]s of materials with their per-instance properties, the solute
+//!   table, temperature and capacity; events pour, drain and heat-contact.
+//! - [`Reactor`] integrates a [`ReactionSet`]'s rate laws (eqs. 8.6-8.8) with an [`Integrator`].
+//! - [`Spectrometer`] measures any vessel's 200-point UV-Vis spectrum.
+//! - [`ReactionBench`] and [`ReactionBandit`] are the `GenWurtzReact-v2`, `GenWurtzReact-v0`,
+//!   `FictReact-v2` and `FictReactBandit-v0/-v1` environments; [`register`] adds them to a
+//!   [`gomdp_core::Registry`] as `gomdp/<name>`.
+//!
+//! ```
+//! use gomdp_chem::{ReactionBench, ReactionBenchConfig, ReactionBenchKind, DataSet, wurtz_heuristic};
+//! use gomdp_core::{Action, Env};
+//!
+//! let mut env = ReactionBench::new(ReactionBenchKind::GenWurtzV2, &ReactionBenchConfig::new(DataSet::ChemGymRL)).unwrap();
+//! // Seed 2 draws the dodecane target, exactly as the original's np.random.seed(2) does.
+//! let (mut obs, _) = env.reset(Some(2)).unwrap();
+//! assert_eq!(env.target(), "dodecane");
+//! let mut ret = 0.0;
+//! for _ in 0..20 {
+//!     let action = Action::Continuous(wurtz_heuristic(&obs, 7).to_vec());
+//!     let (next, reward, _, _, _) = env.step(&action).unwrap();
+//!     obs = next;
+//!     ret += reward;
+//! }
+//! assert!((ret - 0.449358).abs() < 2e-5); // the original's heuristic return (spec §9)
+//! ```
 #![deny(missing_docs)]
+
+mod catalog;
+mod error;
+mod heuristics;
+mod integrator;
+mod legacy_rng;
+mod material;
+mod reaction;
+mod reaction_bench;
+mod register;
+mod spectrometer;
+mod vessel;
+
+pub use catalog::{Catalog, DataSet};
+pub use error::{Error, Result};
+pub use heuristics::{ReactionPolicy, fict_heuristic, wurtz_heuristic};
+pub use integrator::{DormandPrince, IntegrationStats, Integrator, OdeSystem, Tolerances};
+pub use legacy_rng::LegacyRng;
+pub use material::{Densities, Formula, Material, Peak, Phase, SPECTRUM_MAX_NM, SPECTRUM_MIN_NM, SPECTRUM_POINTS};
+pub use reaction::{GAS_CONSTANT, Imbalance, Kinetics, Reaction, ReactionSet, Reactor};
+pub use reaction_bench::{ReactionBandit, ReactionBench, ReactionBenchConfig, ReactionBenchKind, ReactionBenchLayout, shared_catalog};
+pub use register::{REACTION_BENCH_IDS, register};
+pub use spectrometer::{Spectrometer, Spectrum};
+pub use vessel::{AIR_HEAT_CAPACITY_PER_LITRE, EventStatus, Portion, Vessel, VesselQuirks};

@@ -1,0 +1,316 @@
+//! Reaction kinetics: Arrhenius rate constants and rate laws (thesis eqs. 8.6-8.8), integrated
+//! over a vessel's reaction step by an [`Integrator`].
+
+use std::sync::Arc;
+
+use crate::error::{Error, Result};
+use crate::integrator::{IntegrationStats, Integrator, OdeSystem};
+use crate::material::Material;
+use crate::vessel::Vessel;
+
+/// The gas constant R in J/(mol K), as in the original.
+pub const GAS_CONSTANT: f64 = 8.314462619;
+
+/// One reaction of a set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reaction {
+    /// Human-readable equation, e.g. `2 1-chlorohexane + 2 Na -> dodecane + 2 NaCl`.
+    pub equation: String,
+    /// Pre-exponential factor A (thesis eq. 8.7), in the units that make the rate mol/(L s).
+    pub pre_exponential: f64,
+    /// Activation energy E_a in J/mol (thesis eq. 8.7).
+    pub activation_energy: f64,
+    /// Rate-law order of each of the set's reactants (eq. 8.6: rate = k Π c_j^order_j).
+    pub orders: Vec<f64>,
+    /// Change of each species' concentration per unit rate (dc/dt = Σ_r change·rate_r).
+    pub change: Vec<f64>,
+}
+
+/// A family of reactions over a fixed list of species (one of the original's reaction files).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReactionSet {
+    /// Name (`chloro_wurtz`, `fict_react`, ...).
+    pub name: String,
+    /// One-line description.
+    pub description: String,
+    /// Rate-law species, in order.
+    pub reactants: Vec<String>,
+    /// Products.
+    pub products: Vec<String>,
+    /// Solvents the reactions take place in.
+    pub solvents: Vec<String>,
+    /// The ODE state's species: reactants, then new products, then new solvents.
+    pub species: Vec<Arc<Material>>,
+    /// The reactions.
+    pub reactions: Vec<Reaction>,
+    pub(crate) n_reactants: usize,
+}
+
+/// One element's imbalance in one reaction (see [`ReactionSet::atom_imbalances`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Imbalance {
+    /// Index of the reaction in the set.
+    pub reaction: usize,
+    /// Element symbol.
+    pub element: String,
+    /// Σ change · atoms (0 for a balanced reaction).
+    pub excess: f64,
+}
+
+impl ReactionSet {
+    /// Rate constants k_r = A_r · exp(−E_a,r / (R T)) at temperature `temperature` K (eq. 8.7).
+    #[must_use]
+    pub fn rate_constants(&self, temperature: f64) -> Vec<f64> {
+        self.reactions.iter().map(|r| r.pre_exponential * (-r.activation_energy / (GAS_CONSTANT * temperature)).exp()).collect()
+    }
+
+    /// Whether every species has a formula, so atom conservation can be checked.
+    #[must_use]
+    pub fn has_formulas(&self) -> bool {
+        self.species.iter().all(|m| m.formula.is_some())
+    }
+
+    /// Elements whose atoms a reaction creates or destroys: Σ_m change_m · atoms_m ≠ 0.
+    ///
+    /// `None` when a species has no formula (the fictitious reactions).
+    #[must_use]
+    pub fn atom_imbalances(&self) -> Option<Vec<Imbalance>> {
+        if !self.has_formulas() {
+            return None;
+        }
+        let mut elements: Vec<String> = Vec::new();
+        for m in &self.species {
+            for (symbol, _) in &m.formula.as_ref()?.elements {
+                if !elements.contains(symbol) {
+                    elements.push(symbol.clone());
+                }
+            }
+        }
+        let mut res = Vec::new();
+        for (idx, reaction) in self.reactions.iter().enumerate() {
+            for element in &elements {
+                let excess: f64 = self
+                    .species
+                    .iter()
+                    .zip(&reaction.change)
+                    .map(|(m, c)| c * f64::from(m.formula.as_ref().map_or(0, |f| f.count(element))))
+                    .sum();
+                if excess.abs() > 1e-12 {
+                    res.push(Imbalance { reaction: idx, element: element.clone(), excess });
+                }
+            }
+        }
+        Some(res)
+    }
+
+    /// Mass created per unit rate by each reaction, Σ_m change_m · M_m in g/(L s) per rate;
+    /// 0 for reactions whose data conserve mass.
+    #[must_use]
+    pub fn mass_imbalances(&self) -> Vec<f64> {
+        self.reactions.iter().map(|r| self.species.iter().zip(&r.change).map(|(m, c)| c * m.molar_mass).sum()).collect()
+    }
+}
+
+/// The rate equations of a set at a fixed temperature, as an [`OdeSystem`] over concentrations.
+#[derive(Debug, Clone)]
+pub struct Kinetics {
+    rate_constants: Vec<f64>,
+    factors: Vec<Vec<(usize, f64)>>,
+    changes: Vec<Vec<(usize, f64)>>,
+}
+
+impl Kinetics {
+    /// The rate equations of `set` at `temperature` K.
+    #[must_use]
+    pub fn new(set: &ReactionSet, temperature: f64) -> Kinetics {
+        Kinetics {
+            rate_constants: set.rate_constants(temperature),
+            factors: set.reactions.iter().map(|r| r.orders.iter().copied().enumerate().filter(|(_, o)| *o != 0.0).collect()).collect(),
+            changes: set.reactions.iter().map(|r| r.change.iter().copied().enumerate().filter(|(_, c)| *c != 0.0).collect()).collect(),
+        }
+    }
+
+    /// Rate of each reaction at concentrations `conc` (negative concentrations count as 0,
+    /// as in the original): rate_r = k_r Π_j max(c_j, 0)^order_rj (eq. 8.6).
+    pub fn rates(&self, conc: &[f64], rates: &mut [f64]) {
+        for ((rate, k), factors) in rates.iter_mut().zip(&self.rate_constants).zip(&self.factors) {
+            let mut r = *k;
+            for &(j, order) in factors {
+                let c = conc[j].max(0.0);
+                r *= if order == 1.0 {
+                    c
+                } else if order == 2.0 {
+                    c * c
+                } else {
+                    c.powf(order)
+                };
+            }
+            *rate = r;
+        }
+    }
+}
+
+impl OdeSystem for Kinetics {
+    fn rhs(&self, y: &[f64], dydt: &mut [f64]) {
+        dydt.iter_mut().for_each(|d| *d = 0.0);
+        for ((k, factors), changes) in self.rate_constants.iter().zip(&self.factors).zip(&self.changes) {
+            let mut r = *k;
+            for &(j, order) in factors {
+                let c = y[j].max(0.0);
+                r *= if order == 1.0 {
+                    c
+                } else if order == 2.0 {
+                    c * c
+                } else {
+                    c.powf(order)
+                };
+            }
+            for &(i, coeff) in changes {
+                dydt[i] += coeff * r;
+            }
+        }
+    }
+}
+
+/// Runs a reaction set in vessels: the original's `react` event (spec §3).
+#[derive(Debug, Clone)]
+pub struct Reactor {
+    set: Arc<ReactionSet>,
+    integrator: Arc<dyn Integrator>,
+    /// Amounts at or below this many mol are set to 0 after each step (the original's 1e-12).
+    pub threshold: f64,
+}
+
+impl Reactor {
+    /// A reactor for `set` using `integrator`.
+    #[must_use]
+    pub fn new(set: Arc<ReactionSet>, integrator: Arc<dyn Integrator>) -> Reactor {
+        Reactor { set, integrator, threshold: 1e-12 }
+    }
+
+    /// The reaction set.
+    #[must_use]
+    pub fn set(&self) -> &Arc<ReactionSet> {
+        &self.set
+    }
+
+    /// Lets the vessel's contents react for `dt` seconds at the vessel's temperature.
+    ///
+    /// Concentrations c = n/V use the filled volume V at the start of the step (held constant);
+    /// after integrating, n = c·V and amounts ≤ `threshold` become 0, so no amount is ever
+    /// negative. Products the vessel lacks are added as fresh class instances.
+    pub fn react(&self, vessel: &mut Vessel, dt: f64) -> Result<IntegrationStats> {
+        if !(dt.is_finite() && dt >= 0.0) {
+            return Err(Error::InvalidArgument { what: "reaction time in s", value: dt.to_string() });
+        }
+        let species = &self.set.species;
+        let mut n: Vec<f64> = species.iter().map(|m| vessel.mol(&m.name)).collect();
+        if n.iter().sum::<f64>() < 1e-12 || dt == 0.0 {
+            return Ok(IntegrationStats::default());
+        }
+        let volume = vessel.filled_volume();
+        if !(volume > 0.0) {
+            return Ok(IntegrationStats::default());
+        }
+        n.iter_mut().for_each(|x| *x /= volume);
+        let kinetics = Kinetics::new(&self.set, vessel.temperature);
+        let stats = self.integrator.integrate(&kinetics, &mut n, dt)?;
+        for (material, c) in species.iter().zip(&n) {
+            let amount = c * volume;
+            let amount = if amount > self.threshold { amount } else { 0.0 };
+            vessel.set_amount(material, amount);
+        }
+        vessel.validate_solvents();
+        vessel.validate_solutes();
+        Ok(stats)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::catalog::{Catalog, DataSet};
+    use crate::integrator::{DormandPrince, Tolerances};
+
+    #[test]
+    fn every_reaction_with_formulas_conserves_atoms() {
+        for data in [DataSet::ChemGymRL, DataSet::Corrected] {
+            let cat = Catalog::builtin(data).unwrap();
+            let mut checked = 0;
+            for set in cat.reaction_sets() {
+                if let Some(imbalances) = set.atom_imbalances() {
+                    assert!(imbalances.is_empty(), "{} {}: {imbalances:?}", data.name(), set.name);
+                    checked += 1;
+                }
+            }
+            // chloro_wurtz, precipitation and decomp have formulas; the fictitious sets do not.
+            assert_eq!(checked, 3);
+        }
+    }
+
+    #[test]
+    fn wurtz_reactions_conserve_mass_with_the_data_molar_masses() {
+        let cat = Catalog::builtin(DataSet::ChemGymRL).unwrap();
+        let set = cat.reaction_set("chloro_wurtz").unwrap();
+        for excess in set.mass_imbalances() {
+            // 2 · 120.62 + 2 · 22.99 = 287.22 = 170.34 + 2 · 58.443 + 0.0 (to the data's rounding).
+            assert!(excess.abs() < 0.01, "{excess}");
+        }
+    }
+
+    #[test]
+    fn integrated_wurtz_step_conserves_chlorine_sodium_and_carbon() {
+        let cat = Catalog::builtin(DataSet::ChemGymRL).unwrap();
+        let set = cat.reaction_set("chloro_wurtz").unwrap().clone();
+        let mut vessel = Vessel::new("rv", 1.0);
+        vessel.ignore_layout = true;
+        for (name, mol) in [("diethyl ether", 4.0), ("1-chlorohexane", 1.0), ("2-chlorohexane", 0.7), ("3-chlorohexane", 0.4), ("Na", 3.0)] {
+            vessel.add(cat.material(name).unwrap(), mol).unwrap();
+        }
+        let atoms = |v: &Vessel, element: &str| -> f64 {
+            v.portions().iter().map(|p| p.mol * f64::from(p.material.formula.as_ref().map_or(0, |f| f.count(element)))).sum()
+        };
+        let before: Vec<f64> = ["C", "H", "Cl", "Na", "O"].iter().map(|e| atoms(&vessel, e)).collect();
+        let reactor = Reactor::new(set, Arc::new(DormandPrince::default()));
+        for _ in 0..20 {
+            reactor.react(&mut vessel, 0.01).unwrap();
+        }
+        let after: Vec<f64> = ["C", "H", "Cl", "Na", "O"].iter().map(|e| atoms(&vessel, e)).collect();
+        for (b, a) in before.iter().zip(&after) {
+            assert!((b - a).abs() < 1e-9 * b.max(1.0), "{before:?} -> {after:?}");
+        }
+        assert!(vessel.mol("dodecane") > 0.0 && vessel.mol("NaCl") > 0.0);
+        assert!(vessel.portions().iter().all(|p| p.mol >= 0.0));
+    }
+
+    #[test]
+    fn dormand_prince_agrees_with_a_tightly_toleranced_run() {
+        // Two independent accuracies of the same method: the default tolerance must be within a
+        // few rtol of the converged answer.
+        let cat = Catalog::builtin(DataSet::ChemGymRL).unwrap();
+        let set = cat.reaction_set("fict_react").unwrap().clone();
+        let run = |tol: Tolerances| {
+            let mut vessel = Vessel::new("rv", 1.0);
+            vessel.ignore_layout = true;
+            for (name, mol) in [("H2O", 30.0), ("fict_A", 1.0), ("fict_B", 1.0), ("fict_C", 1.0), ("fict_D", 3.0)] {
+                vessel.add(cat.material(name).unwrap(), mol).unwrap();
+            }
+            let reactor = Reactor::new(set.clone(), Arc::new(DormandPrince { tolerances: tol, ..DormandPrince::default() }));
+            for _ in 0..20 {
+                reactor.react(&mut vessel, 0.01).unwrap();
+            }
+            vessel.mol("fict_I") + vessel.mol("fict_E")
+        };
+        let coarse = run(Tolerances::default());
+        let fine = run(Tolerances { rtol: 1e-10, atol: 1e-12 });
+        assert!((coarse - fine).abs() < 1e-3 * fine.abs().max(1e-3), "{coarse} vs {fine}");
+    }
+
+    #[test]
+    fn arrhenius_constant_follows_eq_8_7() {
+        let cat = Catalog::builtin(DataSet::ChemGymRL).unwrap();
+        let set = cat.reaction_set("decomp").unwrap();
+        let k = set.rate_constants(300.0)[0];
+        assert!((k - (-8.0 / (GAS_CONSTANT * 300.0)).exp()).abs() < 1e-15);
+    }
+}

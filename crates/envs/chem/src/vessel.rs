@@ -1,0 +1,534 @@
+//! Vessels: the containers that hold materials and pass between benches (thesis §6.1.1), with the
+//! original's events (pour, drain, heat contact with the boiling cascade; spec §1 and §5c).
+
+use std::sync::Arc;
+
+use crate::error::{Error, Result};
+use crate::material::Material;
+
+/// Heat capacity of air per litre of vessel capacity, J/(L K) (the original's constant).
+pub const AIR_HEAT_CAPACITY_PER_LITRE: f64 = 1.2292875;
+
+/// Outcome of a vessel event, the original's status codes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventStatus {
+    /// The event happened (status 0).
+    Done,
+    /// The event was illegal or lossy (status −1): the receiving vessel overflowed, or an empty
+    /// vessel was heated with a reservoir at 373 K or more. Benches with penalties charge −0.1.
+    Illegal,
+}
+
+/// Behaviours of the original that are bugs but that reproducing its numbers may need.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct VesselQuirks {
+    /// When a material is poured into a vessel that lacks it, recreate it from its class
+    /// defaults (the original's `ration()`, spec §10.5), dropping per-instance properties such as
+    /// the polarity 2.0 and charge ±1 of dissolved Na⁺/Cl⁻. `false` (corrected) keeps them.
+    pub pour_reverts_to_class: bool,
+}
+
+/// An amount of one material in a vessel, with its per-instance properties.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Portion {
+    /// The instance's properties (identity = `material.name`).
+    pub material: Material,
+    /// Amount in mol.
+    pub mol: f64,
+    class: Arc<Material>,
+}
+
+impl Portion {
+    /// The catalog entry this instance was made from.
+    #[must_use]
+    pub fn class(&self) -> &Arc<Material> {
+        &self.class
+    }
+
+    /// Volume of this portion in L.
+    #[must_use]
+    pub fn litres(&self) -> f64 {
+        self.material.litres(self.mol)
+    }
+}
+
+/// A vessel: materials with phases, the solute table per solvent, temperature and capacity.
+///
+/// Temperature in K, volumes in L, amounts in mol. `ignore_layout` vessels (the reaction bench's)
+/// keep no solvent/solute bookkeeping, as in the original.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Vessel {
+    /// Name shown in observations and reports.
+    pub label: String,
+    /// Temperature T in K.
+    pub temperature: f64,
+    /// Capacity in L; filling beyond it overflows.
+    pub volume: f64,
+    /// Reaction time per bench step in s (the original's `default_dt`).
+    pub default_dt: f64,
+    /// Skip solvent/solute bookkeeping (reaction-bench vessels).
+    pub ignore_layout: bool,
+    /// Which of the original's bugs this vessel reproduces.
+    pub quirks: VesselQuirks,
+    contents: Vec<Portion>,
+    solvents: Vec<String>,
+    solutes: Vec<(String, Vec<f64>)>,
+}
+
+impl Vessel {
+    /// An empty vessel at 297 K with `volume` litres of capacity and a 0.01 s reaction step.
+    #[must_use]
+    pub fn new(label: &str, volume: f64) -> Vessel {
+        Vessel {
+            label: label.to_owned(),
+            temperature: 297.0,
+            volume,
+            default_dt: 0.01,
+            ignore_layout: false,
+            quirks: VesselQuirks::default(),
+            contents: Vec::new(),
+            solvents: Vec::new(),
+            solutes: Vec::new(),
+        }
+    }
+
+    /// Adds `mol` of a fresh instance of `class` (or more of it, if already present).
+    pub fn add(&mut self, class: &Arc<Material>, mol: f64) -> Result<()> {
+        self.add_instance(class.as_ref().clone(), class.clone(), mol)
+    }
+
+    /// Adds `mol` of a specific instance (e.g. a dissolved ion with its own charge and
+    /// polarity) whose catalog entry is `class`.
+    pub fn add_instance(&mut self, material: Material, class: Arc<Material>, mol: f64) -> Result<()> {
+        if !(mol.is_finite() && mol >= 0.0) {
+            return Err(Error::InvalidArgument { what: "amount in mol", value: mol.to_string() });
+        }
+        if let Some(portion) = self.contents.iter_mut().find(|p| p.material.same_species(&material)) {
+            portion.mol += mol;
+        } else {
+            self.contents.push(Portion { material, mol, class });
+        }
+        self.validate_solvents();
+        self.validate_solutes();
+        Ok(())
+    }
+
+    /// All portions, in order of arrival (the original's `material_dict` order).
+    #[must_use]
+    pub fn portions(&self) -> &[Portion] {
+        &self.contents
+    }
+
+    /// Mutable access to the portions (for benches that edit instances, e.g. dissolved ions).
+    pub fn portions_mut(&mut self) -> &mut [Portion] {
+        &mut self.contents
+    }
+
+    /// The portion of the material called `name`.
+    #[must_use]
+    pub fn portion(&self, name: &str) -> Option<&Portion> {
+        self.contents.iter().find(|p| p.material.name == name)
+    }
+
+    /// Amount of `name` in mol (0 when absent).
+    #[must_use]
+    pub fn mol(&self, name: &str) -> f64 {
+        self.portion(name).map_or(0.0, |p| p.mol)
+    }
+
+    /// Total amount of all materials in mol.
+    #[must_use]
+    pub fn total_mol(&self) -> f64 {
+        self.contents.iter().map(|p| p.mol).sum()
+    }
+
+    /// Volume occupied by the contents in L: Σ 1e-3 · n · M / ρ.
+    #[must_use]
+    pub fn filled_volume(&self) -> f64 {
+        self.contents.iter().map(Portion::litres).sum()
+    }
+
+    /// Heat capacity C in J/K: capacity · 1.2292875 (air) + Σ n · M · c_p (thesis eq. 6.1's C).
+    #[must_use]
+    pub fn heat_capacity(&self) -> f64 {
+        self.volume * AIR_HEAT_CAPACITY_PER_LITRE
+            + self.contents.iter().map(|p| p.mol * p.material.molar_mass * p.material.specific_heat).sum::<f64>()
+    }
+
+    /// Solvent names, in order of appearance (the solute table's columns).
+    #[must_use]
+    pub fn solvents(&self) -> &[String] {
+        &self.solvents
+    }
+
+    /// The solute table: for each solute, mol dissolved in each solvent (column order of
+    /// [`Vessel::solvents`]).
+    #[must_use]
+    pub fn solute_table(&self) -> &[(String, Vec<f64>)] {
+        &self.solutes
+    }
+
+    /// Mutable solute table, for separation models (mix/settle) that move solutes between
+    /// solvents; call [`Vessel::validate_solutes`] afterwards.
+    pub fn solute_table_mut(&mut self) -> &mut [(String, Vec<f64>)] {
+        &mut self.solutes
+    }
+
+    /// mol of `solute` dissolved in `solvent`.
+    #[must_use]
+    pub fn dissolved(&self, solute: &str, solvent: &str) -> f64 {
+        let Some(col) = self.solvents.iter().position(|s| s == solvent) else { return 0.0 };
+        self.solutes.iter().find(|(s, _)| s == solute).map_or(0.0, |(_, row)| row[col])
+    }
+
+    /// Sets the amount of an existing material, or adds a fresh instance of `class` when the
+    /// vessel lacks it and `mol > 0`. Bookkeeping is left to the caller.
+    pub(crate) fn set_amount(&mut self, class: &Arc<Material>, mol: f64) {
+        if let Some(portion) = self.contents.iter_mut().find(|p| p.material.same_species(class)) {
+            portion.mol = mol;
+        } else if mol > 0.0 {
+            self.contents.push(Portion { material: class.as_ref().clone(), mol, class: class.clone() });
+        }
+    }
+
+    /// Rebuilds the solute table's columns when the set of solvents changed (the original's
+    /// `validate_solvents`): old values are kept by name, new columns start at 0, and going from
+    /// no solvent to some dissolves every solute evenly.
+    pub fn validate_solvents(&mut self) {
+        if self.ignore_layout {
+            return;
+        }
+        let current: Vec<String> = self.contents.iter().filter(|p| p.material.solvent).map(|p| p.material.name.clone()).collect();
+        if current == self.solvents {
+            return;
+        }
+        let had_none = self.solvents.is_empty();
+        for (name, row) in &mut self.solutes {
+            let old = std::mem::take(row);
+            *row = current
+                .iter()
+                .map(|solvent| self.solvents.iter().position(|s| s == solvent).map_or(0.0, |col| old[col]))
+                .collect();
+            if had_none && !current.is_empty() {
+                let mol = self.contents.iter().find(|p| p.material.name == *name).map_or(0.0, |p| p.mol);
+                row.iter_mut().for_each(|v| *v = mol / current.len() as f64);
+            }
+        }
+        self.solvents = current;
+    }
+
+    /// Makes the solute table consistent with the amounts (the original's `validate_solutes`):
+    /// every solute row sums to the solute's mol (excess scaled down; a deficit dissolved in
+    /// proportion to the solvents' mol fractions); negligible solutes (< 1e-16 mol) and
+    /// solvents (< 1e-12 mol) get zero entries.
+    pub fn validate_solutes(&mut self) {
+        if self.ignore_layout {
+            return;
+        }
+        for portion in &self.contents {
+            if portion.material.solute && !self.solutes.iter().any(|(s, _)| *s == portion.material.name) {
+                self.solutes.push((portion.material.name.clone(), vec![0.0; self.solvents.len()]));
+            }
+        }
+        let solvent_mol: Vec<f64> = self.solvents.iter().map(|s| self.mol(s)).collect();
+        let total: f64 = solvent_mol.iter().sum();
+        for idx in 0..self.solutes.len() {
+            let mol = self.mol(&self.solutes[idx].0);
+            let row = &mut self.solutes[idx].1;
+            if total < 1e-12 || mol < 1e-16 {
+                row.iter_mut().for_each(|v| *v = 0.0);
+                continue;
+            }
+            for (v, m) in row.iter_mut().zip(&solvent_mol) {
+                if *m < 1e-12 {
+                    *v = 0.0;
+                }
+            }
+            let sum: f64 = row.iter().sum();
+            if sum > mol {
+                row.iter_mut().for_each(|v| *v *= mol / sum);
+            } else if sum < mol {
+                for (v, m) in row.iter_mut().zip(&solvent_mol) {
+                    *v += (mol - sum) * m / total;
+                }
+            }
+        }
+    }
+
+    /// When the contents exceed the capacity, scales every amount and solute entry by
+    /// capacity/filled (the excess is lost) and reports [`EventStatus::Illegal`].
+    pub fn handle_overflow(&mut self) -> EventStatus {
+        let filled = self.filled_volume();
+        if filled <= self.volume {
+            return EventStatus::Done;
+        }
+        let keep = self.volume / filled;
+        self.contents.iter_mut().for_each(|p| p.mol *= keep);
+        self.solutes.iter_mut().for_each(|(_, row)| row.iter_mut().for_each(|v| *v *= keep));
+        EventStatus::Illegal
+    }
+
+    /// Receives `mol` of `portion`'s material (keeping or reverting its instance properties as
+    /// the quirks say), without bookkeeping.
+    fn receive(&mut self, source: &Portion, mol: f64) {
+        if let Some(portion) = self.contents.iter_mut().find(|p| p.material.same_species(&source.material)) {
+            portion.mol += mol;
+        } else {
+            let material = if self.quirks.pour_reverts_to_class { source.class.as_ref().clone() } else { source.material.clone() };
+            self.contents.push(Portion { material, mol, class: source.class.clone() });
+        }
+    }
+
+    /// Pours `fraction` (clipped to [0, 1]) of everything into `target` (the original's
+    /// `pour by percent`); the target's overflow decides the status.
+    pub fn pour_by_fraction(&mut self, target: &mut Vessel, fraction: f64) -> Result<EventStatus> {
+        if fraction.is_nan() {
+            return Err(Error::InvalidArgument { what: "pour fraction", value: fraction.to_string() });
+        }
+        let fraction = fraction.clamp(0.0, 1.0);
+        if fraction < 1e-16 {
+            return Ok(EventStatus::Done);
+        }
+        for (_, row) in &mut self.solutes {
+            row.iter_mut().for_each(|v| *v *= 1.0 - fraction);
+        }
+        for idx in 0..self.contents.len() {
+            let moved = self.contents[idx].mol * fraction;
+            self.contents[idx].mol -= moved;
+            target.receive(&self.contents[idx], moved);
+        }
+        target.validate_solvents();
+        target.validate_solutes();
+        Ok(target.handle_overflow())
+    }
+
+    /// Pours `litres` (at most everything) into `target` (the original's `pour by volume`).
+    pub fn pour_by_volume(&mut self, target: &mut Vessel, litres: f64) -> Result<EventStatus> {
+        if !(litres.is_finite()) {
+            return Err(Error::InvalidArgument { what: "pour volume in L", value: litres.to_string() });
+        }
+        let filled = self.filled_volume();
+        if filled < 1e-12 {
+            return Ok(EventStatus::Done);
+        }
+        self.pour_by_fraction(target, (litres / filled).clamp(0.0, 1.0))
+    }
+
+    /// Drains the given fraction of each solvent (in [`Vessel::solvents`] order) and the same
+    /// fraction of every solute dissolved in it into `target`: the transfer that drain-by-pixel
+    /// performs once a layer model has turned pixels into fractions.
+    pub fn drain_solvent_fractions(&mut self, target: &mut Vessel, fractions: &[f64]) -> Result<EventStatus> {
+        if fractions.len() != self.solvents.len() {
+            return Err(Error::InvalidArgument { what: "number of drain fractions", value: format!("{} for {} solvents", fractions.len(), self.solvents.len()) });
+        }
+        if let Some(bad) = fractions.iter().find(|f| f.is_nan()) {
+            return Err(Error::InvalidArgument { what: "drain fraction", value: bad.to_string() });
+        }
+        let fractions: Vec<f64> = fractions.iter().map(|f| f.clamp(0.0, 1.0)).collect();
+        let mut solute_moved: Vec<(String, f64)> = Vec::new();
+        for (name, row) in &mut self.solutes {
+            let mut moved = 0.0;
+            for (v, f) in row.iter_mut().zip(&fractions) {
+                moved += *v * f;
+                *v -= *v * f;
+            }
+            solute_moved.push((name.clone(), moved));
+        }
+        for (col, solvent) in self.solvents.clone().iter().enumerate() {
+            if let Some(idx) = self.contents.iter().position(|p| p.material.name == *solvent) {
+                let moved = self.contents[idx].mol * fractions[col];
+                self.contents[idx].mol -= moved;
+                target.receive(&self.contents[idx], moved);
+            }
+        }
+        for (name, moved) in solute_moved {
+            if let Some(idx) = self.contents.iter().position(|p| p.material.name == name) {
+                let moved = moved.min(self.contents[idx].mol);
+                self.contents[idx].mol -= moved;
+                target.receive(&self.contents[idx], moved);
+            }
+        }
+        self.validate_solutes();
+        target.validate_solvents();
+        target.validate_solutes();
+        Ok(target.handle_overflow())
+    }
+
+    /// Heat contact with a reservoir at `reservoir_temperature` K through a thermal conductance
+    /// × time `heat_transfer` (J/K), with the boiling cascade (thesis eqs. 6.1-6.2, spec §5c).
+    ///
+    /// Newton cooling T* = T_f + (T − T_f)·exp(−ht/C); while T* passes the next boiling point
+    /// (materials sorted by boiling point), the heat-time needed to reach it is spent, then
+    /// ΔH_v·n of heat boils off material (eq. 6.2) into `receiver` (instant condensation; the
+    /// receiver's temperature is unchanged). `receiver = None` is the reaction bench's
+    /// self-referential contact: the vapour condenses back into this vessel (reflux).
+    pub fn heat_contact(&mut self, reservoir_temperature: f64, heat_transfer: f64, mut receiver: Option<&mut Vessel>) -> Result<EventStatus> {
+        let tf = reservoir_temperature;
+        if !(tf.is_finite() && tf > 0.0) {
+            return Err(Error::InvalidArgument { what: "reservoir temperature in K", value: tf.to_string() });
+        }
+        if !(heat_transfer.is_finite() && heat_transfer >= 0.0) {
+            return Err(Error::InvalidArgument { what: "heat transfer in J/K", value: heat_transfer.to_string() });
+        }
+        let mut ht = heat_transfer;
+        let mut capacity = self.heat_capacity();
+        let mut temp = self.temperature;
+        let mut t_star = tf + (temp - tf) * (-ht / capacity).exp();
+        if self.total_mol() < 1e-12 {
+            self.temperature = t_star;
+            return Ok(if tf < 373.0 { EventStatus::Done } else { EventStatus::Illegal });
+        }
+        let mut order: Vec<usize> = (0..self.contents.len()).collect();
+        order.sort_by(|a, b| self.contents[*a].material.boiling_point.total_cmp(&self.contents[*b].material.boiling_point));
+        let mut boiled = false;
+        for idx in order {
+            let bp = self.contents[idx].material.boiling_point;
+            if !(t_star > bp && t_star > temp) {
+                if t_star <= bp {
+                    break;
+                }
+                continue;
+            }
+            ht += ((tf - bp) / (tf - temp)).ln() * capacity;
+            temp = bp;
+            let energy = self.contents[idx].mol * self.contents[idx].material.enthalpy_vaporization;
+            let used = ht.min(energy / (tf - bp)).max(0.0);
+            ht -= used;
+            let fraction = if energy > 0.0 { (used * (tf - bp) / energy).clamp(0.0, 1.0) } else { 0.0 };
+            if let Some(target) = receiver.as_deref_mut() {
+                let moved = self.contents[idx].mol * fraction;
+                self.contents[idx].mol -= moved;
+                let name = self.contents[idx].material.name.clone();
+                if let Some((_, row)) = self.solutes.iter_mut().find(|(s, _)| *s == name) {
+                    row.iter_mut().for_each(|v| *v *= 1.0 - fraction);
+                }
+                target.receive(&self.contents[idx], moved);
+                boiled = true;
+            }
+            capacity = self.heat_capacity();
+            t_star = tf + (temp - tf) * (-ht / capacity).exp();
+        }
+        self.temperature = t_star;
+        if let Some(target) = receiver {
+            self.validate_solutes();
+            if boiled {
+                target.validate_solvents();
+                target.validate_solutes();
+                return Ok(target.handle_overflow());
+            }
+        }
+        Ok(EventStatus::Done)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::catalog::{Catalog, DataSet};
+
+    fn catalog() -> Catalog {
+        Catalog::builtin(DataSet::ChemGymRL).unwrap()
+    }
+
+    #[test]
+    fn filled_volume_and_heat_capacity_match_the_original() {
+        let cat = catalog();
+        let mut v = Vessel::new("Reaction Vessel", 1.0);
+        v.add(cat.material("diethyl ether").unwrap(), 4.0).unwrap();
+        // Spec §3: initial filled volume 0.415604 L and C = 35420.16 J/K.
+        assert!((v.filled_volume() - 0.41560414914493976).abs() < 1e-15);
+        assert!((v.heat_capacity() - 35420.16).abs() < 0.01, "{}", v.heat_capacity());
+    }
+
+    #[test]
+    fn pour_conserves_every_amount_and_keeps_instance_properties() {
+        let cat = catalog();
+        let mut a = Vessel::new("a", 1.0);
+        let mut b = Vessel::new("b", 1.0);
+        a.add(cat.material("H2O").unwrap(), 10.0).unwrap();
+        let na = cat.material("Na").unwrap();
+        let mut ion = na.dissolved();
+        ion.charge = 1.0;
+        ion.polarity = 2.0;
+        a.add_instance(ion, na.clone(), 0.5).unwrap();
+        assert!((a.dissolved("Na", "H2O") - 0.5).abs() < 1e-15);
+        assert_eq!(a.pour_by_fraction(&mut b, 0.3).unwrap(), EventStatus::Done);
+        for name in ["H2O", "Na"] {
+            let total = a.mol(name) + b.mol(name);
+            let initial = if name == "H2O" { 10.0 } else { 0.5 };
+            assert!((total - initial).abs() < 1e-12, "{name}");
+        }
+        let poured = b.portion("Na").unwrap();
+        assert_eq!(poured.material.charge, 1.0);
+        assert_eq!(poured.material.polarity, 2.0);
+        assert!((b.dissolved("Na", "H2O") - 0.15).abs() < 1e-12);
+        assert!((a.dissolved("Na", "H2O") - 0.35).abs() < 1e-12);
+
+        // The original's ration() quirk reverts the ion to the class defaults.
+        let mut c = Vessel::new("c", 1.0);
+        c.quirks.pour_reverts_to_class = true;
+        a.pour_by_fraction(&mut c, 0.5).unwrap();
+        let reverted = c.portion("Na").unwrap();
+        assert_eq!(reverted.material.charge, 0.0);
+        assert_eq!(reverted.material.polarity, 0.0);
+    }
+
+    #[test]
+    fn overflow_loses_the_excess_and_is_illegal() {
+        let cat = catalog();
+        let mut a = Vessel::new("a", 1.0);
+        let mut b = Vessel::new("b", 0.5);
+        a.add(cat.material("H2O").unwrap(), 50.0).unwrap(); // 0.903 L
+        assert_eq!(a.pour_by_volume(&mut b, 2.0).unwrap(), EventStatus::Illegal);
+        assert!((b.filled_volume() - 0.5).abs() < 1e-12);
+        assert!(a.mol("H2O").abs() < 1e-12);
+    }
+
+    #[test]
+    fn heat_contact_follows_newton_cooling_without_boiling() {
+        let cat = catalog();
+        let mut v = Vessel::new("v", 1.0);
+        v.add(cat.material("diethyl ether").unwrap(), 4.0).unwrap();
+        let c = v.heat_capacity();
+        v.heat_contact(307.0, 500.0, None).unwrap();
+        let expect = 307.0 + (297.0 - 307.0) * (-500.0 / c).exp();
+        assert!((v.temperature - expect).abs() < 1e-12);
+    }
+
+    #[test]
+    fn boiling_moves_solvent_with_the_heat_of_vaporization() {
+        let cat = catalog();
+        let mut boil = Vessel::new("boil", 1.0);
+        let mut receiver = Vessel::new("receiver", 1.0);
+        boil.add(cat.material("C6H14").unwrap(), 4.0).unwrap();
+        boil.add(cat.material("dodecane").unwrap(), 1.0).unwrap();
+        boil.temperature = 330.0;
+        let c0 = boil.heat_capacity();
+        let ht = 30.0;
+        boil.heat_contact(1000.0, ht, Some(&mut receiver)).unwrap();
+        // Heat-time left after reaching the boiling point (eq. 6.1), then n = Q/ΔH_v (eq. 6.2).
+        let bp = 342.15;
+        let left = ht + ((1000.0 - bp) / (1000.0 - 330.0f64)).ln() * c0;
+        let boiled = (left * (1000.0 - bp) / 1.0).min(4.0);
+        assert!((receiver.mol("C6H14") - boiled).abs() < 1e-9, "{} vs {boiled}", receiver.mol("C6H14"));
+        assert!((boil.mol("C6H14") + receiver.mol("C6H14") - 4.0).abs() < 1e-12);
+        assert_eq!(boil.mol("dodecane"), 1.0);
+    }
+
+    #[test]
+    fn drain_moves_solvent_and_its_solutes() {
+        let cat = catalog();
+        let mut a = Vessel::new("a", 1.0);
+        let mut b = Vessel::new("b", 1.0);
+        a.add(cat.material("H2O").unwrap(), 10.0).unwrap();
+        a.add(cat.material("C6H14").unwrap(), 2.0).unwrap();
+        a.add(&Arc::new(cat.material("dodecane").unwrap().dissolved()), 1.0).unwrap();
+        let in_water = a.dissolved("dodecane", "H2O");
+        a.drain_solvent_fractions(&mut b, &[0.5, 0.0]).unwrap();
+        assert!((b.mol("H2O") - 5.0).abs() < 1e-12);
+        assert_eq!(b.mol("C6H14"), 0.0);
+        assert!((b.mol("dodecane") - 0.5 * in_water).abs() < 1e-12);
+        assert!((a.mol("dodecane") + b.mol("dodecane") - 1.0).abs() < 1e-12);
+        assert!(a.drain_solvent_fractions(&mut b, &[0.5]).is_err());
+    }
+}
