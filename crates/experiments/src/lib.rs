@@ -10,6 +10,7 @@ pub mod plot;
 mod registry;
 mod report;
 pub mod reproduce;
+pub mod solve;
 
 pub use error::{Error, Result};
 pub use registry::registry;

@@ -21,7 +21,7 @@ pub struct Experiment {
 /// Every experiment, in report order (data flows: models -> solvers -> environments -> analysis).
 #[must_use]
 pub fn experiments() -> Vec<Experiment> {
-    vec![]
+    vec![Experiment { name: "solve", description: "chapter 2: exact solvers, the value-iteration bound", run: crate::solve::reproduce }]
 }
 
 /// A finished section as stored on disk (`<out>/<name>/section.json`).
