@@ -24,6 +24,7 @@ mod error;
 mod grid;
 mod homotopy;
 mod paths;
+mod separated_path;
 mod topology;
 
 pub use bounds::{
@@ -40,5 +41,6 @@ pub use homotopy::{
     ClassWord, PathClass, PathLabeling, WordConvention, are_homotopic_by_flips, face_flips, flip_classes, geodesic_classes,
     length_bounded_classes, push_letter,
 };
+pub use separated_path::{RewardForm, SeparatedPathModel, gomdp_form_note};
 pub use paths::{GridPath, ShortestPathDag, UNREACHABLE, binomial};
 pub use topology::{BettiNumbers, Holes, HomotopyType, TcEstimate, betti_numbers, betti_numbers_mod2, estimate_tc};
