@@ -1,27 +1,256 @@
-//! `gomdp solve` and `gomdp check`: placeholder until the tabular solvers land.
+//! `gomdp solve` (exact solvers of thesis §2.2) and `gomdp check` (validation and the
+//! generalized-GOMDP report of thesis §3.2) for tabular MDP model files.
 
-use clap::Args;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde::Serialize;
+
+use gomdp_mdp::{
+    EvaluationMethod, FileSyntax, PolicyIterationConfig, Solution, TabularModel, ValueIterationConfig, backward_induction, check_model_text,
+    gomdp_report, policy_iteration, read_header, read_model, value_iteration,
+};
 
 /// Arguments of `gomdp solve`.
 #[derive(Debug, Args)]
 pub struct SolveArgs {
-    /// Model file (JSON).
-    model: std::path::PathBuf,
+    /// Model file (JSON, or TOML for a .toml name; see docs/model-format.md).
+    #[arg(value_name = "MODEL")]
+    model: PathBuf,
+    /// Solver to run.
+    ///
+    /// `backward` is backward induction (thesis eq. 2.15) and the default for finite-horizon
+    /// models; `vi` is value iteration (eqs. 2.19-2.21) and the default for discounted models;
+    /// `pi` is policy iteration with exact policy evaluation (iterative above 3000 states).
+    #[arg(long, value_enum, value_name = "METHOD")]
+    method: Option<Method>,
+    /// Stopping tolerance of value iteration.
+    ///
+    /// Value iteration stops once max_s |V_N(s) - V_{N-1}(s)| <= EPS (eq. 2.20), which
+    /// guarantees max_s |V_N(s) - V*(s)| <= EPS gamma / (1 - gamma) (eq. 2.21). Policy iteration
+    /// uses it as the tolerance of iterative policy evaluation on large models.
+    #[arg(long, value_name = "EPS", default_value_t = 1e-8)]
+    epsilon: f64,
+    /// Most sweeps (vi) or improvement steps (pi) to run.
+    ///
+    /// A run stopped by this limit still reports a valid bound, with "converged": false.
+    #[arg(long, value_name = "N", default_value_t = 1_000_000)]
+    max_iterations: usize,
+    /// Write the solution JSON to this file instead of standard output.
+    #[arg(long, value_name = "PATH")]
+    out: Option<PathBuf>,
 }
 
 /// Arguments of `gomdp check`.
 #[derive(Debug, Args)]
 pub struct CheckArgs {
-    /// Model file (JSON).
-    model: std::path::PathBuf,
+    /// Model file to validate (JSON, or TOML for a .toml name).
+    ///
+    /// Prints every validation finding, each naming the offending row, then the
+    /// generalized-GOMDP report (thesis §3.2) condition by condition. Exits with status 2 if the
+    /// model is invalid.
+    #[arg(value_name = "MODEL")]
+    model: PathBuf,
+}
+
+/// Solvers of `gomdp solve`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Method {
+    /// Value iteration (discounted models).
+    Vi,
+    /// Policy iteration (discounted models).
+    Pi,
+    /// Backward induction (finite-horizon models).
+    Backward,
+}
+
+/// The solution file written by `gomdp solve`.
+#[derive(Debug, Serialize)]
+struct SolutionFile {
+    format_version: u32,
+    kind: &'static str,
+    model: String,
+    method: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    discount: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    horizon: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    epsilon: Option<f64>,
+    /// V(s) (discounted) or [V_0(s), ..., V_T(s)] (finite horizon).
+    values: serde_json::Value,
+    /// pi(s) (discounted) or [pi_0(s), ..., pi_{T-1}(s)] (finite horizon).
+    policy: serde_json::Value,
+    iterations: usize,
+    residual: f64,
+    bound: f64,
+    converged: bool,
+    seconds: f64,
 }
 
 /// Runs `gomdp solve`.
 pub fn run_solve(args: SolveArgs) -> anyhow::Result<()> {
-    anyhow::bail!("gomdp solve is not implemented yet ({})", args.model.display())
+    let document = read_model(&args.model).with_context(|| format!("cannot solve {}", args.model.display()))?;
+    let progress = SolveProgress::new();
+    let start = Instant::now();
+    let model_name = args.model.display().to_string();
+    let file = match &document.model {
+        TabularModel::Discounted(mdp) => {
+            let method = args.method.unwrap_or(Method::Vi);
+            let (solution, method_name, epsilon): (Solution, &'static str, Option<f64>) = match method {
+                Method::Vi => {
+                    let config = ValueIterationConfig { epsilon: args.epsilon, max_iterations: args.max_iterations };
+                    (value_iteration(mdp, &config, &|n, r| progress.update(n, &format!("residual {r:.3e}")))?, "vi", Some(args.epsilon))
+                }
+                Method::Pi => {
+                    let config = PolicyIterationConfig { evaluation: EvaluationMethod::for_size(mdp.n_states(), args.epsilon), max_iterations: args.max_iterations };
+                    (policy_iteration(mdp, &config, &|n, changed| progress.update(n, &format!("{changed} states changed action")))?, "pi", None)
+                }
+                Method::Backward => anyhow::bail!("backward induction needs a finite-horizon model; {model_name} is discounted (use vi or pi)"),
+            };
+            SolutionFile {
+                format_version: 1,
+                kind: "discounted_mdp_solution",
+                model: model_name,
+                method: method_name,
+                discount: Some(mdp.discount()),
+                horizon: None,
+                epsilon,
+                values: serde_json::to_value(solution.values.values())?,
+                policy: serde_json::to_value(solution.policy.actions())?,
+                iterations: solution.iterations,
+                residual: solution.residual,
+                bound: solution.bound,
+                converged: solution.converged,
+                seconds: 0.0,
+            }
+        }
+        TabularModel::FiniteHorizon(mdp) => {
+            match args.method.unwrap_or(Method::Backward) {
+                Method::Backward => {}
+                other => anyhow::bail!(
+                    "{} needs a discounted model; {model_name} has a finite horizon (use backward)",
+                    if other == Method::Vi { "value iteration" } else { "policy iteration" }
+                ),
+            }
+            let solution = backward_induction(mdp, &|n, _| progress.update(n, &format!("of {} backups", mdp.horizon())));
+            let values: Vec<&[f64]> = solution.values.iter().map(|v| v.values()).collect();
+            let policy: Vec<&[usize]> = solution.policy.iter().map(|p| p.actions()).collect();
+            SolutionFile {
+                format_version: 1,
+                kind: "finite_horizon_mdp_solution",
+                model: model_name,
+                method: "backward",
+                discount: None,
+                horizon: Some(mdp.horizon()),
+                epsilon: None,
+                values: serde_json::to_value(values)?,
+                policy: serde_json::to_value(policy)?,
+                iterations: solution.iterations,
+                residual: solution.residual,
+                bound: solution.bound,
+                converged: true,
+                seconds: 0.0,
+            }
+        }
+        _ => anyhow::bail!("{} is not a model kind gomdp solve handles", args.model.display()),
+    };
+    progress.finish();
+    let file = SolutionFile { seconds: start.elapsed().as_secs_f64(), ..file };
+    let text = one_field_per_line(&serde_json::to_value(&file)?)?;
+    match &args.out {
+        Some(path) => write_atomic(path, &text)?,
+        None => {
+            use std::io::Write;
+            std::io::stdout().lock().write_all(text.as_bytes())?;
+        }
+    }
+    Ok(())
 }
 
 /// Runs `gomdp check`.
 pub fn run_check(args: CheckArgs) -> anyhow::Result<()> {
-    anyhow::bail!("gomdp check is not implemented yet ({})", args.model.display())
+    let path = &args.model;
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let syntax = FileSyntax::from_path(path);
+    let header = read_header(&text, syntax).with_context(|| format!("cannot parse {}", path.display()))?;
+    if header.kind.as_deref().is_some_and(|k| k.ends_with("pomdp")) {
+        return match gomdp_mdp::pomdp::Pomdp::load(path) {
+            Ok(_) => {
+                println!("{}: valid {}", path.display(), header.kind.unwrap_or_default());
+                println!("generalized-GOMDP report: computed for MDP kinds only");
+                Ok(())
+            }
+            Err(err) => Err(anyhow::anyhow!("{}: invalid model: {err}", path.display())),
+        };
+    }
+    let check = check_model_text(&text, syntax).with_context(|| format!("cannot parse {}", path.display()))?;
+    if !check.findings.is_empty() {
+        println!("{}: {} finding(s)", path.display(), check.findings.len());
+        for finding in &check.findings {
+            println!("  {finding}");
+        }
+        anyhow::bail!("{} is invalid ({} finding(s))", path.display(), check.findings.len());
+    }
+    let Some(document) = check.document else {
+        anyhow::bail!("{} is invalid", path.display());
+    };
+    let model = &document.model;
+    let shape = match model {
+        TabularModel::Discounted(m) => format!("discount {}", m.discount()),
+        TabularModel::FiniteHorizon(m) => format!("horizon {}", m.horizon()),
+        _ => String::new(),
+    };
+    println!("{}: valid {} ({} states, {} actions, {shape})", path.display(), model.kind(), model.n_states(), model.n_actions());
+    print!("{}", gomdp_report(model));
+    Ok(())
+}
+
+/// A progress bar that appears only once a solve has run for a second.
+struct SolveProgress {
+    bar: ProgressBar,
+    start: Instant,
+}
+
+impl SolveProgress {
+    fn new() -> Self {
+        let bar = ProgressBar::hidden();
+        if let Ok(style) = ProgressStyle::with_template("{spinner} {elapsed} iteration {pos} {msg}") {
+            bar.set_style(style);
+        }
+        SolveProgress { bar, start: Instant::now() }
+    }
+
+    fn update(&self, iteration: usize, message: &str) {
+        if self.bar.is_hidden() && self.start.elapsed() > Duration::from_secs(1) {
+            self.bar.set_draw_target(ProgressDrawTarget::stderr());
+        }
+        self.bar.set_position(iteration as u64);
+        if !self.bar.is_hidden() {
+            self.bar.set_message(message.to_string());
+        }
+    }
+
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+/// JSON with one top-level field per line and each value compact (readable for long vectors).
+fn one_field_per_line(value: &serde_json::Value) -> anyhow::Result<String> {
+    let Some(object) = value.as_object() else { return Ok(serde_json::to_string(value)? + "\n") };
+    let fields: Vec<String> =
+        object.iter().map(|(key, v)| Ok(format!("  {}: {}", serde_json::to_string(key)?, serde_json::to_string(v)?))).collect::<anyhow::Result<_>>()?;
+    Ok(format!("{{\n{}\n}}\n", fields.join(",\n")))
+}
+
+/// Writes `text` to `path` through a temporary file and a rename.
+fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, text).with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))?;
+    Ok(())
 }
