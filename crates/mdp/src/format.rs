@@ -250,7 +250,9 @@ pub fn check_model_file(file: &MdpFile) -> ModelCheck {
         return ModelCheck { findings, document: None };
     }
     let mut model = if discounted { build_discounted(file, &mut findings) } else { build_finite_horizon(file, &mut findings) };
-    if let (Some(goals), Some(m)) = (&file.goal_states, model.take()) {
+    if let Some(goals) = &file.goal_states
+        && let Some(m) = model.take()
+    {
         model = match m {
             TabularModel::Discounted(d) => d.with_goal_states(goals.clone()).map(TabularModel::Discounted),
             TabularModel::FiniteHorizon(f) => f.with_goal_states(goals.clone()).map(TabularModel::FiniteHorizon),
