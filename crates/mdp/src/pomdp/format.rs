@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::format::{FORMAT_VERSION, FileSyntax, RewardSpec, RowSpec};
-use crate::pomdp::model::{DiscountedPomdp, FiniteHorizonPomdp, Labels, PomdpStage};
+use crate::pomdp::model::{DiscountedPomdp, FiniteHorizonPomdp, Labels, PomdpStage, check_distribution};
 use crate::sparse::SparseMatrix;
 
 /// Kind tag of discounted POMDP files.
@@ -148,6 +148,9 @@ impl Pomdp {
         }
         let n_states = file.n_states;
         let initial_belief = file.initial_belief.clone().unwrap_or_else(|| vec![1.0 / n_states as f64; n_states]);
+        // Checked here too (not only by the model constructors) so that they are reported together
+        // with problems in the matrices.
+        check_distribution(&initial_belief, n_states, "initial_belief", &mut findings);
         let kind = &file.kind;
         let mut forbid = |present: bool, field: &str| {
             if present {
@@ -164,6 +167,9 @@ impl Pomdp {
                 findings.push("discount is missing".into());
                 0.0
             });
+            if file.discount.is_some() && !(0.0..1.0).contains(&discount) {
+                findings.push(format!("discount {discount} outside [0, 1)"));
+            }
             let stage = build_stage(
                 file.transitions.as_ref(),
                 file.observation_model.as_ref(),

@@ -12,11 +12,7 @@
 //! the stopping rule (2.53) is applied to the largest change over `B`, and the reported bound is the
 //! certified gap `V_QMDP(ρ_0) − V_n(ρ_0) ≥ V*(ρ_0) − V_n(ρ_0)` instead.
 
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-
-use gomdp_core::derive_seed;
 
 use crate::error::{Error, Result};
 use crate::pomdp::alpha::{AlphaSet, AlphaVector};
@@ -36,12 +32,15 @@ pub struct PbviConfig {
     pub n_expansions: usize,
     /// Largest belief set.
     pub max_beliefs: usize,
-    /// Seed of the simulated observations that expand the belief set.
-    pub seed: u64,
 }
 
-/// Discounted PBVI from `B = {ρ_0}`, expanding `B` by stochastic simulation with exploratory actions
-/// (for each `b` and action, one simulated successor; the one farthest in L1 from `B` is added).
+/// Discounted PBVI from `B = {ρ_0}`, expanding `B` after each convergence: for every `b ∈ B` the
+/// successor `τ(b, o, a)` (over all actions and possible observations) farthest in L1 from `B` is
+/// added.
+///
+/// Deviation: Pineau et al. sample one successor per action (stochastic simulation); we take all
+/// of them, which is deterministic and on small models such as Tiger does not stall on unlucky
+/// samples.
 ///
 /// `progress(expansion, n_expansions + 1)` is called after each belief set converges.
 pub fn solve_discounted_pbvi(
@@ -67,7 +66,7 @@ pub fn solve_discounted_pbvi(
         let points: Vec<Vec<f64>> = beliefs.iter().map(|b| b.as_slice().to_vec()).collect();
         converged = false;
         for _ in 0..config.max_iterations {
-            let next = point_backup(stage, &gamma_set, gamma, &points);
+            let next = improving_backup(stage, &gamma_set, gamma, &points);
             residual = points
                 .iter()
                 .map(|b| (max_value(&next, b) - max_value(&gamma_set, b)).abs())
@@ -81,7 +80,7 @@ pub fn solve_discounted_pbvi(
         }
         progress(round + 1, config.n_expansions + 1);
         if round < config.n_expansions {
-            let grown = expand(stage, &beliefs, config.max_beliefs, derive_seed(config.seed, round as u64))?;
+            let grown = expand(stage, &beliefs, config.max_beliefs)?;
             if grown.len() == beliefs.len() {
                 break;
             }
@@ -238,12 +237,38 @@ pub(crate) fn point_backup(stage: &PomdpStage, next: &[AlphaVector], gamma: f64,
     unique
 }
 
+/// A point-based backup that keeps, at each point, the old best vector when the backup does not
+/// improve on it (as Perseus does), so `V_n(b)` never decreases on the belief set and the iteration
+/// converges; every kept vector is still a lower bound on a concrete plan's value.
+fn improving_backup(stage: &PomdpStage, current: &[AlphaVector], gamma: f64, points: &[Vec<f64>]) -> Vec<AlphaVector> {
+    let backed = point_backup(stage, current, gamma, points);
+    let mut out: Vec<AlphaVector> = Vec::with_capacity(backed.len());
+    for b in points {
+        let new_best = best_at(&backed, b);
+        let old_best = best_at(current, b);
+        let pick = if new_best.value(b) >= old_best.value(b) { new_best } else { old_best };
+        if !out.iter().any(|u| u.values == pick.values) {
+            out.push(pick.clone());
+        }
+    }
+    out
+}
+
+fn best_at<'a>(vectors: &'a [AlphaVector], b: &[f64]) -> &'a AlphaVector {
+    let mut best = &vectors[0];
+    for v in &vectors[1..] {
+        if v.value(b) > best.value(b) {
+            best = v;
+        }
+    }
+    best
+}
+
 fn max_value(vectors: &[AlphaVector], b: &[f64]) -> f64 {
     vectors.iter().map(|v| v.value(b)).fold(f64::NEG_INFINITY, f64::max)
 }
 
-fn expand(stage: &PomdpStage, beliefs: &[Belief], max_beliefs: usize, seed: u64) -> Result<Vec<Belief>> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+fn expand(stage: &PomdpStage, beliefs: &[Belief], max_beliefs: usize) -> Result<Vec<Belief>> {
     let mut grown = beliefs.to_vec();
     for b in beliefs {
         if grown.len() >= max_beliefs {
@@ -252,26 +277,15 @@ fn expand(stage: &PomdpStage, beliefs: &[Belief], max_beliefs: usize, seed: u64)
         let mut best: Option<(f64, Belief)> = None;
         for a in 0..stage.n_actions() {
             let dist = b.observation_distribution(stage, a)?;
-            let u: f64 = rng.random();
-            let mut acc = 0.0;
-            let mut o = dist.len() - 1;
-            for (i, p) in dist.iter().enumerate() {
-                acc += p;
-                if u < acc {
-                    o = i;
-                    break;
+            for (o, p) in dist.iter().enumerate() {
+                if *p <= 0.0 {
+                    continue;
                 }
-            }
-            while dist[o] <= 0.0 && o > 0 {
-                o -= 1;
-            }
-            if dist[o] <= 0.0 {
-                continue;
-            }
-            let (succ, _) = b.update(stage, a, o)?;
-            let distance = grown.iter().map(|x| x.l1_distance(&succ)).fold(f64::INFINITY, f64::min);
-            if best.as_ref().is_none_or(|(d, _)| distance > *d) {
-                best = Some((distance, succ));
+                let (succ, _) = b.update(stage, a, o)?;
+                let distance = grown.iter().map(|x| x.l1_distance(&succ)).fold(f64::INFINITY, f64::min);
+                if best.as_ref().is_none_or(|(d, _)| distance > *d) {
+                    best = Some((distance, succ));
+                }
             }
         }
         if let Some((distance, succ)) = best
