@@ -20,6 +20,7 @@
 
 mod bounds;
 mod complex;
+mod empirical;
 mod error;
 mod grid;
 mod homotopy;
@@ -35,6 +36,10 @@ pub use bounds::{
     value_function_bound_known_distribution, visit_threshold, xi_prime_s, xi_s, xi_sa, zeta,
 };
 pub use complex::{ComplexCounts, CubicalComplex};
+pub use empirical::{
+    binomial_cdf, empirical_sample_size, failure_probability, first_violation, ln_gamma, mdp_failure_monte_carlo,
+    mdp_failure_probability, pomdp_failure_monte_carlo, regularized_beta,
+};
 pub use error::{Error, Result};
 pub use grid::{Boundary, OccupancyGrid};
 pub use homotopy::{
