@@ -1,14 +1,15 @@
 //! Chapter 2 in the report: the shipped example models solved exactly, and the value-iteration
 //! error bound (thesis eq. 2.21) checked against exact solves of random models.
 
+use gomdp_mdp::pomdp::{ExactConfig, PbviConfig, Pomdp, qmdp_discounted, solve_discounted_pbvi, solve_finite_horizon};
 use gomdp_mdp::{
-    DiscountedMdp, EvaluationMethod, PolicyIterationConfig, RewardModel, SparseMatrix, ValueIterationConfig,
-    evaluate_policy, policy_iteration, value_iteration,
+    DiscountedMdp, EvaluationMethod, FileSyntax, PolicyIterationConfig, RewardModel, SparseMatrix, TabularModel,
+    ValueIterationConfig, backward_induction, check_model_text, evaluate_policy, policy_iteration, value_iteration,
 };
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::plot::{Axes, Series, line_plot};
 use crate::report::{Figure, ReproduceContext, Scale, Section, Table};
 
@@ -42,6 +43,126 @@ pub fn random_mdp(n_states: usize, n_actions: usize, n_successors: usize, discou
         rewards.push((0..n_states).map(|_| rng.random::<f64>()).collect());
     }
     Ok(DiscountedMdp::new(transitions, RewardModel::StateAction(rewards), discount)?)
+}
+
+/// The shipped example models, compiled in so `gomdp reproduce` runs from any directory.
+const GRID3X3: &str = include_str!("../../../examples/grid3x3.json");
+const SEPARATED_PATH: &str = include_str!("../../../examples/separated_path.json");
+const TIGER: &str = include_str!("../../../examples/tiger.json");
+
+fn read_example(text: &str, name: &str) -> Result<gomdp_mdp::ModelDocument> {
+    let check = check_model_text(text, FileSyntax::Json)?;
+    check.document.ok_or_else(|| Error::Config(format!("shipped example {name} is invalid: {:?}", check.findings)))
+}
+
+/// Figure 2.1: backward induction on the 3x3 grid, V_t(s) for every t (thesis eq. 2.15).
+fn grid_table() -> Result<Table> {
+    let doc = read_example(GRID3X3, "grid3x3.json")?;
+    let TabularModel::FiniteHorizon(mdp) = &doc.model else {
+        return Err(Error::Config("grid3x3.json is not a finite-horizon model".into()));
+    };
+    let solution = backward_induction(mdp, &|_, _| {});
+    let names = doc.state_names.clone().unwrap_or_default();
+    let actions = doc.action_names.clone().unwrap_or_default();
+    let horizon = mdp.horizon();
+    let mut header = vec!["state".to_owned()];
+    header.extend((0..=horizon).map(|t| format!("V_{t}")));
+    header.push("pi_0".into());
+    let rows = (0..mdp.n_states())
+        .map(|s| {
+            let mut row = vec![names.get(s).cloned().unwrap_or_else(|| s.to_string())];
+            row.extend(solution.values.iter().map(|v| format!("{}", v.values()[s])));
+            let a = solution.policy[0].action(s);
+            row.push(actions.get(a).cloned().unwrap_or_else(|| a.to_string()));
+            row
+        })
+        .collect();
+    Ok(Table {
+        caption: "Thesis Figure 2.1: the 3x3 grid, horizon 4, reward 1 in the bottom-right state at T; V_t by backward induction (eq. 2.15). V_t(s) = 1 exactly when the goal is within 4 - t moves".into(),
+        header,
+        rows,
+    })
+}
+
+/// Section 3.4's separated-path MDP: value iteration against the closed form Q*(s, a) = -1 / (1 - gamma p_a).
+fn separated_path_table() -> Result<Table> {
+    let doc = read_example(SEPARATED_PATH, "separated_path.json")?;
+    let TabularModel::Discounted(mdp) = &doc.model else {
+        return Err(Error::Config("separated_path.json is not a discounted model".into()));
+    };
+    let vi = value_iteration(mdp, &ValueIterationConfig { epsilon: 1e-10, max_iterations: 100_000 }, &|_, _| {})?;
+    let gamma = mdp.discount();
+    let rows = (0..mdp.n_actions())
+        .map(|a| {
+            // p_a is the probability of staying on path a: the self-loop of y1(s, a).
+            let y1 = 1 + a;
+            let stay = mdp.transition(0).get(y1, y1);
+            let next = mdp.transition(a).row(0).0[0] as usize;
+            let q_vi = mdp.expected_reward(0, a) + gamma * vi.values.values()[next];
+            vec![format!("path {a}"), format!("{stay}"), format!("{:.9}", -1.0 / (1.0 - gamma * stay)), format!("{q_vi:.9}")]
+        })
+        .collect();
+    Ok(Table {
+        caption: format!(
+            "Thesis §3.4: the shipped separated-path MDP (cost form, gamma = {gamma}); Q*(s, a) by value iteration (eps = 1e-10) against the closed form; the optimal action is path {}",
+            vi.policy.action(0)
+        ),
+        header: ["action", "p_a (stay)", "Q* closed form", "Q* by VI"].map(String::from).to_vec(),
+        rows,
+    })
+}
+
+/// The Tiger POMDP: exact finite-horizon values (eq. 2.47), point-based and QMDP values of the
+/// discounted problem, and the value functions over the belief simplex.
+fn tiger(dir: &std::path::Path) -> Result<(Table, Figure)> {
+    let tiger = Pomdp::from_json_str(TIGER)?;
+    let model = tiger.as_discounted().ok_or_else(|| Error::Config("tiger.json is not discounted".into()))?;
+    let b0 = model.initial_belief().to_vec();
+    let mut rows = Vec::new();
+    let mut series = Vec::new();
+    for horizon in 1..=5 {
+        let fh = model.truncated(horizon)?;
+        let sol = solve_finite_horizon(&fh, &ExactConfig { max_vectors: 50_000 }, &mut |_, _| {})?;
+        rows.push(vec![
+            format!("exact, horizon {horizon} (eq. 2.47)"),
+            format!("{:.6}", sol.value(0, &b0)),
+            sol.value_functions[0].len().to_string(),
+            "exact".into(),
+        ]);
+        if horizon <= 4 {
+            let pts = (0..=100).map(|i| {
+                let p = f64::from(i) / 100.0;
+                (p, sol.value(0, &[p, 1.0 - p]))
+            });
+            series.push(Series::new(format!("horizon {horizon}"), pts.collect(), horizon - 1));
+        }
+    }
+    let pbvi = solve_discounted_pbvi(
+        model,
+        &PbviConfig { epsilon: 1e-6, max_iterations: 2000, n_expansions: 6, max_beliefs: 64 },
+        &mut |_, _| {},
+    )?;
+    rows.push(vec![
+        format!("PBVI, gamma = {}", model.discount()),
+        format!("{:.6}", pbvi.value_function.value(&b0)),
+        pbvi.value_function.len().to_string(),
+        format!("V* - V <= {:.3e} at b0", pbvi.bound),
+    ]);
+    let qmdp = qmdp_discounted(model, &gomdp_mdp::pomdp::ValueIterationConfig { epsilon: 1e-9, max_iterations: 100_000, max_vectors: 1000 })?;
+    rows.push(vec![
+        "QMDP upper bound (eq. 2.57)".into(),
+        format!("{:.6}", qmdp.value_function.value(&b0)),
+        qmdp.value_function.len().to_string(),
+        "upper bound".into(),
+    ]);
+    let fig_path = dir.join("tiger_values.png");
+    line_plot(&fig_path, &Axes::new("Tiger POMDP: exact V_0 over the belief (eq. 2.47)", "belief that the tiger is left", "V_0(b)"), &series)?;
+    let table = Table {
+        caption: "The Tiger POMDP (listen -1, accuracy 0.85, wrong door -100, right door +10): value at the uniform belief".into(),
+        header: ["solver", "V(b0)", "alpha-vectors", "guarantee"].map(String::from).to_vec(),
+        rows,
+    };
+    Ok((table, Figure { path: "solve/tiger_values.png".into(), caption: "Tiger POMDP: exact finite-horizon value functions over the belief simplex".into() }))
 }
 
 /// One row of the bound check: a random model solved by VI to `epsilon` and exactly by PI.
@@ -144,11 +265,12 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
          bound sums is what remains. The greedy policy of V_N is optimal long before V_N is accurate.",
         if holds { "holds" } else { "**fails**" }
     );
+    let (tiger_table, tiger_figure) = tiger(&dir)?;
     Ok(Section {
-        title: "Chapter 2: solving MDPs".into(),
+        title: "Chapter 2: solving MDPs and POMDPs".into(),
         body,
-        tables: vec![table],
-        figures: vec![Figure { path: "solve/vi_bound.png".into(), caption: "Error of the value-iteration iterate V_N against sweeps N, with the eq. (2.21) bound computed from the last residual".into() }],
+        tables: vec![grid_table()?, separated_path_table()?, tiger_table, table],
+        figures: vec![tiger_figure, Figure { path: "solve/vi_bound.png".into(), caption: "Error of the value-iteration iterate V_N against sweeps N, with the eq. (2.21) bound computed from the last residual".into() }],
     })
 }
 
