@@ -21,6 +21,8 @@ use rayon::prelude::*;
 use gomdp_core::derive_seed;
 
 use crate::error::{Error, Result};
+use crate::model::{DiscountedMdp, RewardModel};
+use crate::sparse::SparseMatrix;
 
 /// Storage type of transition probabilities in a [`PackedMdp`]: `f64`, or `f32` to cut the bytes
 /// a sweep reads from 12 to 8 per stored transition.
@@ -295,6 +297,49 @@ impl PackedMdp<f64> {
             }
         }
         PackedMdp::from_state_major(n_states, n_actions, discount, packed_ptr, packed_cols, packed_probs, rewards)
+    }
+
+    /// Packs a validated [`DiscountedMdp`] (one CSR matrix per action) state-major, keeping its
+    /// expected rewards R(s, a).
+    pub fn from_discounted(mdp: &DiscountedMdp) -> Result<Self> {
+        let (n_states, n_actions) = (mdp.n_states(), mdp.n_actions());
+        let mut row_ptr = Vec::with_capacity(n_states * n_actions + 1);
+        row_ptr.push(0u64);
+        let nnz: usize = mdp.transitions().iter().map(SparseMatrix::nnz).sum();
+        let mut successors = Vec::with_capacity(nnz);
+        let mut probabilities = Vec::with_capacity(nnz);
+        for state in 0..n_states {
+            for action in 0..n_actions {
+                let (cols, probs) = mdp.transition(action).row(state);
+                successors.extend_from_slice(cols);
+                probabilities.extend_from_slice(probs);
+                row_ptr.push(successors.len() as u64);
+            }
+        }
+        PackedMdp::from_state_major(n_states, n_actions, mdp.discount(), row_ptr, successors, probabilities, mdp.expected_rewards().to_vec())
+    }
+
+    /// The same model as a [`DiscountedMdp`] with state-action rewards r(s, a), for the reference
+    /// solvers.
+    pub fn to_discounted(&self) -> Result<DiscountedMdp> {
+        let (n_states, n_actions) = (self.n_states, self.n_actions);
+        let mut transitions = Vec::with_capacity(n_actions);
+        let mut rewards = Vec::with_capacity(n_actions);
+        for action in 0..n_actions {
+            let mut row_ptr = Vec::with_capacity(n_states + 1);
+            row_ptr.push(0usize);
+            let mut cols = Vec::new();
+            let mut probs = Vec::new();
+            for state in 0..n_states {
+                let (c, p) = self.successors(state, action);
+                cols.extend_from_slice(c);
+                probs.extend_from_slice(p);
+                row_ptr.push(cols.len());
+            }
+            transitions.push(SparseMatrix::from_csr(n_states, n_states, row_ptr, cols, probs)?);
+            rewards.push((0..n_states).map(|state| self.reward(state, action)).collect());
+        }
+        DiscountedMdp::new(transitions, RewardModel::StateAction(rewards), self.discount)
     }
 
     /// A random sparse MDP (see [`RandomMdpConfig`]), generated in parallel.
@@ -710,6 +755,30 @@ mod tests {
         let (v64, v32) = (model.value_iteration(&config).unwrap(), model.to_f32().value_iteration(&config).unwrap());
         let diff = v64.values.iter().zip(&v32.values).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(diff < 1e-4 && diff > 0.0, "f32 rounding moved values by {diff}");
+    }
+
+    #[test]
+    fn agrees_with_the_reference_value_iteration() {
+        let model = PackedMdp::random(&RandomMdpConfig {
+            n_states: 300,
+            n_actions: 5,
+            min_successors: 4,
+            max_successors: 8,
+            discount: 0.95,
+            seed: 11,
+        })
+        .unwrap();
+        let mdp = model.to_discounted().unwrap();
+        assert_eq!(PackedMdp::from_discounted(&mdp).unwrap(), model);
+        let eps = 1e-8;
+        let reference = crate::value_iteration(&mdp, &crate::ValueIterationConfig { epsilon: eps, max_iterations: 100_000 }, &|_, _| {}).unwrap();
+        let fast = model.value_iteration(&SweepConfig { stopping: StoppingRule::SupNorm { epsilon: eps }, max_iterations: 100_000 }).unwrap();
+        assert_eq!(fast.iterations, reference.iterations);
+        let diff = fast.values.iter().zip(reference.values.values()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(diff <= 1e-12, "values differ by {diff}");
+        let policy: Vec<usize> = fast.policy.iter().map(|a| *a as usize).collect();
+        assert_eq!(policy, reference.policy.actions());
+        assert!((fast.bound - reference.bound).abs() <= 1e-12);
     }
 
     #[test]
