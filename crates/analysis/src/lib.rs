@@ -26,6 +26,7 @@ mod grid;
 mod homotopy;
 mod paths;
 mod separated_path;
+mod tc_algorithm;
 mod topology;
 
 pub use bounds::{
@@ -48,4 +49,8 @@ pub use homotopy::{
 };
 pub use separated_path::{RewardForm, SeparatedPathModel, gomdp_form_note};
 pub use paths::{GridPath, ShortestPathDag, UNREACHABLE, binomial};
+pub use tc_algorithm::{
+    ALG85_MAX_VERTICES, CheckVariant, PartitionResult, algorithm_8_5, count_connected_subsets, neighbour_similarity_corrected,
+    neighbour_similarity_printed, part_passes, part_passes_corrected_explicit,
+};
 pub use topology::{BettiNumbers, Holes, HomotopyType, TcEstimate, betti_numbers, betti_numbers_mod2, estimate_tc};
