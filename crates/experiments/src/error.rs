@@ -37,6 +37,9 @@ pub enum Error {
     /// A tabular model or solver failed.
     #[error(transparent)]
     Mdp(#[from] gomdp_mdp::Error),
+    /// The ChemGymRL benches failed.
+    #[error(transparent)]
+    Chem(#[from] gomdp_chem::Error),
 }
 
 /// Result alias of this crate.

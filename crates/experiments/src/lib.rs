@@ -5,6 +5,7 @@
 //! writes `report/README.md` with every figure and table.
 #![deny(missing_docs)]
 
+pub mod chem;
 mod error;
 pub mod plot;
 mod registry;

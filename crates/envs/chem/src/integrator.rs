@@ -1,7 +1,8 @@
 //! ODE integration behind a small trait: Dormand-Prince 5(4) from the `differential-equations`
 //! crate, the RK45 of thesis §8.5.1 (eq. 8.8).
 
-use differential_equations::methods::ExplicitRungeKutta;
+use differential_equations::methods::{DormandPrince as DormandPrinceFamily, ExplicitRungeKutta, Ordinary};
+use differential_equations::tolerance::Tolerance;
 use differential_equations::ode::{ODE, solve_ode};
 use differential_equations::solout::DefaultSolout;
 
@@ -93,22 +94,69 @@ fn rms(values: impl Iterator<Item = f64>, n: usize) -> f64 {
 /// scipy's `select_initial_step` for an explicit method whose error estimator has order 4.
 fn scipy_initial_step(system: &dyn OdeSystem, y0: &[f64], duration: f64, tol: Tolerances) -> f64 {
     let n = y0.len();
-    let mut f0 = vec![0.0; n];
-    system.rhs(y0, &mut f0);
-    let scale: Vec<f64> = y0.iter().map(|y| tol.atol + y.abs() * tol.rtol).collect();
-    let d0 = rms(y0.iter().zip(&scale).map(|(y, s)| y / s), n);
-    let d1 = rms(f0.iter().zip(&scale).map(|(f, s)| f / s), n);
+    let mut buffer = [0.0f64; 4 * PADDED];
+    let mut heap = Vec::new();
+    let work: &mut [f64] = if n <= PADDED {
+        &mut buffer[..4 * n]
+    } else {
+        heap.resize(4 * n, 0.0);
+        &mut heap
+    };
+    let (f0, rest) = work.split_at_mut(n);
+    let (scale, rest) = rest.split_at_mut(n);
+    let (y1, f1) = rest.split_at_mut(n);
+    system.rhs(y0, f0);
+    for (s, y) in scale.iter_mut().zip(y0) {
+        *s = tol.atol + y.abs() * tol.rtol;
+    }
+    let d0 = rms(y0.iter().zip(scale.iter()).map(|(y, s)| y / s), n);
+    let d1 = rms(f0.iter().zip(scale.iter()).map(|(f, s)| f / s), n);
     let mut h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
     h0 = h0.min(duration);
-    let y1: Vec<f64> = y0.iter().zip(&f0).map(|(y, f)| y + h0 * f).collect();
-    let mut f1 = vec![0.0; n];
-    system.rhs(&y1, &mut f1);
-    let d2 = rms(f1.iter().zip(&f0).zip(&scale).map(|((a, b), s)| (a - b) / s), n) / h0;
+    for ((v, y), f) in y1.iter_mut().zip(y0).zip(f0.iter()) {
+        *v = y + h0 * f;
+    }
+    system.rhs(y1, f1);
+    let d2 = rms(f1.iter().zip(f0.iter()).zip(scale.iter()).map(|((a, b), s)| (a - b) / s), n) / h0;
     let h1 = if d1 <= 1e-15 && d2 <= 1e-15 { (h0 * 1e-3).max(1e-6) } else { (0.01 / d1.max(d2)).powf(1.0 / 5.0) };
     (100.0 * h0).min(h1).min(duration)
 }
 
-fn describe(err: &differential_equations::error::Error<f64, Vec<f64>>) -> String {
+/// Systems up to this size integrate on a fixed-size stack array.
+const PADDED: usize = 16;
+
+type PaddedMethod = ExplicitRungeKutta<Ordinary, DormandPrinceFamily, f64, [f64; PADDED], 5, 7, 7>;
+
+/// The method object is large (tableau and stage arrays); it is built once and copied per call.
+fn padded_template() -> &'static PaddedMethod {
+    static TEMPLATE: std::sync::OnceLock<PaddedMethod> = std::sync::OnceLock::new();
+    TEMPLATE.get_or_init(ExplicitRungeKutta::dopri5)
+}
+
+struct Padded<'a> {
+    system: &'a dyn OdeSystem,
+    n: usize,
+}
+
+impl ODE<f64, [f64; PADDED]> for Padded<'_> {
+    fn diff(&self, _t: f64, y: &[f64; PADDED], dydt: &mut [f64; PADDED]) {
+        self.system.rhs(&y[..self.n], &mut dydt[..self.n]);
+        dydt[self.n..].iter_mut().for_each(|d| *d = 0.0);
+    }
+}
+
+fn describe_vec(err: &differential_equations::error::Error<f64, Vec<f64>>) -> String {
+    use differential_equations::error::Error as E;
+    match err {
+        E::BadInput { msg } => format!("bad input: {msg}"),
+        E::MaxSteps { t, .. } => format!("maximum number of steps reached at t = {t}"),
+        E::StepSize { t, .. } => format!("step size became too small at t = {t}"),
+        E::Stiffness { t, .. } => format!("stiffness detected at t = {t}"),
+        _ => "integration failed".to_owned(),
+    }
+}
+
+fn describe(err: &differential_equations::error::Error<f64, [f64; PADDED]>) -> String {
     use differential_equations::error::Error as E;
     match err {
         E::BadInput { msg } => format!("bad input: {msg}"),
@@ -129,11 +177,31 @@ impl Integrator for DormandPrince {
         }
         let tol = self.tolerances.check()?;
         let h0 = scipy_initial_step(system, y, duration, tol);
+        let n = y.len();
+        if n <= PADDED {
+            // Small systems run on a stack array (no allocation per stage). The zero padding
+            // adds nothing to the error sum, and tolerances scaled by sqrt(n / 16) keep the RMS
+            // norm that of the n real components.
+            let scale = (n as f64 / PADDED as f64).sqrt();
+            let mut method = padded_template().clone();
+            method.rtol = Tolerance::Scalar(tol.rtol * scale);
+            method.atol = Tolerance::Scalar(tol.atol * scale);
+            method.h0 = h0;
+            method.max_steps = self.max_steps;
+            let mut y0 = [0.0; PADDED];
+            y0[..n].copy_from_slice(y);
+            let adapter = Padded { system, n };
+            let mut solout = DefaultSolout::new();
+            let solution = solve_ode(&mut method, &adapter, 0.0, duration, &y0, &mut solout).map_err(|e| Error::Integration(describe(&e)))?;
+            let last = solution.y.last().ok_or_else(|| Error::Integration("the solver returned no state".into()))?;
+            y.copy_from_slice(&last[..n]);
+            return Ok(IntegrationStats { accepted: solution.steps.accepted, rejected: solution.steps.rejected, evaluations: solution.evals.function });
+        }
         let mut method = ExplicitRungeKutta::dopri5().rtol(tol.rtol).atol(tol.atol).h0(h0).max_steps(self.max_steps);
         let mut solout = DefaultSolout::new();
         let y0 = y.to_vec();
         let adapter = Adapter(system);
-        let solution = solve_ode(&mut method, &adapter, 0.0, duration, &y0, &mut solout).map_err(|e| Error::Integration(describe(&e)))?;
+        let solution = solve_ode(&mut method, &adapter, 0.0, duration, &y0, &mut solout).map_err(|e| Error::Integration(describe_vec(&e)))?;
         let last = solution.y.last().ok_or_else(|| Error::Integration("the solver returned no state".into()))?;
         y.copy_from_slice(last);
         Ok(IntegrationStats {
@@ -205,6 +273,52 @@ mod tests {
             .integrate(&sys, &mut [2.0, 0.0], 0.5)
             .unwrap();
         assert!(tight.accepted > loose.accepted);
+    }
+
+    /// 20 independent decays y_i' = -(i+1) y_i: exercises the heap-allocated path (> 16 species).
+    struct ManyDecays;
+
+    impl OdeSystem for ManyDecays {
+        fn rhs(&self, y: &[f64], dydt: &mut [f64]) {
+            for (i, (d, v)) in dydt.iter_mut().zip(y).enumerate() {
+                *d = -((i + 1) as f64) * v;
+            }
+        }
+    }
+
+    #[test]
+    fn large_systems_match_the_closed_form() {
+        let mut y = vec![1.0; 20];
+        let integrator = DormandPrince { tolerances: Tolerances { rtol: 1e-9, atol: 1e-12 }, ..DormandPrince::default() };
+        integrator.integrate(&ManyDecays, &mut y, 0.3).unwrap();
+        for (i, v) in y.iter().enumerate() {
+            assert!((v - (-((i + 1) as f64) * 0.3).exp()).abs() < 1e-8, "{i}: {v}");
+        }
+    }
+
+    #[test]
+    fn padding_does_not_change_the_step_sequence() {
+        // The padded (n <= 16) and heap paths run the same steps for the same system.
+        let sys = SecondOrder { k: 3.0 };
+        let padded = DormandPrince::default().integrate(&sys, &mut [2.0, 0.0], 0.5).unwrap();
+        struct Wide(SecondOrder);
+        impl OdeSystem for Wide {
+            fn rhs(&self, y: &[f64], dydt: &mut [f64]) {
+                self.0.rhs(&y[..2], &mut dydt[..2]);
+                // 18 copies of the same two equations, so the RMS norm is unchanged.
+                for c in 1..10 {
+                    let (a, b) = (y[2 * c], y[2 * c + 1]);
+                    let rate = self.0.k * a * a;
+                    dydt[2 * c] = -2.0 * rate;
+                    dydt[2 * c + 1] = rate;
+                    let _ = b;
+                }
+            }
+        }
+        let mut wide = [2.0, 0.0].repeat(10);
+        let heap = DormandPrince::default().integrate(&Wide(SecondOrder { k: 3.0 }), &mut wide, 0.5).unwrap();
+        assert_eq!(padded.accepted, heap.accepted);
+        assert_eq!(padded.rejected, heap.rejected);
     }
 
     #[test]

@@ -1,19 +1,93 @@
 //! numpy's legacy global generator (`np.random.seed` + `np.random.choice`), so that `reset(seed)`
 //! draws the same target as the original for the same seed (spec §1).
+//!
+//! MT19937 with `init_genrand`, evaluated lazily: the state words and the twist are computed only
+//! up to the outputs actually drawn (a target draw needs ~400 of the 624 words), which makes a
+//! seeded reset several times cheaper than a full re-initialisation while giving the reference
+//! generator's outputs bit for bit (checked against `rand_mt` in the tests).
 
-use rand_mt::Mt;
+const N: usize = 624;
+const M: usize = 397;
+const MATRIX_A: u32 = 0x9908_b0df;
+const UPPER: u32 = 0x8000_0000;
+const LOWER: u32 = 0x7fff_ffff;
 
 /// MT19937 seeded with `init_genrand(seed)`, as `numpy.random.seed(seed)` does for an integer.
 #[derive(Debug, Clone)]
 pub struct LegacyRng {
-    mt: Mt,
+    /// State words; entries below `twisted` belong to the next generation.
+    state: Box<[u32; N]>,
+    /// Number of words of the initial generation computed so far.
+    initialized: usize,
+    /// Number of words of the current block already twisted (and drawable).
+    twisted: usize,
+    /// Next word to output.
+    idx: usize,
+    /// Whether the first block has been twisted at least once (later blocks are fully eager).
+    first_block: bool,
 }
 
 impl LegacyRng {
     /// `np.random.seed(seed)`; numpy accepts seeds below 2³², larger seeds use their low 32 bits.
     #[must_use]
     pub fn new(seed: u64) -> LegacyRng {
-        LegacyRng { mt: Mt::new(seed as u32) }
+        let mut state = Box::new([0u32; N]);
+        state[0] = seed as u32;
+        LegacyRng { state, initialized: 1, twisted: 0, idx: 0, first_block: true }
+    }
+
+    /// Re-seeds in place (no allocation).
+    pub fn reseed(&mut self, seed: u64) {
+        self.state[0] = seed as u32;
+        self.initialized = 1;
+        self.twisted = 0;
+        self.idx = 0;
+        self.first_block = true;
+    }
+
+    fn init_upto(&mut self, end: usize) {
+        let end = end.min(N);
+        while self.initialized < end {
+            let i = self.initialized;
+            let prev = self.state[i - 1];
+            self.state[i] = 1_812_433_253u32.wrapping_mul(prev ^ (prev >> 30)).wrapping_add(i as u32);
+            self.initialized += 1;
+        }
+    }
+
+    fn twist_one(&mut self, i: usize) {
+        let y = (self.state[i] & UPPER) | (self.state[(i + 1) % N] & LOWER);
+        let mut v = self.state[(i + M) % N] ^ (y >> 1);
+        if y & 1 != 0 {
+            v ^= MATRIX_A;
+        }
+        self.state[i] = v;
+    }
+
+    /// The next 32-bit output.
+    pub fn next_u32(&mut self) -> u32 {
+        if self.idx >= N {
+            // Start a new block: twist it lazily as well.
+            self.idx = 0;
+            self.twisted = 0;
+            self.first_block = false;
+        }
+        while self.twisted <= self.idx {
+            let i = self.twisted;
+            if self.first_block {
+                // Twisting word i reads words i+1 and i+397 of the initial generation.
+                self.init_upto((i + M + 1).max(i + 2));
+            }
+            self.twist_one(i);
+            self.twisted += 1;
+        }
+        let mut y = self.state[self.idx];
+        self.idx += 1;
+        y ^= y >> 11;
+        y ^= (y << 7) & 0x9d2c_5680;
+        y ^= (y << 15) & 0xefc6_0000;
+        y ^= y >> 18;
+        y
     }
 
     /// `np.random.choice(n)` (legacy `randint(0, n)`): masked rejection sampling on 32-bit draws.
@@ -24,7 +98,7 @@ impl LegacyRng {
         let rng = (n - 1) as u32;
         let mask = u32::MAX >> rng.leading_zeros();
         loop {
-            let value = self.mt.next_u32() & mask;
+            let value = self.next_u32() & mask;
             if value <= rng {
                 return value as usize;
             }
@@ -33,8 +107,8 @@ impl LegacyRng {
 
     /// `np.random.rand()`: a 53-bit float in [0, 1).
     pub fn rand(&mut self) -> f64 {
-        let a = self.mt.next_u32() >> 5;
-        let b = self.mt.next_u32() >> 6;
+        let a = self.next_u32() >> 5;
+        let b = self.next_u32() >> 6;
         (f64::from(a) * 67_108_864.0 + f64::from(b)) / 9_007_199_254_740_992.0
     }
 }
@@ -47,7 +121,25 @@ mod tests {
     fn mt19937_reference_output() {
         // The reference MT19937 with init_genrand(5489) starts 3499211612, 581869302.
         let mut rng = LegacyRng::new(5489);
-        assert_eq!(rng.mt.next_u32(), 3_499_211_612);
-        assert_eq!(rng.mt.next_u32(), 581_869_302);
+        assert_eq!(rng.next_u32(), 3_499_211_612);
+        assert_eq!(rng.next_u32(), 581_869_302);
+    }
+
+    #[test]
+    fn lazy_generator_equals_rand_mt_over_several_blocks() {
+        for seed in [0u32, 1, 2, 9, 42, 5489, u32::MAX] {
+            let mut lazy = LegacyRng::new(u64::from(seed));
+            let mut eager = rand_mt::Mt::new(seed);
+            for k in 0..2000 {
+                assert_eq!(lazy.next_u32(), eager.next_u32(), "seed {seed} output {k}");
+            }
+        }
+        let mut reseeded = LegacyRng::new(3);
+        reseeded.next_u32();
+        reseeded.reseed(7);
+        let mut eager = rand_mt::Mt::new(7);
+        for _ in 0..700 {
+            assert_eq!(reseeded.next_u32(), eager.next_u32());
+        }
     }
 }

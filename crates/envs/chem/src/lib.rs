@@ -34,6 +34,7 @@
 #![deny(missing_docs)]
 
 mod catalog;
+mod episode;
 mod error;
 mod heuristics;
 mod integrator;
@@ -46,6 +47,7 @@ mod spectrometer;
 mod vessel;
 
 pub use catalog::{Catalog, DataSet};
+pub use episode::{EpisodeTrace, MaterialAmount, ReactionEnv, VesselState, replay, run_episode};
 pub use error::{Error, Result};
 pub use heuristics::{ReactionPolicy, fict_heuristic, wurtz_heuristic};
 pub use integrator::{DormandPrince, IntegrationStats, Integrator, OdeSystem, Tolerances};

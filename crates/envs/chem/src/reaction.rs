@@ -115,37 +115,84 @@ impl ReactionSet {
 #[derive(Debug, Clone)]
 pub struct Kinetics {
     rate_constants: Vec<f64>,
-    factors: Vec<Vec<(usize, f64)>>,
-    changes: Vec<Vec<(usize, f64)>>,
+    plan: Arc<RatePlan>,
 }
+
+/// Sparse rate-law exponents and concentration changes of each reaction, flattened.
+#[derive(Debug)]
+struct RatePlan {
+    pre_exponential: Vec<f64>,
+    activation_energy: Vec<f64>,
+    /// `factors[factor_start[r]..factor_start[r + 1]]` are reaction r's (species, order).
+    factor_start: Vec<usize>,
+    factors: Vec<(usize, f64)>,
+    /// `changes[change_start[r]..change_start[r + 1]]` are reaction r's (species, coefficient).
+    change_start: Vec<usize>,
+    changes: Vec<(usize, f64)>,
+}
+
+impl RatePlan {
+    /// Rate of `reaction` with rate constant `k` at concentrations `conc` (already clipped ≥ 0).
+    #[inline]
+    fn rate(&self, reaction: usize, k: f64, conc: &[f64]) -> f64 {
+        let mut r = k;
+        for &(j, order) in &self.factors[self.factor_start[reaction]..self.factor_start[reaction + 1]] {
+            let c = conc[j];
+            r *= if order == 1.0 {
+                c
+            } else if order == 2.0 {
+                c * c
+            } else {
+                c.powf(order)
+            };
+        }
+        r
+    }
+}
+
+/// Species count up to which the right-hand side clips concentrations on the stack.
+const STACK_SPECIES: usize = 32;
 
 impl Kinetics {
     /// The rate equations of `set` at `temperature` K.
     #[must_use]
     pub fn new(set: &ReactionSet, temperature: f64) -> Kinetics {
-        Kinetics {
-            rate_constants: set.rate_constants(temperature),
-            factors: set.reactions.iter().map(|r| r.orders.iter().copied().enumerate().filter(|(_, o)| *o != 0.0).collect()).collect(),
-            changes: set.reactions.iter().map(|r| r.change.iter().copied().enumerate().filter(|(_, c)| *c != 0.0).collect()).collect(),
+        let mut plan = RatePlan {
+            pre_exponential: set.reactions.iter().map(|r| r.pre_exponential).collect(),
+            activation_energy: set.reactions.iter().map(|r| r.activation_energy).collect(),
+            factor_start: vec![0],
+            factors: Vec::new(),
+            change_start: vec![0],
+            changes: Vec::new(),
+        };
+        for r in &set.reactions {
+            plan.factors.extend(r.orders.iter().copied().enumerate().filter(|(_, o)| *o != 0.0));
+            plan.factor_start.push(plan.factors.len());
+            plan.changes.extend(r.change.iter().copied().enumerate().filter(|(_, c)| *c != 0.0));
+            plan.change_start.push(plan.changes.len());
         }
+        Kinetics { rate_constants: set.rate_constants(temperature), plan: Arc::new(plan) }
+    }
+
+    /// The same rate equations at another temperature (k re-evaluated with eq. 8.7).
+    #[must_use]
+    pub fn at_temperature(&self, temperature: f64) -> Kinetics {
+        let plan = &self.plan;
+        let rate_constants = plan
+            .pre_exponential
+            .iter()
+            .zip(&plan.activation_energy)
+            .map(|(a, ea)| a * (-ea / (GAS_CONSTANT * temperature)).exp())
+            .collect();
+        Kinetics { rate_constants, plan: self.plan.clone() }
     }
 
     /// Rate of each reaction at concentrations `conc` (negative concentrations count as 0,
     /// as in the original): rate_r = k_r Π_j max(c_j, 0)^order_rj (eq. 8.6).
     pub fn rates(&self, conc: &[f64], rates: &mut [f64]) {
-        for ((rate, k), factors) in rates.iter_mut().zip(&self.rate_constants).zip(&self.factors) {
-            let mut r = *k;
-            for &(j, order) in factors {
-                let c = conc[j].max(0.0);
-                r *= if order == 1.0 {
-                    c
-                } else if order == 2.0 {
-                    c * c
-                } else {
-                    c.powf(order)
-                };
-            }
-            *rate = r;
+        let clipped: Vec<f64> = conc.iter().map(|c| c.max(0.0)).collect();
+        for (idx, (rate, k)) in rates.iter_mut().zip(&self.rate_constants).enumerate() {
+            *rate = self.plan.rate(idx, *k, &clipped);
         }
     }
 }
@@ -153,19 +200,21 @@ impl Kinetics {
 impl OdeSystem for Kinetics {
     fn rhs(&self, y: &[f64], dydt: &mut [f64]) {
         dydt.iter_mut().for_each(|d| *d = 0.0);
-        for ((k, factors), changes) in self.rate_constants.iter().zip(&self.factors).zip(&self.changes) {
-            let mut r = *k;
-            for &(j, order) in factors {
-                let c = y[j].max(0.0);
-                r *= if order == 1.0 {
-                    c
-                } else if order == 2.0 {
-                    c * c
-                } else {
-                    c.powf(order)
-                };
-            }
-            for &(i, coeff) in changes {
+        let plan = &*self.plan;
+        let mut stack = [0.0f64; STACK_SPECIES];
+        let mut heap = Vec::new();
+        let clipped: &mut [f64] = if y.len() <= STACK_SPECIES {
+            &mut stack[..y.len()]
+        } else {
+            heap.resize(y.len(), 0.0);
+            &mut heap
+        };
+        for (c, v) in clipped.iter_mut().zip(y) {
+            *c = v.max(0.0);
+        }
+        for (idx, k) in self.rate_constants.iter().enumerate() {
+            let r = plan.rate(idx, *k, clipped);
+            for &(i, coeff) in &plan.changes[plan.change_start[idx]..plan.change_start[idx + 1]] {
                 dydt[i] += coeff * r;
             }
         }
@@ -176,6 +225,7 @@ impl OdeSystem for Kinetics {
 #[derive(Debug, Clone)]
 pub struct Reactor {
     set: Arc<ReactionSet>,
+    kinetics: Kinetics,
     integrator: Arc<dyn Integrator>,
     /// Amounts at or below this many mol are set to 0 after each step (the original's 1e-12).
     pub threshold: f64,
@@ -185,7 +235,7 @@ impl Reactor {
     /// A reactor for `set` using `integrator`.
     #[must_use]
     pub fn new(set: Arc<ReactionSet>, integrator: Arc<dyn Integrator>) -> Reactor {
-        Reactor { set, integrator, threshold: 1e-12 }
+        Reactor { kinetics: Kinetics::new(&set, 298.15), set, integrator, threshold: 1e-12 }
     }
 
     /// The reaction set.
@@ -213,7 +263,7 @@ impl Reactor {
             return Ok(IntegrationStats::default());
         }
         n.iter_mut().for_each(|x| *x /= volume);
-        let kinetics = Kinetics::new(&self.set, vessel.temperature);
+        let kinetics = self.kinetics.at_temperature(vessel.temperature);
         let stats = self.integrator.integrate(&kinetics, &mut n, dt)?;
         for (material, c) in species.iter().zip(&n) {
             let amount = c * volume;

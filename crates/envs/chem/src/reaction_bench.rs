@@ -333,7 +333,7 @@ impl ReactionBench {
 
     fn reset_state(&mut self, seed: Option<u64>) {
         if let Some(seed) = seed {
-            self.rng = LegacyRng::new(seed);
+            self.rng.reseed(seed);
         }
         self.target = self.rng.choice(self.layout.targets.len());
         self.vessels.clone_from(&self.template);

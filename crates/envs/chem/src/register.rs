@@ -4,6 +4,7 @@ use gomdp_core::{Env, EnvOptions, EnvSpec, Registry};
 
 use crate::catalog::DataSet;
 use crate::integrator::Tolerances;
+use crate::episode::ReactionEnv;
 use crate::reaction_bench::{ReactionBandit, ReactionBench, ReactionBenchConfig, ReactionBenchKind};
 
 const OPTIONS: &[&str] = &["data", "rtol", "atol", "target"];
@@ -26,29 +27,43 @@ fn bench(id: &str, kind: ReactionBenchKind, options: &EnvOptions) -> gomdp_core:
     ReactionBench::new(kind, &cfg).map_err(|e| gomdp_core::Error::InvalidOption { env: id.into(), message: e.to_string() })
 }
 
+/// Builds the reaction bench registered as `id` (full `gomdp/` id).
+pub(crate) fn reaction_env(id: &str, options: &EnvOptions) -> gomdp_core::Result<ReactionEnv> {
+    let bandit = |b: ReactionBench| ReactionBandit::new(b).map(ReactionEnv::Bandit).map_err(gomdp_core::Error::from);
+    match id {
+        "gomdp/GenWurtzReact-v2" => Ok(ReactionEnv::Bench(bench(id, ReactionBenchKind::GenWurtzV2, options)?)),
+        "gomdp/GenWurtzReact-v0" => Ok(ReactionEnv::Bench(bench(id, ReactionBenchKind::GenWurtzV0, options)?)),
+        "gomdp/FictReact-v2" => Ok(ReactionEnv::Bench(bench(id, ReactionBenchKind::FictV2, options)?)),
+        "gomdp/FictReactBandit-v0" => bandit(bench(id, ReactionBenchKind::FictV2, options)?),
+        "gomdp/FictReactBandit-v1" => {
+            if options.get("target").is_some() {
+                return Err(gomdp_core::Error::InvalidOption { env: id.into(), message: "the target of v1 is fixed to fict_I".into() });
+            }
+            let options = options.clone().with("target", "fict_I");
+            bandit(bench(id, ReactionBenchKind::FictV2, &options)?)
+        }
+        other => Err(gomdp_core::Error::UnknownEnv { id: other.to_owned(), known: REACTION_BENCH_IDS.join(", ") }),
+    }
+}
+
 fn make_wurtz_v2(options: &EnvOptions) -> gomdp_core::Result<Box<dyn Env>> {
-    Ok(Box::new(bench("gomdp/GenWurtzReact-v2", ReactionBenchKind::GenWurtzV2, options)?))
+    Ok(Box::new(reaction_env("gomdp/GenWurtzReact-v2", options)?))
 }
 
 fn make_wurtz_v0(options: &EnvOptions) -> gomdp_core::Result<Box<dyn Env>> {
-    Ok(Box::new(bench("gomdp/GenWurtzReact-v0", ReactionBenchKind::GenWurtzV0, options)?))
+    Ok(Box::new(reaction_env("gomdp/GenWurtzReact-v0", options)?))
 }
 
 fn make_fict_v2(options: &EnvOptions) -> gomdp_core::Result<Box<dyn Env>> {
-    Ok(Box::new(bench("gomdp/FictReact-v2", ReactionBenchKind::FictV2, options)?))
+    Ok(Box::new(reaction_env("gomdp/FictReact-v2", options)?))
 }
 
 fn make_bandit_v0(options: &EnvOptions) -> gomdp_core::Result<Box<dyn Env>> {
-    Ok(Box::new(ReactionBandit::new(bench("gomdp/FictReactBandit-v0", ReactionBenchKind::FictV2, options)?)?))
+    Ok(Box::new(reaction_env("gomdp/FictReactBandit-v0", options)?))
 }
 
 fn make_bandit_v1(options: &EnvOptions) -> gomdp_core::Result<Box<dyn Env>> {
-    let id = "gomdp/FictReactBandit-v1";
-    if options.get("target").is_some() {
-        return Err(gomdp_core::Error::InvalidOption { env: id.into(), message: "the target of v1 is fixed to fict_I".into() });
-    }
-    let options = options.clone().with("target", "fict_I");
-    Ok(Box::new(ReactionBandit::new(bench(id, ReactionBenchKind::FictV2, &options)?)?))
+    Ok(Box::new(reaction_env("gomdp/FictReactBandit-v1", options)?))
 }
 
 /// Ids of the reaction benches this crate registers.

@@ -31,8 +31,9 @@ pub struct VesselQuirks {
 /// An amount of one material in a vessel, with its per-instance properties.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Portion {
-    /// The instance's properties (identity = `material.name`).
-    pub material: Material,
+    /// The instance's properties (identity = `material.name`); shared until changed
+    /// (`Arc::make_mut` gives an instance its own copy).
+    pub material: Arc<Material>,
     /// Amount in mol.
     pub mol: f64,
     class: Arc<Material>,
@@ -106,6 +107,7 @@ impl Vessel {
         if let Some(portion) = self.contents.iter_mut().find(|p| p.material.same_species(&material)) {
             portion.mol += mol;
         } else {
+            let material = if material == *class { class.clone() } else { Arc::new(material) };
             self.contents.push(Portion { material, mol, class });
         }
         self.validate_solvents();
@@ -187,7 +189,7 @@ impl Vessel {
         if let Some(portion) = self.contents.iter_mut().find(|p| p.material.same_species(class)) {
             portion.mol = mol;
         } else if mol > 0.0 {
-            self.contents.push(Portion { material: class.as_ref().clone(), mol, class: class.clone() });
+            self.contents.push(Portion { material: class.clone(), mol, class: class.clone() });
         }
     }
 
@@ -274,7 +276,7 @@ impl Vessel {
         if let Some(portion) = self.contents.iter_mut().find(|p| p.material.same_species(&source.material)) {
             portion.mol += mol;
         } else {
-            let material = if self.quirks.pour_reverts_to_class { source.class.as_ref().clone() } else { source.material.clone() };
+            let material = if self.quirks.pour_reverts_to_class { source.class.clone() } else { source.material.clone() };
             self.contents.push(Portion { material, mol, class: source.class.clone() });
         }
     }
@@ -377,6 +379,14 @@ impl Vessel {
         if self.total_mol() < 1e-12 {
             self.temperature = t_star;
             return Ok(if tf < 373.0 { EventStatus::Done } else { EventStatus::Illegal });
+        }
+        if t_star <= temp || !self.contents.iter().any(|p| p.material.boiling_point < t_star) {
+            // No boiling point is passed: plain Newton cooling.
+            self.temperature = t_star;
+            if receiver.is_some() {
+                self.validate_solutes();
+            }
+            return Ok(EventStatus::Done);
         }
         let mut order: Vec<usize> = (0..self.contents.len()).collect();
         order.sort_by(|a, b| self.contents[*a].material.boiling_point.total_cmp(&self.contents[*b].material.boiling_point));
