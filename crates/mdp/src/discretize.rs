@@ -131,6 +131,9 @@ impl StateGrid {
     }
 }
 
+/// The rows of one grid node: per action, its `(successor, probability)` pairs and mean reward.
+type NodeRows = std::result::Result<Vec<(Vec<(usize, f64)>, f64)>, Finding>;
+
 /// Tabular transitions P(a) and expected rewards R(s, a) of the sampler on the grid.
 fn tabulate<F>(grid: &StateGrid, n_actions: usize, sampler: &F, config: &DiscretizationConfig) -> Result<(Vec<SparseMatrix>, RewardModel)>
 where
@@ -146,7 +149,7 @@ where
     let dim = grid.dim();
     let mass = 1.0 / config.samples_per_pair as f64;
     // Per node: for each action, its (successor, probability) row and mean reward, or a finding.
-    let rows: Vec<std::result::Result<Vec<(Vec<(usize, f64)>, f64)>, Finding>> = (0..n_states)
+    let rows: Vec<NodeRows> = (0..n_states)
         .into_par_iter()
         .map(|node| {
             let x = grid.point(node);

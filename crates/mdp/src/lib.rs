@@ -1,6 +1,23 @@
 //! Brief overview
 //!
 //! Tabular models of thesis chapter 2 and their solvers.
+//!
+//! ```
+//! use gomdp_mdp::{FileSyntax, TabularModel, ValueIterationConfig, backward_induction, check_model_text, value_iteration};
+//!
+//! // Thesis Figure 2.1: backward induction (eq. 2.15) on the 3x3 grid, horizon 4.
+//! let grid = check_model_text(include_str!("../../../examples/grid3x3.json"), FileSyntax::Json).unwrap();
+//! let TabularModel::FiniteHorizon(mdp) = grid.document.unwrap().model else { unreachable!() };
+//! let solution = backward_induction(&mdp, &|_, _| {});
+//! assert_eq!(solution.values[3].values(), &[0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0]);
+//!
+//! // Value iteration (eqs. 2.19-2.21) on the separated-path MDP of §3.4.
+//! let path = check_model_text(include_str!("../../../examples/separated_path.json"), FileSyntax::Json).unwrap();
+//! let TabularModel::Discounted(mdp) = path.document.unwrap().model else { unreachable!() };
+//! let vi = value_iteration(&mdp, &ValueIterationConfig { epsilon: 1e-10, max_iterations: 10_000 }, &|_, _| {}).unwrap();
+//! assert!((vi.values.value(0) + 1.0 / (1.0 - 0.9 * 0.6)).abs() <= vi.bound + 1e-12);
+//! assert_eq!(vi.policy.action(0), 3);
+//! ```
 #![deny(missing_docs)]
 
 mod backward_induction;
@@ -15,8 +32,6 @@ mod sparse;
 mod value_iteration;
 pub mod validate;
 pub mod pomdp;
-pub mod learn;
-pub mod sweep;
 
 pub use discretize::{DiscretizationConfig, StateGrid, discretize_discounted, discretize_finite_horizon};
 pub use error::{Error, Result};

@@ -231,8 +231,8 @@ mod tests {
         let policy = Policy::new(vec![1, 1, 0]);
         let exact = evaluate_policy(&mdp, &policy, EvaluationMethod::Exact).unwrap();
         let closed = [g * g / (1.0 - g), g / (1.0 - g), 1.0 / (1.0 - g)];
-        for s in 0..3 {
-            assert!((exact.values.value(s) - closed[s]).abs() < 1e-12);
+        for (s, v) in closed.iter().enumerate() {
+            assert!((exact.values.value(s) - v).abs() < 1e-12);
         }
         let iterative = evaluate_policy(&mdp, &policy, EvaluationMethod::Iterative { tolerance: 1e-9, max_iterations: 10_000 }).unwrap();
         assert!(iterative.values.max_abs_diff(&exact.values) <= iterative.bound);

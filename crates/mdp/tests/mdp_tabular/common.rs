@@ -12,10 +12,10 @@ pub fn random_mdp(seed: u64, n_states: usize, n_actions: usize, successors: usiz
     let mut transitions = Vec::new();
     let mut reward_matrices = Vec::new();
     let mut state_action = vec![vec![0.0; n_states]; n_actions];
-    for action in 0..n_actions {
+    for action_rewards in &mut state_action {
         let mut p = Vec::new();
         let mut r = Vec::new();
-        for state in 0..n_states {
+        for (state, state_reward) in action_rewards.iter_mut().enumerate() {
             let mut next: Vec<usize> = Vec::new();
             while next.len() < successors.min(n_states) {
                 let c = rng.random_range(0..n_states);
@@ -29,7 +29,7 @@ pub fn random_mdp(seed: u64, n_states: usize, n_actions: usize, successors: usiz
                 p.push((state, *c, w / total));
                 r.push((state, *c, rng.random_range(-1.0..1.0)));
             }
-            state_action[action][state] = rng.random_range(-1.0..1.0);
+            *state_reward = rng.random_range(-1.0..1.0);
         }
         transitions.push(SparseMatrix::from_triplets(n_states, n_states, &p).unwrap());
         reward_matrices.push(SparseMatrix::from_triplets(n_states, n_states, &r).unwrap());

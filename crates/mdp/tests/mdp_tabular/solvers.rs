@@ -42,16 +42,16 @@ fn chain_values_match_the_closed_form() {
     let closed: Vec<f64> = (0..n).map(|i| ratio.powi((n - 1 - i) as i32) / (1.0 - g)).collect();
     let vi = value_iteration(&mdp, &ValueIterationConfig { epsilon: 1e-10, max_iterations: 100_000 }, &|_, _| {}).unwrap();
     let pi = policy_iteration(&mdp, &PolicyIterationConfig { evaluation: EvaluationMethod::Exact, max_iterations: 100 }, &|_, _| {}).unwrap();
-    for i in 0..n {
-        assert!((vi.values.value(i) - closed[i]).abs() <= vi.bound + 1e-12, "vi state {i}");
-        assert!((pi.values.value(i) - closed[i]).abs() < 1e-10, "pi state {i}");
+    for (i, v) in closed.iter().enumerate() {
+        assert!((vi.values.value(i) - v).abs() <= vi.bound + 1e-12, "vi state {i}");
+        assert!((pi.values.value(i) - v).abs() < 1e-10, "pi state {i}");
     }
     // Advancing is optimal everywhere but in the absorbing end (a tie, lowest index).
     assert!(pi.policy.actions().iter().all(|a| *a == 0));
     let iterative =
         evaluate_policy(&mdp, &pi.policy, EvaluationMethod::Iterative { tolerance: 1e-11, max_iterations: 1_000_000 }).unwrap();
-    for i in 0..n {
-        assert!((iterative.values.value(i) - closed[i]).abs() <= iterative.bound + 1e-12);
+    for (i, v) in closed.iter().enumerate() {
+        assert!((iterative.values.value(i) - v).abs() <= iterative.bound + 1e-12);
     }
     // Always waiting: only the end pays.
     let wait = evaluate_policy(&mdp, &Policy::new(vec![1; n]), EvaluationMethod::Exact).unwrap();
