@@ -32,6 +32,8 @@ mod sparse;
 mod value_iteration;
 pub mod validate;
 pub mod pomdp;
+pub mod learn;
+pub mod sweep;
 
 pub use discretize::{DiscretizationConfig, StateGrid, discretize_discounted, discretize_finite_horizon};
 pub use error::{Error, Result};
