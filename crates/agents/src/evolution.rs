@@ -6,9 +6,12 @@
 //! 2. Every generation each network is scored by a caller-supplied fitness function on its own
 //!    copy of the environment; networks are evaluated in parallel with rayon. All networks of one
 //!    generation get the same episode seed (common random numbers), derived from the run seed.
-//! 3. The `survivors` best (stable sort: ties keep population order) are kept unchanged; the
-//!    other `population - survivors` are mutants of survivors drawn uniformly, with every weight
-//!    and bias += `mutation_std` N(0, 1). No crossover.
+//! 3. The `survivors` best are kept unchanged; the other `population - survivors` are mutants
+//!    of survivors drawn uniformly, with every weight and bias += `mutation_std` N(0, 1). No
+//!    crossover. Ties in fitness rank the later member of the population first, so a mutant that
+//!    equals its parent replaces it: the population drifts across fitness plateaus (neutral
+//!    drift) instead of freezing on them. Deviation: the thesis does not say how ties are broken;
+//!    with parents first, heat-engine runs froze on plateaus more often (docs/heat.md).
 //! 4. Survivors are re-evaluated with the rest each generation, as in the thesis ("we simulate
 //!    those 100 networks for K steps as before").
 //! 5. Every random stream (initial networks, parent choice, mutation noise, episode seeds) is
@@ -34,7 +37,7 @@ use crate::mlp::{Mlp, MlpScratch};
 /// | `survivors` | 25 | networks kept per generation | 1..population |
 /// | `mutation_std` | 0.05 | ε, mutation scale | > 0 |
 /// | `hidden` | 256 | tanh hidden units | >= 1 |
-/// | `init_std` | 1.0 | std of the initial weights and biases | > 0 |
+/// | `init_std` | 0.1 | std of the initial weights and biases | > 0 |
 /// | `generations` | 300 | generations to run | >= 1 |
 /// | `seed` | - | run seed | any |
 #[derive(Debug, Clone, PartialEq)]
@@ -47,7 +50,8 @@ pub struct EvolutionConfig {
     pub mutation_std: f32,
     /// Hidden tanh units (thesis: 256).
     pub hidden: usize,
-    /// Standard deviation of the initial weights and biases (authors' 2018 code: N(0, 1)).
+    /// Standard deviation of the initial weights and biases (thesis: unstated; 0.1 measured best
+    /// on the heat engine, the authors' 2018 code used 1).
     pub init_std: f32,
     /// Number of generations, the first one included.
     pub generations: usize,
@@ -105,7 +109,7 @@ pub enum EvolutionError {
 
 impl EvolutionConfig {
     /// The thesis's hyper-parameters (§4.2): 100 networks, keep 25, ε = 0.05, 256 tanh units,
-    /// N(0, 1) initialisation, 300 generations.
+    /// N(0, 0.1^2) initialisation, 300 generations.
     #[must_use]
     pub fn thesis(seed: u64) -> Self {
         EvolutionConfig {
@@ -113,7 +117,7 @@ impl EvolutionConfig {
             survivors: 25,
             mutation_std: 0.05,
             hidden: 256,
-            init_std: 1.0,
+            init_std: 0.1,
             generations: 300,
             seed,
         }
@@ -204,9 +208,9 @@ where
             )
             .collect::<gomdp_core::Result<Vec<f64>>>()?;
 
-        // Rank (stable: ties keep population order, so survivors stay ahead of equal mutants).
+        // Rank: higher fitness first; on ties the later (younger) member first.
         let mut order: Vec<usize> = (0..population.len()).collect();
-        order.sort_by(|&a, &b| scores[b].total_cmp(&scores[a]));
+        order.sort_by(|&a, &b| scores[b].total_cmp(&scores[a]).then(b.cmp(&a)));
         let top = order[0];
         if best.as_ref().is_none_or(|(score, _, _)| scores[top] > *score) {
             best = Some((scores[top], population[top].clone(), generation));
@@ -250,14 +254,27 @@ where
 
 /// The undiscounted return of one episode of the greedy (argmax) policy of `net`, from
 /// `reset(Some(seed))` until the episode ends or `max_steps` steps have passed.
+///
+/// The greedy policy is a deterministic function of the observation, so its action is memoized
+/// per distinct observation (bit for bit) within the episode: a trajectory that revisits states,
+/// as a repeated thermodynamic cycle does, pays for each forward pass once. The result is
+/// identical to evaluating the network on every step.
 pub fn episodic_return<E: Env + ?Sized>(env: &mut E, net: &Mlp, seed: u64, max_steps: u64) -> gomdp_core::Result<f64> {
     let mut scratch = net.scratch();
     let mut obs = vec![0.0f32; env.observation_space().flat_dim()];
+    let mut memo = ActionMemo::new(obs.len());
     env.reset_into(Some(seed), &mut obs)?;
     let mut total = 0.0;
     for _ in 0..max_steps {
-        let action = Action::Discrete(net.argmax(&obs, &mut scratch));
-        let res = env.step_into(&action, &mut obs)?;
+        let action = match memo.get(&obs) {
+            Some(a) => a,
+            None => {
+                let a = net.argmax(&obs, &mut scratch);
+                memo.insert(&obs, a);
+                a
+            }
+        };
+        let res = env.step_into(&Action::Discrete(action), &mut obs)?;
         total += res.reward;
         if res.terminated || res.truncated {
             break;
@@ -289,6 +306,69 @@ pub fn rollout_greedy<E: Env + ?Sized>(
         }
     }
     Ok(total)
+}
+
+/// An open-addressing table from observation bits to greedy actions (at most 1024 entries;
+/// once half full, new observations are evaluated without being stored).
+struct ActionMemo {
+    dim: usize,
+    keys: Vec<u32>,
+    actions: Vec<u32>,
+    used: Vec<bool>,
+    len: usize,
+}
+
+impl ActionMemo {
+    const CAPACITY: usize = 1024;
+
+    fn new(dim: usize) -> Self {
+        ActionMemo {
+            dim,
+            keys: vec![0; dim * Self::CAPACITY],
+            actions: vec![0; Self::CAPACITY],
+            used: vec![false; Self::CAPACITY],
+            len: 0,
+        }
+    }
+
+    fn slot(obs: &[f32]) -> usize {
+        let mut h = 0xcbf2_9ce4_8422_2325u64;
+        for x in obs {
+            h = (h ^ u64::from(x.to_bits())).wrapping_mul(0x0100_0000_01b3);
+        }
+        ((h ^ (h >> 29)) as usize) & (Self::CAPACITY - 1)
+    }
+
+    fn matches(&self, slot: usize, obs: &[f32]) -> bool {
+        self.keys[slot * self.dim..(slot + 1) * self.dim].iter().zip(obs).all(|(k, x)| *k == x.to_bits())
+    }
+
+    fn get(&self, obs: &[f32]) -> Option<usize> {
+        let mut slot = Self::slot(obs);
+        while self.used[slot] {
+            if self.matches(slot, obs) {
+                return Some(self.actions[slot] as usize);
+            }
+            slot = (slot + 1) & (Self::CAPACITY - 1);
+        }
+        None
+    }
+
+    fn insert(&mut self, obs: &[f32], action: usize) {
+        if self.len >= Self::CAPACITY / 2 || obs.len() != self.dim {
+            return;
+        }
+        let mut slot = Self::slot(obs);
+        while self.used[slot] {
+            slot = (slot + 1) & (Self::CAPACITY - 1);
+        }
+        for (k, x) in self.keys[slot * self.dim..(slot + 1) * self.dim].iter_mut().zip(obs) {
+            *k = x.to_bits();
+        }
+        self.actions[slot] = action as u32;
+        self.used[slot] = true;
+        self.len += 1;
+    }
 }
 
 fn median(sorted: &[f64]) -> f64 {
@@ -361,6 +441,19 @@ mod tests {
         assert_eq!(a.best_fitness, 0.0, "history: {:?}", a.history.last());
         assert!(a.history[0].best < 0.0 || a.history[0].mean < 0.0);
         assert_ne!(run(4, 1).history, a.history);
+    }
+
+    /// Memoized and plain greedy rollouts agree.
+    #[test]
+    fn memoized_return_equals_plain_rollout() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        for _ in 0..20 {
+            let net = Mlp::random_normal(2, 16, 3, 1.0, &mut rng);
+            let mut env = Line::new().unwrap();
+            let memo = episodic_return(&mut env, &net, 0, 100).unwrap();
+            let plain = rollout_greedy(&mut env, &net, 0, 100, &mut |_, _| {}).unwrap();
+            assert_eq!(memo, plain);
+        }
     }
 
     #[test]

@@ -101,13 +101,9 @@ impl Mlp {
         let hidden = &mut scratch.hidden[..];
         hidden.copy_from_slice(b_hidden);
         for (row, &xi) in w_in.chunks_exact(h).zip(x) {
-            for (acc, &w) in hidden.iter_mut().zip(row) {
-                *acc += w * xi;
-            }
+            axpy(hidden, row, xi);
         }
-        for v in hidden.iter_mut() {
-            *v = fast_tanh(*v);
-        }
+        tanh_in_place(hidden);
         for ((out, row), &b) in scratch.outputs.iter_mut().zip(w_out.chunks_exact(h)).zip(b_out) {
             *out = b + dot(row, hidden);
         }
@@ -144,11 +140,43 @@ pub fn fast_tanh(x: f32) -> f32 {
     const B2: f32 = 2.268_434_7e-3;
     const B4: f32 = 1.185_347e-4;
     const B6: f32 = 1.198_258_4e-6;
-    let x = x.clamp(-CLAMP, CLAMP);
+    let x = x.max(-CLAMP).min(CLAMP);
     let x2 = x * x;
     let p = x * (A1 + x2 * (A3 + x2 * (A5 + x2 * (A7 + x2 * (A9 + x2 * (A11 + x2 * A13))))));
     let q = B0 + x2 * (B2 + x2 * (B4 + x2 * B6));
     p / q
+}
+
+/// `y += a x`, eight lanes at a time.
+#[inline]
+fn axpy(y: &mut [f32], x: &[f32], a: f32) {
+    let mut ys = y.chunks_exact_mut(8);
+    let mut xs = x.chunks_exact(8);
+    for (yc, xc) in (&mut ys).zip(&mut xs) {
+        let yc: &mut [f32; 8] = yc.try_into().unwrap_or_else(|_| unreachable!());
+        let xc: &[f32; 8] = xc.try_into().unwrap_or_else(|_| unreachable!());
+        for k in 0..8 {
+            yc[k] += a * xc[k];
+        }
+    }
+    for (yv, xv) in ys.into_remainder().iter_mut().zip(xs.remainder()) {
+        *yv += a * xv;
+    }
+}
+
+/// tanh of every element, eight lanes at a time.
+#[inline]
+fn tanh_in_place(v: &mut [f32]) {
+    let mut chunks = v.chunks_exact_mut(8);
+    for c in &mut chunks {
+        let c: &mut [f32; 8] = c.try_into().unwrap_or_else(|_| unreachable!());
+        for k in 0..8 {
+            c[k] = fast_tanh(c[k]);
+        }
+    }
+    for x in chunks.into_remainder() {
+        *x = fast_tanh(*x);
+    }
 }
 
 /// Dot product with eight independent accumulators (vectorises without reassociation flags).
@@ -159,6 +187,8 @@ fn dot(a: &[f32], b: &[f32]) -> f32 {
     let chunks_b = b.chunks_exact(8);
     let (rest_a, rest_b) = (chunks_a.remainder(), chunks_b.remainder());
     for (ca, cb) in chunks_a.zip(chunks_b) {
+        let ca: &[f32; 8] = ca.try_into().unwrap_or_else(|_| unreachable!());
+        let cb: &[f32; 8] = cb.try_into().unwrap_or_else(|_| unreachable!());
         for k in 0..8 {
             acc[k] += ca[k] * cb[k];
         }

@@ -28,8 +28,11 @@ const BUDGET_TOLERANCE: f64 = 1e-12;
 /// How observations are scaled.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ObservationScale {
-    /// Every component mapped onto [0, 1] (for learners): (V - V_min)/(V_max - V_min),
-    /// (T - T_c)/(T_h - T_c), W^*/(W_0^* + η_C Q_0^*), Q^*/Q_0^*.
+    /// Every component mapped linearly onto [-1, 1] (for learners): V_min -> -1, V_max -> 1;
+    /// T_c -> -1, T_h -> 1; W^* = 0 -> -1, W_0^* + η_C Q_0^* -> 1; Q^* = 0 -> -1, Q_0^* -> 1.
+    ///
+    /// Centred inputs matter: with [0, 1] inputs evolutionary learning (thesis §4.2) reached the
+    /// grid optimum for 7 of 10 seeds, with [-1, 1] for 10 of 10 (docs/heat.md).
     Normalized,
     /// Physical values: V in m^3, T in K, W^* and Q^* in kJ.
     Raw,
@@ -92,8 +95,8 @@ pub struct HeatEngineMdpConfig {
 /// ## Observation Space
 /// | Index | Name | Unit | Min | Max |
 /// |---|---|---|---|---|
-/// | 0 | volume V | m^3 (raw) or 1 (normalized) | V_min = 2e-4 or 0 | V_max = 1e-3 or 1 |
-/// | 1 | temperature T | K (raw) or 1 (normalized) | T_c = 300 or 0 | T_h = 500 or 1 |
+/// | 0 | volume V | m^3 (raw) or 1 (normalized) | V_min = 2e-4 or -1 | V_max = 1e-3 or 1 |
+/// | 1 | temperature T | K (raw) or 1 (normalized) | T_c = 300 or -1 | T_h = 500 or 1 |
 ///
 /// ## Rewards
 /// 0 on every step but the last; at step K the reward is the trajectory's score
@@ -116,7 +119,7 @@ pub struct HeatEngineMdpConfig {
 /// let opts = gomdp_core::EnvOptions::new().with("dv", 2e-4);
 /// let mut env = reg.make("gomdp/HeatEngine-v0", &opts).unwrap();
 /// let (obs, _) = env.reset(Some(0)).unwrap();
-/// assert_eq!(obs, vec![1.0, 0.0]);
+/// assert_eq!(obs, vec![1.0, -1.0]);
 /// ```
 ///
 /// ## Vectorized
@@ -147,10 +150,10 @@ pub struct HeatEngine {
 /// ## Observation Space
 /// | Index | Name | Unit | Min | Max |
 /// |---|---|---|---|---|
-/// | 0 | volume V | m^3 (raw) or 1 (normalized) | 2e-4 or 0 | 1e-3 or 1 |
-/// | 1 | temperature T | K (raw) or 1 (normalized) | 300 or 0 | 500 or 1 |
-/// | 2 | work budget W^* | kJ (raw) or 1 (normalized) | 0 | W_0^* + η_C Q_0^* or 1 |
-/// | 3 | heat budget Q^* | kJ (raw) or 1 (normalized) | 0 | Q_0^* or 1 |
+/// | 0 | volume V | m^3 (raw) or 1 (normalized) | 2e-4 or -1 | 1e-3 or 1 |
+/// | 1 | temperature T | K (raw) or 1 (normalized) | 300 or -1 | 500 or 1 |
+/// | 2 | work budget W^* | kJ (raw) or 1 (normalized) | 0 or -1 | W_0^* + η_C Q_0^* or 1 |
+/// | 3 | heat budget Q^* | kJ (raw) or 1 (normalized) | 0 or -1 | Q_0^* or 1 |
 ///
 /// W^* never exceeds W_0^* + η_C Q_0^* because no trajectory from (V_max, T_c) beats the Carnot
 /// efficiency η_C = 1 - T_c/T_h (thesis Appendix 8.3).
@@ -255,7 +258,7 @@ impl HeatEngine {
     pub fn new(config: &HeatEngineConfig) -> Result<Self> {
         let engine = config.engine.check()?;
         let obs_space = match config.observation {
-            ObservationScale::Normalized => Space::uniform_box(2, 0.0, 1.0)?,
+            ObservationScale::Normalized => Space::uniform_box(2, -1.0, 1.0)?,
             ObservationScale::Raw => Space::boxed(
                 vec![engine.min_volume(), engine.cold_temp()],
                 vec![engine.max_volume(), engine.hot_temp()],
@@ -344,7 +347,7 @@ impl HeatEngineMdp {
         }
         let work_max = config.work_budget + carnot_bound(&engine) * config.heat_budget;
         let obs_space = match config.observation {
-            ObservationScale::Normalized => Space::uniform_box(4, 0.0, 1.0)?,
+            ObservationScale::Normalized => Space::uniform_box(4, -1.0, 1.0)?,
             ObservationScale::Raw => Space::boxed(
                 vec![engine.min_volume(), engine.cold_temp(), 0.0, 0.0],
                 vec![engine.max_volume(), engine.hot_temp(), work_max, config.heat_budget],
@@ -401,8 +404,8 @@ impl HeatEngineMdp {
         match self.core.observation {
             ObservationScale::Normalized => {
                 let work_max = self.work_budget_0 + carnot_bound(&self.core.engine) * self.heat_budget_0;
-                obs[2] = (self.work_budget / work_max).min(1.0) as f32;
-                obs[3] = (self.heat_budget / self.heat_budget_0) as f32;
+                obs[2] = (2.0 * (self.work_budget / work_max).min(1.0) - 1.0) as f32;
+                obs[3] = (2.0 * self.heat_budget / self.heat_budget_0 - 1.0) as f32;
             }
             ObservationScale::Raw => {
                 obs[2] = self.work_budget as f32;
@@ -544,8 +547,8 @@ impl Core {
         let e = &self.engine;
         match self.observation {
             ObservationScale::Normalized => {
-                obs[0] = ((self.state.volume - e.min_volume()) / (e.max_volume() - e.min_volume())) as f32;
-                obs[1] = ((self.state.temperature - e.cold_temp()) / (e.hot_temp() - e.cold_temp())) as f32;
+                obs[0] = (2.0 * (self.state.volume - e.min_volume()) / (e.max_volume() - e.min_volume()) - 1.0) as f32;
+                obs[1] = (2.0 * (self.state.temperature - e.cold_temp()) / (e.hot_temp() - e.cold_temp()) - 1.0) as f32;
             }
             ObservationScale::Raw => {
                 obs[0] = self.state.volume as f32;

@@ -172,7 +172,7 @@ fn pomdp_engine_scores_the_best_efficiency() {
     let best = best_grid_cycle(&e, GridStart::MaxVolume).unwrap();
     let mut env = HeatEngine::new(&HeatEngineConfig::thesis(2e-5)).unwrap();
     let (obs, _) = env.reset(Some(3)).unwrap();
-    assert_eq!(obs, vec![1.0, 0.0]);
+    assert_eq!(obs, vec![1.0, -1.0]);
     let actions = best.trajectory(3);
     let mut total = 0.0;
     let mut steps = 0;
@@ -367,9 +367,11 @@ fn raw_and_normalized_observations_agree() {
         let (r, ..) = raw.step(&Action::Discrete(a)).unwrap();
         let (n, ..) = norm.step(&Action::Discrete(a)).unwrap();
         let (v, t) = (f64::from(r[0]), f64::from(r[1]));
-        assert!(((v - 2e-4) / 8e-4 - f64::from(n[0])).abs() < 1e-6);
-        assert!(((t - 300.0) / 200.0 - f64::from(n[1])).abs() < 1e-6);
-        assert!((f64::from(r[3]) / THESIS_HEAT_BUDGET - f64::from(n[3])).abs() < 1e-6);
+        assert!((2.0 * (v - 2e-4) / 8e-4 - 1.0 - f64::from(n[0])).abs() < 1e-6);
+        assert!((2.0 * (t - 300.0) / 200.0 - 1.0 - f64::from(n[1])).abs() < 1e-6);
+        assert!((2.0 * f64::from(r[3]) / THESIS_HEAT_BUDGET - 1.0 - f64::from(n[3])).abs() < 1e-6);
+        let w_max = 0.3 + 0.4 * THESIS_HEAT_BUDGET;
+        assert!((2.0 * f64::from(r[2]) / w_max - 1.0 - f64::from(n[2])).abs() < 1e-6);
     }
 }
 
