@@ -37,6 +37,12 @@ pub enum Error {
     /// A tabular model or solver failed.
     #[error(transparent)]
     Mdp(#[from] gomdp_mdp::Error),
+    /// A difficulty analysis (topology, path classes, bounds) failed.
+    #[error(transparent)]
+    Analysis(#[from] gomdp_analysis::Error),
+    /// The model heat engine failed.
+    #[error(transparent)]
+    Heat(#[from] gomdp_heat::Error),
     /// The ChemGymRL benches failed.
     #[error(transparent)]
     Chem(#[from] gomdp_chem::Error),

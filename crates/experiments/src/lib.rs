@@ -5,8 +5,10 @@
 //! writes `report/README.md` with every figure and table.
 #![deny(missing_docs)]
 
+pub mod analysis;
 pub mod chem;
 mod error;
+pub mod heat;
 pub mod plot;
 mod registry;
 mod report;
