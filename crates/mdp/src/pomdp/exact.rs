@@ -36,6 +36,7 @@ pub struct ValueIterationConfig {
 
 /// What the `bound` of a [`DiscountedSolution`] certifies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum BoundKind {
     /// `sup_ρ |V_n(ρ) − V*(ρ)| ≤ bound = ε γ / (1 − γ)` over the whole simplex, thesis eq. (2.54).
     SupNorm,

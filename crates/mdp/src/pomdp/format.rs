@@ -200,6 +200,15 @@ impl Pomdp {
                     Some(l) if l != horizon => findings.push(format!("{field} has {l} entries, expected the horizon {horizon}")),
                     _ => {}
                 };
+                for (both, field) in [
+                    (file.transitions.is_some() && file.transitions_by_time.is_some(), "transitions"),
+                    (file.observation_model.is_some() && file.observation_model_by_time.is_some(), "observation_model"),
+                    (file.rewards.is_some() && file.rewards_by_time.is_some(), "rewards"),
+                ] {
+                    if both {
+                        findings.push(format!("give either {field} or {field}_by_time, not both"));
+                    }
+                }
                 by_time(file.transitions_by_time.as_ref().map(Vec::len), "transitions_by_time", &mut findings);
                 by_time(file.observation_model_by_time.as_ref().map(Vec::len), "observation_model_by_time", &mut findings);
                 by_time(file.rewards_by_time.as_ref().map(Vec::len), "rewards_by_time", &mut findings);
