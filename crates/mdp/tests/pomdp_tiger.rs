@@ -257,8 +257,14 @@ fn model_files_round_trip() {
     let model = Pomdp::from_json_str(TIGER).unwrap();
     let back = Pomdp::from_json_str(&model.to_json().unwrap()).unwrap();
     assert_eq!(back, model);
+    // A time-varying finite-horizon model, in JSON and in TOML.
     let fh = Pomdp::FiniteHorizon(tiger().truncated(3).unwrap());
     assert_eq!(Pomdp::from_json_str(&fh.to_json().unwrap()).unwrap(), fh);
+    let toml_text = toml::to_string(&fh.to_file()).unwrap();
+    assert_eq!(Pomdp::from_text(&toml_text, gomdp_mdp::FileSyntax::Toml).unwrap(), fh);
+    let mut both: serde_json::Value = serde_json::from_str(&fh.to_json().unwrap()).unwrap();
+    both.as_object_mut().unwrap().insert("rewards".into(), serde_json::json!({"state_action": [[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]}));
+    expect_rejected(&both.to_string(), &["give either rewards or rewards_by_time, not both"]);
 }
 
 #[test]

@@ -67,7 +67,7 @@ impl Belief {
             *p *= obs.get(sp, observation);
         }
         let sigma: f64 = next.iter().sum();
-        if !(sigma > 0.0) {
+        if sigma.is_nan() || sigma <= 0.0 {
             return Err(Error::ImpossibleObservation { observation, action });
         }
         next.iter_mut().for_each(|p| *p /= sigma);

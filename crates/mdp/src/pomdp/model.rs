@@ -227,7 +227,7 @@ fn check_stochastic(
             }
             sum += v;
         }
-        if !((sum - 1.0).abs() <= ROW_SUM_TOLERANCE) {
+        if sum.is_nan() || (sum - 1.0).abs() > ROW_SUM_TOLERANCE {
             findings.push(format!(
                 "{name} row {} sums to {sum}, expected 1 within {ROW_SUM_TOLERANCE:e}",
                 labels.state(row)
@@ -248,7 +248,7 @@ pub(crate) fn check_distribution(b: &[f64], n_states: usize, name: &str, finding
         }
     }
     let sum: f64 = b.iter().sum();
-    if !((sum - 1.0).abs() <= ROW_SUM_TOLERANCE) {
+    if sum.is_nan() || (sum - 1.0).abs() > ROW_SUM_TOLERANCE {
         findings.push(format!("{name} sums to {sum}, expected 1 within {ROW_SUM_TOLERANCE:e}"));
     }
 }
