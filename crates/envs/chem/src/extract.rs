@@ -1,0 +1,494 @@
+//! The extraction bench (thesis §6.1.3, §6.5; spec §4 "ExT"): `GenWurtzExtract-v2` and
+//! `WaterOilExtract-v0`, separating a target from salts by adding a second solvent, shaking,
+//! settling and draining layers.
+//!
+//! Discrete actions are the original's flattened (action, multiplier) list: index = block·5 + k
+//! with multipliers [0.2, 0.4, 0.6, 0.8, 1.0]; 41 actions, 50-step episodes, −0.1 per overflow,
+//! terminal action 40, and the reward R(final) − R(initial) at the end.
+
+use std::sync::Arc;
+
+use gomdp_core::{Action, Env, Info, InfoValue, Space, StepResult};
+
+use crate::catalog::{Catalog, DataSet};
+use crate::error::{Error, Result};
+use crate::layers::{LayerMode, LayeredVessel};
+use crate::legacy_rng::LegacyRng;
+use crate::material::{Material, Phase};
+use crate::reaction_bench::shared_catalog;
+use crate::vessel::{EventStatus, Vessel};
+
+/// The five multipliers of every action block (`np.linspace(0.2, 1, 5)`).
+pub const EXTRACT_AMOUNTS: [f64; 5] = [0.2, 0.4, 0.6000000000000001, 0.8, 1.0];
+
+/// The Wurtz products, the targets of `GenWurtzExtract-v2` (one-hot order).
+const WURTZ_TARGETS: [&str; 7] = ["dodecane", "5-methylundecane", "4-ethyldecane", "5,6-dimethyldecane", "4-ethyl-5-methylnonane", "4,5-diethyloctane", "NaCl"];
+
+/// Which extraction bench.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExtractKind {
+    /// `GenWurtzExtract-v2`: ether with Na⁺, Cl⁻ and one Wurtz product; hexane and ether to add;
+    /// solute-purity reward.
+    WurtzV2,
+    /// `WaterOilExtract-v0`: hexane with dissolved NaCl; hexane and water to add; reward = dissolved
+    /// NaCl − hexane per vessel.
+    WaterOilV0,
+}
+
+impl ExtractKind {
+    /// The original's env id.
+    #[must_use]
+    pub fn id(self) -> &'static str {
+        match self {
+            ExtractKind::WurtzV2 => "GenWurtzExtract-v2",
+            ExtractKind::WaterOilV0 => "WaterOilExtract-v0",
+        }
+    }
+}
+
+/// Configuration of an extraction bench.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExtractConfig {
+    /// Data set; [`DataSet::ChemGymRL`] also keeps the original's layer bugs
+    /// ([`LayerMode::ChemGymRL`], class-reverting pours), [`DataSet::Corrected`] fixes them.
+    pub data_set: DataSet,
+    /// Fix the target instead of drawing it at reset.
+    pub target: Option<String>,
+}
+
+impl ExtractConfig {
+    /// Defaults for `data_set`.
+    #[must_use]
+    pub fn new(data_set: DataSet) -> ExtractConfig {
+        ExtractConfig { data_set, target: None }
+    }
+}
+
+/// An extraction bench.
+///
+/// # Arguments
+///
+/// | Name | Default | Purpose | Range |
+/// |---|---|---|---|
+/// | `data` | `chemgymrl` | data set and bug fidelity | `chemgymrl`, `corrected` |
+/// | `target` | drawn | fix the target | a target name |
+///
+/// # Observation
+/// Per working vessel the 100-pixel layer image (colours, pixel 0 = bottom) then the target's
+/// one-hot: Box(0, 1, (321,)) for Wurtz (3 vessels × (100 + 7)), (202,) for water/oil.
+///
+/// # Action
+/// Discrete(41): 0-4 drain 2..10 pixels EV→B1; 5-9 shake EV (t = −0.2..−1); 10-14 pour B1→EV;
+/// 15-19 pour B2→EV; 20-24 pour EV→B2 (0.2..1 L); 25-29 pour solvent 1 (hexane) into EV; 30-34
+/// pour solvent 2 (ether, or water for water/oil) into EV (0.1..0.5 L); 35-39 let EV, B1, B2
+/// settle for 32^a/200; 40 end.
+///
+/// # Version History
+/// - v2 (Wurtz) / v0 (water/oil): port of ChemGymRL@ab8227b.
+#[derive(Debug, Clone)]
+pub struct ExtractBench {
+    kind: ExtractKind,
+    config: ExtractConfig,
+    catalog: Arc<Catalog>,
+    mode: LayerMode,
+    vessels: Vec<LayeredVessel>,
+    n_working: usize,
+    targets: Vec<String>,
+    target: usize,
+    steps: u32,
+    max_steps: u32,
+    initial_reward: f64,
+    target_rng: LegacyRng,
+    layer_rng: LegacyRng,
+    obs_space: Space,
+    act_space: Space,
+    started: bool,
+}
+
+fn ion(cat: &Catalog, name: &str, charge: f64, boiling_point: Option<f64>) -> Result<(Material, Arc<Material>)> {
+    let class = cat.material(name)?.clone();
+    let mut m = class.as_ref().clone();
+    m.charge = charge;
+    m.solute = true;
+    m.color = 0.0;
+    m.polarity = 2.0;
+    m.phase = Phase::Liquid;
+    if let Some(bp) = boiling_point {
+        m.boiling_point = bp;
+    }
+    Ok((m, class))
+}
+
+impl ExtractBench {
+    /// A new bench (not yet reset).
+    pub fn new(kind: ExtractKind, config: &ExtractConfig) -> Result<ExtractBench> {
+        let catalog = shared_catalog(config.data_set)?;
+        let targets: Vec<String> = match kind {
+            ExtractKind::WurtzV2 => WURTZ_TARGETS.iter().map(|s| (*s).to_owned()).collect(),
+            ExtractKind::WaterOilV0 => vec!["NaCl".to_owned()],
+        };
+        if let Some(t) = &config.target {
+            if !targets.contains(t) {
+                return Err(Error::Config(format!("unknown target `{t}` of {}; known: {}", kind.id(), targets.join(", "))));
+            }
+        }
+        let n_working = match kind {
+            ExtractKind::WurtzV2 => 3,
+            ExtractKind::WaterOilV0 => 2,
+        };
+        let mode = match config.data_set {
+            DataSet::ChemGymRL => LayerMode::ChemGymRL,
+            _ => LayerMode::Corrected,
+        };
+        let obs_space = Space::uniform_box(n_working * (100 + targets.len()), 0.0, 1.0)?;
+        let mut bench = ExtractBench {
+            kind,
+            config: config.clone(),
+            catalog,
+            mode,
+            vessels: Vec::new(),
+            n_working,
+            targets,
+            target: 0,
+            steps: 0,
+            max_steps: 50,
+            initial_reward: 0.0,
+            target_rng: LegacyRng::new(0),
+            layer_rng: LegacyRng::new(5489),
+            obs_space,
+            act_space: Space::Discrete { n: 41 },
+            started: false,
+        };
+        bench.reset_state(Some(0))?;
+        bench.started = false;
+        Ok(bench)
+    }
+
+    /// Which bench.
+    #[must_use]
+    pub fn kind(&self) -> ExtractKind {
+        self.kind
+    }
+
+    /// The vessels: extraction vessel, Beaker 1, Beaker 2 (or waste), solvent 1, solvent 2.
+    #[must_use]
+    pub fn vessels(&self) -> &[LayeredVessel] {
+        &self.vessels
+    }
+
+    /// The current target.
+    #[must_use]
+    pub fn target(&self) -> &str {
+        &self.targets[self.target]
+    }
+
+    /// Steps taken in this episode.
+    #[must_use]
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+
+    /// Layer mode in use.
+    #[must_use]
+    pub fn mode(&self) -> LayerMode {
+        self.mode
+    }
+
+    fn fresh(&self, label: &str) -> Vessel {
+        let mut v = Vessel::new(label, 1.0);
+        v.quirks.pour_reverts_to_class = self.mode == LayerMode::ChemGymRL;
+        v
+    }
+
+    fn solvent_vessel(&self, name: &str) -> Result<Vessel> {
+        let mut v = self.fresh(&format!("{name} Vessel"));
+        let class = self.catalog.material(name)?.clone();
+        let mut m = class.as_ref().clone();
+        m.solvent = true;
+        v.add_instance(m, class, 1e6)?;
+        Ok(v)
+    }
+
+    /// Builds the starting vessels (the original's `wurtz_vessel` / `oil_vessel`).
+    fn build(&self, target: &str) -> Result<Vec<LayeredVessel>> {
+        let cat = &self.catalog;
+        let mut ev = self.fresh("extraction_vessel");
+        match self.kind {
+            ExtractKind::WurtzV2 => {
+                ev.add(cat.material("diethyl ether")?, 4.0)?;
+                let bp = cat.material("NaCl")?.boiling_point;
+                let (na, na_class) = ion(cat, "Na", 1.0, Some(bp))?;
+                let (cl, cl_class) = ion(cat, "Cl", -1.0, Some(bp))?;
+                ev.add_instance(na, na_class, 1.0)?;
+                ev.add_instance(cl, cl_class, 1.0)?;
+                let product = if target == "NaCl" { "dodecane" } else { target };
+                let class = cat.material(product)?.clone();
+                let mut m = class.as_ref().clone();
+                m.solute = true;
+                m.color = 0.0;
+                m.phase = Phase::Liquid;
+                ev.add_instance(m, class, 1.0)?;
+            }
+            ExtractKind::WaterOilV0 => {
+                ev.add(cat.material("C6H14")?, 1.0)?;
+                let (na, na_class) = ion(cat, "Na", 1.0, None)?;
+                let (cl, cl_class) = ion(cat, "Cl", -1.0, None)?;
+                ev.add_instance(na, na_class, 1.0)?;
+                ev.add_instance(cl, cl_class, 1.0)?;
+            }
+        }
+        let mut ev = LayeredVessel::new(ev);
+        if self.kind == ExtractKind::WurtzV2 {
+            ev.mix(-1000.0)?;
+        }
+        let (b2, s2) = match self.kind {
+            ExtractKind::WurtzV2 => ("Beaker 2", "diethyl ether"),
+            ExtractKind::WaterOilV0 => ("Waste Vessel", "H2O"),
+        };
+        Ok(vec![
+            ev,
+            LayeredVessel::new(self.fresh("Beaker 1")),
+            LayeredVessel::new(self.fresh(b2)),
+            LayeredVessel::new(self.solvent_vessel("C6H14")?),
+            LayeredVessel::new(self.solvent_vessel(s2)?),
+        ])
+    }
+
+    /// Resets with `seed` (target draw as `np.random.seed(seed); np.random.choice(targets)`; the
+    /// layer image's MT19937 is seeded with the same seed; `None` continues both streams).
+    pub fn reset_state(&mut self, seed: Option<u64>) -> Result<()> {
+        if let Some(s) = seed {
+            self.target_rng.reseed(s);
+            self.layer_rng.reseed(s);
+        }
+        self.target = match &self.config.target {
+            Some(t) => {
+                // Keep the draw so seeds give the same stream either way.
+                let _ = self.target_rng.choice(self.targets.len());
+                self.targets.iter().position(|x| x == t).unwrap_or(0)
+            }
+            None => self.target_rng.choice(self.targets.len()),
+        };
+        let target = self.targets[self.target].clone();
+        self.vessels = self.build(&target)?;
+        self.steps = 0;
+        self.started = true;
+        self.initial_reward = self.reward_value();
+        Ok(())
+    }
+
+    /// Starts an episode from given vessels (the lab's hand-over): `vessels[0]` becomes the
+    /// extraction vessel (unchanged, layers included); Beakers and solvent stocks are fresh.
+    pub fn reset_with(&mut self, input: LayeredVessel, target: &str, seed: Option<u64>) -> Result<()> {
+        self.target = self.targets.iter().position(|x| x == target).ok_or_else(|| Error::Config(format!("unknown target `{target}` of {}", self.kind.id())))?;
+        if let Some(s) = seed {
+            self.layer_rng.reseed(s);
+        }
+        let mut vessels = self.build(target)?;
+        vessels[0] = input;
+        self.vessels = vessels;
+        self.steps = 0;
+        self.started = true;
+        self.initial_reward = self.reward_value();
+        Ok(())
+    }
+
+    /// Writes the observation.
+    pub fn observe(&mut self, obs: &mut [f32]) -> Result<()> {
+        let width = 100 + self.targets.len();
+        for v in 0..self.n_working {
+            let image = self.vessels[v].observe(&mut self.layer_rng)?;
+            let out = &mut obs[v * width..(v + 1) * width];
+            for (o, x) in out[..100].iter_mut().zip(image) {
+                *o = x.clamp(0.0, 1.0);
+            }
+            for (k, o) in out[100..].iter_mut().enumerate() {
+                *o = if k == self.target { 1.0 } else { 0.0 };
+            }
+        }
+        Ok(())
+    }
+
+    /// The reward function R of the working vessels (spec §4): Wurtz: Σ_v amount²/(non-solvent
+    /// mol − excluded) with the amount counting dissolved Na⁺/Cl⁻ pairs for NaCl; water/oil:
+    /// Σ_v dissolved NaCl + NaCl − hexane.
+    #[must_use]
+    pub fn reward_value(&self) -> f64 {
+        let target = self.target();
+        self.vessels[..self.n_working]
+            .iter()
+            .map(|lv| {
+                let v = &lv.vessel;
+                let (dissolved, exclude) = dissolved_amount(v, target);
+                let mut amount = dissolved + v.mol(target);
+                match self.kind {
+                    ExtractKind::WurtzV2 => {
+                        let all: f64 = v.portions().iter().filter(|p| !p.material.solvent).map(|p| p.mol).sum::<f64>() - exclude;
+                        if all > 0.0 { amount * amount / all } else { 0.0 }
+                    }
+                    ExtractKind::WaterOilV0 => {
+                        if target != "C6H14" {
+                            amount -= v.mol("C6H14");
+                        }
+                        amount
+                    }
+                }
+            })
+            .sum()
+    }
+
+    /// Performs discrete action `a`; returns (terminal, penalty).
+    fn apply(&mut self, a: usize) -> Result<(bool, f64)> {
+        if a == 40 {
+            self.run(0, |bench| bench.vessels[0].mix(0.0).map(|()| EventStatus::Done), 0.0)?;
+            return Ok((true, 0.0));
+        }
+        let (block, k) = (a / 5, a % 5);
+        let amount = EXTRACT_AMOUNTS[k];
+        let mode = self.mode;
+        let (src, dt, status) = match block {
+            0 => (0, 0.01, self.between(0, 1, |s, t| s.drain_by_pixel(&mut t.vessel, 2 * (k + 1), mode))?),
+            1 => (0, 0.01, {
+                self.vessels[0].mix(-amount)?;
+                EventStatus::Done
+            }),
+            2 => (1, 0.01, self.between(1, 0, |s, t| s.vessel.pour_by_volume(&mut t.vessel, amount))?),
+            3 => (2, 0.01, self.between(2, 0, |s, t| s.vessel.pour_by_volume(&mut t.vessel, amount))?),
+            4 => (0, 0.01, self.between(0, 2, |s, t| s.vessel.pour_by_volume(&mut t.vessel, amount))?),
+            5 => (3, 0.0, self.between(3, 0, |s, t| s.vessel.pour_by_volume(&mut t.vessel, amount / 2.0))?),
+            6 => (4, 0.0, self.between(4, 0, |s, t| s.vessel.pour_by_volume(&mut t.vessel, amount / 2.0))?),
+            7 => {
+                let t = 32f64.powf(amount) / 200.0;
+                for v in 0..3 {
+                    self.vessels[v].mix(t)?;
+                    let rng = &mut self.layer_rng;
+                    self.vessels[v].settle_and_draw(0.0, rng)?;
+                }
+                for v in 3..self.n_working {
+                    self.vessels[v].settle_and_draw(0.0, &mut self.layer_rng)?;
+                }
+                return Ok((false, 0.0));
+            }
+            _ => return Err(Error::InvalidArgument { what: "extraction action", value: a.to_string() }),
+        };
+        let penalty = if status == EventStatus::Illegal { -0.1 } else { 0.0 };
+        self.vessels[src].settle_and_draw(dt, &mut self.layer_rng)?;
+        for v in 0..self.n_working {
+            if v != src {
+                self.vessels[v].settle_and_draw(dt, &mut self.layer_rng)?;
+            }
+        }
+        Ok((false, penalty))
+    }
+
+    fn run(&mut self, src: usize, event: impl FnOnce(&mut Self) -> Result<EventStatus>, dt: f64) -> Result<EventStatus> {
+        let status = event(self)?;
+        self.vessels[src].settle_and_draw(dt, &mut self.layer_rng)?;
+        for v in 0..self.n_working {
+            if v != src {
+                self.vessels[v].settle_and_draw(dt, &mut self.layer_rng)?;
+            }
+        }
+        Ok(status)
+    }
+
+    fn between(&mut self, src: usize, dst: usize, f: impl FnOnce(&mut LayeredVessel, &mut LayeredVessel) -> Result<EventStatus>) -> Result<EventStatus> {
+        let (s, d) = pair(&mut self.vessels, src, dst);
+        f(s, d)
+    }
+
+    fn final_info(&self, ret: f64) -> Info {
+        let target = self.target().to_owned();
+        let mol: f64 = self.vessels[..self.n_working].iter().map(|v| v.vessel.mol(&target)).sum();
+        Info::new()
+            .with("outcome", InfoValue::Text(if ret > 0.0 { "success" } else { "failure" }.into()))
+            .with("target", InfoValue::Text(target))
+            .with("target_mol", InfoValue::Float(mol))
+    }
+}
+
+/// Mutable references to two different vessels.
+pub(crate) fn pair(vessels: &mut [LayeredVessel], a: usize, b: usize) -> (&mut LayeredVessel, &mut LayeredVessel) {
+    if a < b {
+        let (lo, hi) = vessels.split_at_mut(b);
+        (&mut lo[a], &mut hi[0])
+    } else {
+        let (lo, hi) = vessels.split_at_mut(a);
+        (&mut hi[0], &mut lo[b])
+    }
+}
+
+/// The original's `get_dissolved_amounts`: for NaCl, the pairs min(Na, Cl) that dissolved ions
+/// would form (only when both are in the vessel's solute table), and the mol to subtract from
+/// the total (one per pair).
+pub(crate) fn dissolved_amount(v: &Vessel, target: &str) -> (f64, f64) {
+    if target != "NaCl" || v.solvents().is_empty() {
+        return (0.0, 0.0);
+    }
+    let has = |n: &str| v.solute_table().iter().any(|(s, _)| s == n);
+    if !(has("Na") && has("Cl")) {
+        return (0.0, 0.0);
+    }
+    let m = v.mol("Na").min(v.mol("Cl"));
+    (m, m)
+}
+
+impl Env for ExtractBench {
+    fn observation_space(&self) -> &Space {
+        &self.obs_space
+    }
+
+    fn action_space(&self) -> &Space {
+        &self.act_space
+    }
+
+    fn reset_into(&mut self, seed: Option<u64>, obs: &mut [f32]) -> gomdp_core::Result<Info> {
+        self.reset_state(seed)?;
+        self.observe(obs)?;
+        Ok(Info::new().with("target", InfoValue::Text(self.target().to_owned())))
+    }
+
+    fn step_into(&mut self, action: &Action, obs: &mut [f32]) -> gomdp_core::Result<StepResult> {
+        if !self.started {
+            return Err(gomdp_core::Error::StepBeforeReset);
+        }
+        if self.steps >= self.max_steps {
+            return Err(gomdp_core::Error::StepAfterEnd);
+        }
+        self.act_space.check(action)?;
+        let Action::Discrete(a) = action else {
+            return Err(gomdp_core::Error::ActionOutOfSpace { action: format!("{action:?}"), space: self.act_space.to_string() });
+        };
+        let (terminal, mut reward) = self.apply(*a)?;
+        self.steps += 1;
+        let done = terminal || self.steps >= self.max_steps;
+        if done {
+            reward += self.reward_value() - self.initial_reward;
+            self.steps = self.max_steps;
+        }
+        self.observe(obs)?;
+        let info = if done { self.final_info(reward) } else { Info::new() };
+        Ok(StepResult { reward, terminated: done, truncated: false, info })
+    }
+}
+
+/// The original's `WurtzExtractHeuristic` for levels 2 and 3 (spec §6): a fixed action sequence.
+#[must_use]
+pub fn wurtz_extract_heuristic(level: u8) -> Vec<usize> {
+    match level {
+        3 => vec![25, 39, 39, 2, 4, 4, 4, 4, 34, 39, 39, 4, 4, 4, 4, 4, 40],
+        _ => vec![25, 9, 39, 2, 4, 4, 4, 4, 40],
+    }
+}
+
+/// The original's `WaterOilHeuristic` for levels 2 and 3 (spec §6).
+#[must_use]
+pub fn water_oil_heuristic(level: u8) -> Vec<usize> {
+    let head = [33, 9, 39, 39, 4, 4, 4, 4];
+    let mut seq = head.to_vec();
+    if level == 3 {
+        seq.extend_from_slice(&head);
+    }
+    seq.extend_from_slice(&[24, 40]);
+    seq
+}

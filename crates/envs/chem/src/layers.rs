@@ -1,0 +1,624 @@
+//! Layer separation in a vessel (thesis appendix 8.5.2, eqs. 8.9-8.12; spec §5a-5b): every
+//! solvent (and undissolved "misc" material, and the air above them) is a Gaussian along the
+//! vessel's height whose variance shrinks as the vessel settles and grows when it is shaken;
+//! solutes partition between solvents by polarity; a stochastic 100-pixel image of the layers is
+//! what agents observe and what drain-by-pixel reads.
+//!
+//! The state lives beside a [`Vessel`] in [`LayerState`] (the original keeps it inside the vessel
+//! as `_layers_position`, `_layers_variance`, `_layer_volumes`, `_variance`, `_layers_volume`,
+//! `_lvar`, `_layers`, `_hashed_layers`); [`LayeredVessel`] bundles the two so that a vessel
+//! travels between benches with its layers unchanged.
+//!
+//! Arrays the original keeps in `float32` are rounded to `f32` where it stores them, so that the
+//! reference trajectories of spec §9 are reproduced.
+
+use crate::error::{Error, Result};
+use crate::legacy_rng::LegacyRng;
+use crate::vessel::{EventStatus, Vessel};
+
+/// Number of pixels of the layer image (pixel 0 = vessel bottom).
+pub const LAYER_PIXELS: usize = 100;
+/// Colour of air in the layer image.
+pub const AIR_COLOR: f32 = 0.65;
+/// Density of air in g/L.
+pub const AIR_DENSITY: f64 = 1.225;
+
+/// Settled variance divisor (the original's MINVAR): a settled layer of volume v has variance v/3.5.
+const MINVAR: f64 = 3.5;
+/// Mixed variance divisor (MAXVAR): a fully mixed vessel of volume V has variance V/3.
+const MAXVAR: f64 = 3.0;
+/// Cut-off of the clipped Gaussian below a layer's centre (MINP, linked to MINVAR).
+const MINP: f64 = 0.216_265_166_83;
+
+fn f32r(x: f64) -> f64 {
+    f64::from(x as f32)
+}
+
+/// Which behaviour of the original the layer model reproduces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LayerMode {
+    /// The original's behaviour, including its bugs (spec §10.6): a drained pixel counts as
+    /// 0.01 L whatever the vessel's capacity, and non-solvent layers are never drained.
+    #[default]
+    ChemGymRL,
+    /// Fixed: a pixel is capacity/100 litres, and undissolved non-solvent layers drain too.
+    Corrected,
+}
+
+/// Layer state of one vessel (the original's per-vessel layer arrays).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LayerState {
+    /// Solvent names the solvent entries of `variances`/`prev_volumes` refer to.
+    solvents: Vec<String>,
+    /// Gaussian centres B of every layer (solvents, misc, air), in L from the bottom.
+    positions: Vec<f64>,
+    /// Per-layer variances C (solute-free volumes).
+    variances: Vec<f64>,
+    /// Layer volumes at the previous mix (detects pours).
+    prev_volumes: Vec<f64>,
+    /// Solute mixing variance C0.
+    solute_variance: f64,
+    /// Layer volumes including dissolved solutes (`_layers_volume`).
+    layer_volumes: Vec<f64>,
+    /// Variances used for drawing (`_lvar`).
+    draw_variances: Vec<f64>,
+    /// Colour of each layer (air last).
+    colors: Vec<f32>,
+    /// Material of each non-air layer.
+    materials: Vec<String>,
+    /// Number of solvent layers at the last mix.
+    n_solvents: usize,
+    /// Colour image, `None` until the first refresh.
+    image: Option<Vec<f32>>,
+    /// Layer index of each pixel (air = number of layers − 1).
+    indices: Vec<usize>,
+}
+
+impl LayerState {
+    /// The state of a fresh vessel of `capacity` litres (the original's constructor values).
+    #[must_use]
+    pub fn new(capacity: f64) -> LayerState {
+        LayerState {
+            solvents: Vec::new(),
+            positions: vec![0.0],
+            variances: vec![f32r(capacity / 3.46)],
+            prev_volumes: vec![f32r(capacity)],
+            solute_variance: f32r(1e-5),
+            layer_volumes: Vec::new(),
+            draw_variances: Vec::new(),
+            colors: Vec::new(),
+            materials: Vec::new(),
+            n_solvents: 0,
+            image: None,
+            indices: Vec::new(),
+        }
+    }
+
+    /// Gaussian centres of the layers at the last mix (air last), in L from the bottom.
+    #[must_use]
+    pub fn positions(&self) -> &[f64] {
+        &self.positions
+    }
+
+    /// Variances of the layers at the last mix (air last).
+    #[must_use]
+    pub fn variances(&self) -> &[f64] {
+        &self.variances
+    }
+
+    /// Volumes of the layers at the last mix, dissolved solutes included (air last).
+    #[must_use]
+    pub fn layer_volumes(&self) -> &[f64] {
+        &self.layer_volumes
+    }
+
+    /// Material names of the non-air layers at the last mix (solvents first).
+    #[must_use]
+    pub fn layer_materials(&self) -> &[String] {
+        &self.materials
+    }
+
+    /// The last layer image (colours, pixel 0 = bottom), `None` before the first refresh.
+    #[must_use]
+    pub fn image(&self) -> Option<&[f32]> {
+        self.image.as_deref()
+    }
+
+    /// Layer index of each pixel of the last image (air = number of layers − 1).
+    #[must_use]
+    pub fn pixel_layers(&self) -> &[usize] {
+        &self.indices
+    }
+
+    /// The original's `validate_solvents` for the layer arrays, applied lazily: when the vessel's
+    /// solvents changed, per-solvent variances and previous volumes follow their solvent by
+    /// name (new solvents start at 0, the last entry is kept) and positions restart at 0.
+    fn sync_solvents(&mut self, vessel: &Vessel) {
+        let current = vessel.solvents();
+        if current == self.solvents.as_slice() {
+            return;
+        }
+        let same_set = current.len() == self.solvents.len() && current.iter().all(|s| self.solvents.contains(s));
+        let remap = |old: &[f64], names: &[String]| -> Vec<f64> {
+            let mut out: Vec<f64> = current.iter().map(|s| names.iter().position(|n| n == s).and_then(|i| old.get(i).copied()).unwrap_or(0.0)).collect();
+            out.push(old.last().copied().unwrap_or(0.0));
+            out
+        };
+        self.variances = remap(&self.variances, &self.solvents);
+        self.prev_volumes = remap(&self.prev_volumes, &self.solvents);
+        if !same_set {
+            self.positions = vec![0.0; current.len() + 1];
+        }
+        self.solvents = current.to_vec();
+    }
+
+    /// Shakes (`t < 0`) or lets the vessel settle for `t` (`t > 0`): the original's `mix` event,
+    /// `separate.mix` (spec §5a, thesis eqs. 8.9-8.12).
+    ///
+    /// Layer variances move between the settled value v/3.5 and the mixed value V/3 along
+    /// C = s_f + (s_i − s_f)·exp(−2(T/V)²) with a time-like T that advances with t scaled by the
+    /// layer's density contrast; pours into a layer mix it in proportion to the volume added.
+    /// Each solute row moves towards the partition St = S·A/ΣA·(α + (1−α)·w) whose weights w
+    /// favour solvents of close polarity (eq. 8.12), α = exp(25(t_mix − τ)).
+    ///
+    /// Deviation: a solute whose polarity equals every solvent's (the original divides 0 by 0 and
+    /// gets NaN) keeps an even partition.
+    pub fn mix(&mut self, vessel: &mut Vessel, t: f64) -> Result<()> {
+        if vessel.ignore_layout {
+            return Ok(());
+        }
+        if !t.is_finite() {
+            return Err(Error::InvalidArgument { what: "mixing time", value: t.to_string() });
+        }
+        self.sync_solvents(vessel);
+        let mut mixing = f32r(t);
+        let tmix = f32r(-1.612_085_713_764_617_8);
+        let tseparate = f32r(-1.47);
+        let tol = f32r(1e-12);
+        let e3 = f32r(1e-3);
+        let scaling = f32r(1e-2);
+        let t_scale = 25.0;
+
+        // Layer materials: solvents, then misc (undissolved non-solvents), then air.
+        let solvent_names: Vec<String> = vessel.solvents().to_vec();
+        let n_solv = solvent_names.len();
+        let solvent_mol: f64 = solvent_names.iter().map(|s| vessel.mol(s)).sum();
+        let no_solvent = solvent_mol <= 1e-12;
+        let mut layer_idx: Vec<usize> = solvent_names.iter().filter_map(|s| vessel.portions().iter().position(|p| p.material.name == *s)).collect();
+        for (i, p) in vessel.portions().iter().enumerate() {
+            if !p.material.solvent && (no_solvent || !p.material.solute) {
+                layer_idx.push(i);
+            }
+        }
+        let portions = vessel.portions();
+        let mut v: Vec<f64> = layer_idx.iter().map(|&i| portions[i].litres()).collect();
+        let filled: f64 = v.iter().sum();
+        v.push(vessel.volume - filled);
+        let v: Vec<f64> = v.into_iter().map(f32r).collect();
+        let mut dens: Vec<f64> = layer_idx.iter().map(|&i| f32r(portions[i].material.current_density() * 1000.0)).collect();
+        dens.push(f32r(AIR_DENSITY));
+        let mut colors: Vec<f32> = layer_idx.iter().map(|&i| portions[i].material.color as f32).collect();
+        colors.push(AIR_COLOR);
+        let materials: Vec<String> = layer_idx.iter().map(|&i| portions[i].material.name.clone()).collect();
+        let lpol: Vec<f64> = layer_idx[..n_solv.min(layer_idx.len())].iter().map(|&i| f32r(portions[i].material.polarity)).collect();
+        let n_solv = lpol.len();
+        // Solutes, in the solute table's order.
+        let rows: Vec<(usize, f64, f64)> = vessel
+            .solute_table()
+            .iter()
+            .enumerate()
+            .filter_map(|(r, (name, _))| vessel.portion(name).map(|p| (r, f32r(p.material.polarity), f32r(p.material.litres(1.0)))))
+            .collect();
+        let mut s_amt: Vec<Vec<f64>> = rows.iter().map(|&(r, _, _)| vessel.solute_table()[r].1.iter().take(n_solv).map(|x| f32r(*x)).collect()).collect();
+        for row in &mut s_amt {
+            row.resize(n_solv, 0.0);
+        }
+        let n_layers = v.len();
+
+        let mut s: Vec<f64> = self.variances.clone();
+        let x: Vec<f64> = self.positions.clone();
+        let vtot = f32r(v.iter().sum());
+        // Densest first.
+        let mut order: Vec<usize> = (0..n_layers).collect();
+        order.sort_by(|a, b| dens[*a].total_cmp(&dens[*b]));
+        order.reverse();
+        let diff: Vec<f64> = (0..n_layers).map(|j| f32r((0..n_layers).map(|i| dens[i] - dens[j]).sum::<f64>().abs().max(e3))).collect();
+        let max_var = vtot / MAXVAR;
+        let mut solute_mixing: f64 = 0.0;
+        for i in 0..n_solv {
+            let vi = v[i];
+            let dv = vi - self.prev_volumes.get(i).copied().unwrap_or(0.0);
+            if s.len() <= i {
+                s.resize(i + 1, 0.0);
+            }
+            let cur = s[i].max(vi / MINVAR);
+            if dv > 1e-6 {
+                let xi = x.get(i).copied().unwrap_or(0.0);
+                let mut new_var = (dv / ((vi - dv).abs() + tol)) * ((vtot - xi) / MAXVAR);
+                new_var = max_var.min(cur.max(new_var));
+                if i < n_layers - 1 {
+                    let end = (n_layers - 1).min(s.len());
+                    s[..end].iter_mut().for_each(|sv| *sv += dv / MAXVAR + (new_var - cur) / 2.0);
+                }
+                s[i] = new_var;
+                let ratio = (new_var - cur) / ((max_var - cur).abs() + tol);
+                solute_mixing = solute_mixing.min((tmix - tseparate) * ratio);
+            } else {
+                s[i] = max_var.min(s[i] + dv / MINVAR);
+            }
+        }
+        if s.len() != n_layers {
+            let mut rebuilt: Vec<f64> = v.iter().map(|vi| vi / MINVAR).collect();
+            rebuilt[..n_solv].copy_from_slice(&s[..n_solv]);
+            s = rebuilt;
+        }
+        let sf: Vec<f64> = v.iter().map(|vi| vi / MINVAR).collect();
+        let si = vtot / MAXVAR;
+        let mut time: Vec<f64> = (0..n_layers)
+            .map(|j| {
+                let sj = s[j].max(sf[j] + tol).min(si - tol);
+                let ratio = ((si - sf[j]) / (sj - sf[j])).max(1.0);
+                (ratio.ln() / 2.0).sqrt() * vtot
+            })
+            .collect();
+        let last = n_layers - 1;
+        let (t_air, diff_air) = (time[last], diff[last]);
+        for j in n_solv..n_layers {
+            time[j] = t_air / diff_air * diff[j];
+        }
+        let dt: Vec<f64> = (0..n_layers)
+            .map(|j| {
+                let ratio = (v[j] / vtot).clamp(0.0, 1.0 - e3);
+                mixing * diff[j] / (1.0 - ratio).powi(2) * scaling
+            })
+            .collect();
+        if mixing < -1e-4 {
+            let dt_min = dt.iter().copied().fold(f64::INFINITY, f64::min);
+            for j in 0..n_layers {
+                time[j] = time[j].clamp(0.0, 3.278);
+                let t_max = 3.278 * dt[j] / dt_min;
+                if time[j] > t_max {
+                    time[j] = t_max;
+                }
+            }
+        }
+        let g: Vec<f64> = (0..n_layers)
+            .map(|j| {
+                let tj = (time[j] + dt[j]).max(0.0);
+                (-2.0 * (tj / vtot).powi(2)).exp()
+            })
+            .collect();
+        let c_new: Vec<f64> = (0..n_layers).map(|j| sf[j] + (si - sf[j]) * g[j]).collect();
+
+        // Solutes (eq. 8.12).
+        let a = &v[..n_solv];
+        let mut tau = f32r(-(self.solute_variance * (2.0 * std::f64::consts::PI).sqrt()).ln());
+        if mixing < 0.0 || solute_mixing < 0.0 {
+            tau = tau.min(tseparate);
+        }
+        mixing += solute_mixing;
+        if tau + mixing < tmix {
+            mixing = tmix - tau;
+        }
+        tau += mixing;
+        let a_sum: f64 = a.iter().sum();
+        let a_max = a.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if !(a.len() < 2 || a_sum - a_max < 1e-12 || mixing.abs() < 1e-12) {
+            let alpha = (t_scale * (tmix - tau)).exp();
+            let beta = (t_scale * (tmix - (tau - mixing))).exp();
+            for (k, &(_, spol, _)) in rows.iter().enumerate() {
+                let row = &mut s_amt[k];
+                let ssum: f64 = row.iter().sum();
+                if ssum < 1e-6 {
+                    continue;
+                }
+                let ldif: f64 = lpol.iter().map(|l| (spol - l).abs()).sum();
+                let ldif0: f64 = lpol.iter().zip(a).map(|(l, aj)| aj * (spol - l).abs()).sum();
+                let weights: Vec<f64> = if ldif > 0.0 {
+                    lpol.iter().map(|l| (1.0 - (spol - l).abs() / ldif) / (1.0 - ldif0 / (a_sum * ldif))).collect()
+                } else {
+                    vec![1.0; n_solv]
+                };
+                let st: Vec<f64> = (0..n_solv).map(|j| ssum * a[j] / a_sum * (alpha + (1.0 - alpha) * weights[j])).collect();
+                let st0: Vec<f64> = (0..n_solv).map(|j| ssum * a[j] / a_sum * (beta + (1.0 - beta) * weights[j])).collect();
+                if (tau - mixing - tmix).abs() > 1e-9 {
+                    let dot: f64 = st0.iter().zip(row.iter()).map(|(p, q)| p * q).sum();
+                    let n1: f64 = row.iter().map(|q| q * q).sum();
+                    let n2: f64 = st.iter().map(|q| q * q).sum();
+                    let mut cosine = dot / (n1 * n2).sqrt();
+                    if mixing < 0.0 {
+                        cosine = cosine.max(1.0 - cosine);
+                    } else {
+                        cosine = (cosine.powf(1.5) * (mixing * t_scale * 5.0).powf(1.5)).min(1.0).max(1e-2);
+                    }
+                    for j in 0..n_solv {
+                        row[j] = f32r(row[j] * (1.0 - cosine) + st[j] * cosine);
+                    }
+                } else {
+                    for j in 0..n_solv {
+                        row[j] = f32r(st[j]);
+                    }
+                }
+            }
+        }
+        self.solute_variance = f32r((-tau).exp() / (2.0 * std::f64::consts::PI).sqrt());
+
+        // Layer volumes including dissolved solutes, then positions stacked by density.
+        let mut v_layer = v.clone();
+        for (k, &(_, _, vsol)) in rows.iter().enumerate() {
+            for j in 0..n_solv {
+                let vol = s_amt[k][j] * vsol;
+                v_layer[j] += vol;
+                v_layer[last] -= vol;
+            }
+        }
+        let v_layer: Vec<f64> = v_layer.into_iter().map(f32r).collect();
+        let mut means = vec![0.0; n_layers];
+        let mut cum = 0.0f64;
+        for &i in &order {
+            means[i] = f32r(cum + v_layer[i] / 2.0);
+            cum = f32r(cum + v_layer[i]);
+        }
+        self.positions = (0..n_layers).map(|j| f32r(means[j] + (cum / 2.0 - means[j]) * g[j])).collect();
+        self.draw_variances = (0..n_layers)
+            .map(|j| {
+                let sf2 = v_layer[j] / MINVAR;
+                f32r(sf2 + (si - sf2) * g[j])
+            })
+            .collect();
+        self.variances = c_new.into_iter().map(f32r).collect();
+        self.layer_volumes = v_layer;
+        self.prev_volumes = v;
+        self.colors = colors;
+        self.materials = materials;
+        self.n_solvents = n_solv;
+        // Write the new partition back.
+        let table = vessel.solute_table_mut();
+        for (k, &(r, _, _)) in rows.iter().enumerate() {
+            for (dst, src) in table[r].1.iter_mut().zip(&s_amt[k]) {
+                *dst = *src;
+            }
+        }
+        Ok(())
+    }
+
+    /// Draws the 100-pixel layer image from the last mix (the original's `map_to_state`, spec
+    /// §5b): pixel budgets n = ⌊100·A/ΣA + 0.95⌋, then bottom to top each pixel samples a layer in
+    /// proportion to its clipped Gaussian (one `rand()` per pixel until the top layer fills the
+    /// rest).
+    pub fn refresh_image(&mut self, rng: &mut LegacyRng) {
+        let a = &self.layer_volumes;
+        let n_layers = a.len();
+        if n_layers == 0 {
+            self.image = Some(vec![AIR_COLOR; LAYER_PIXELS]);
+            self.indices = vec![0; LAYER_PIXELS];
+            return;
+        }
+        let b = &self.positions;
+        let c: Vec<f64> = self.draw_variances.iter().map(|x| x.max(1e-10)).collect();
+        let width: Vec<f64> = c.iter().map(|x| x * 3.5 / 2.0).collect();
+        let total = f32r(a.iter().sum());
+        let mut b1 = b.clone();
+        let mut j_max = (0..n_layers).fold(0, |m, j| if b[j] > b[m] { j } else { m }) as isize;
+        if (0..n_layers).filter(|&j| (b[j_max as usize] - b[j]).abs() < 1e-4).count() > 1 {
+            j_max = -10;
+        }
+        let mut colors = vec![*self.colors.last().unwrap_or(&AIR_COLOR); LAYER_PIXELS];
+        let mut idx = vec![n_layers - 1; LAYER_PIXELS];
+        let sum_a = if total == 0.0 { 1.0 } else { total };
+        let mut n: Vec<i64> = a.iter().map(|ai| (ai / sum_a * LAYER_PIXELS as f64 + f32r(0.95)).trunc() as i64).collect();
+        let count: i64 = n[..n_layers - 1].iter().sum::<i64>() - LAYER_PIXELS as i64;
+        if count > 0 {
+            for _ in 0..count {
+                let m = (0..n_layers).fold(0, |m, j| if n[j] > n[m] { j } else { m });
+                n[m] -= 1;
+            }
+        } else {
+            n[n_layers - 1] = -count;
+        }
+        let mut p = vec![0.0; n_layers];
+        let mut p_clip = vec![0.0; n_layers];
+        for l in 0..LAYER_PIXELS {
+            let xl = f64::from(layer_x(l) * total as f32);
+            for j in 0..n_layers {
+                let raw = (-0.5 * ((xl - b[j]) / c[j]).powi(2)).exp();
+                p_clip[j] = if raw > MINP || xl > b[j] { raw } else { 0.0 };
+                p[j] = a[j] / c[j] * p_clip[j];
+                if n[j] == 0 {
+                    p[j] = 0.0;
+                    b1[j] += 1e9;
+                }
+            }
+            let j_min = argmin((0..n_layers).map(|j| b1[j] - width[j]));
+            let lowest = argmin(b1.iter().copied());
+            if lowest as isize == j_max && n[lowest] > 0 {
+                for k in l..LAYER_PIXELS {
+                    colors[k] = self.colors[lowest];
+                    idx[k] = lowest;
+                }
+                self.image = Some(colors);
+                self.indices = idx;
+                return;
+            }
+            let r = rng.rand();
+            let mut place_jmin = false;
+            if p_clip[j_min] < MINP && n[j_min] > 0 && xl > b[j_min] {
+                if p_clip[j_min] < 1e-12 {
+                    place_jmin = true;
+                } else {
+                    p[j_min] = a[j_min] / c[j_min] * MINP;
+                }
+            }
+            let psum: f64 = p.iter().sum();
+            let chosen = if psum < 1e-6 || place_jmin {
+                j_min
+            } else {
+                let mut acc = 0.0;
+                let mut pick = n_layers - 1;
+                for j in 0..n_layers {
+                    acc += p[j];
+                    if r - acc / psum < 1e-6 {
+                        pick = j;
+                        break;
+                    }
+                }
+                pick
+            };
+            colors[l] = self.colors[chosen];
+            idx[l] = chosen;
+            n[chosen] -= 1;
+        }
+        self.image = Some(colors);
+        self.indices = idx;
+    }
+}
+
+/// x position of pixel `l` before scaling by the volume: linspace(0, 1, 100) − 0.019 in f32.
+fn layer_x(l: usize) -> f32 {
+    (l as f64 / (LAYER_PIXELS - 1) as f64) as f32 - 1.9e-2f32
+}
+
+fn argmin(values: impl Iterator<Item = f64>) -> usize {
+    let mut best = 0;
+    let mut best_v = f64::INFINITY;
+    for (i, v) in values.enumerate() {
+        if v < best_v {
+            best_v = v;
+            best = i;
+        }
+    }
+    best
+}
+
+/// Moves `mol` of the material called `name` from `src` to `dst`, creating it in `dst` (from its
+/// class when `revert_to_class`, the original's `ration()`), without bookkeeping in `dst`.
+pub(crate) fn transfer(src: &mut Vessel, name: &str, dst: &mut Vessel, mol: f64) -> Result<()> {
+    let Some(p) = src.portion(name) else { return Ok(()) };
+    if dst.portion(name).is_none() {
+        let material = if dst.quirks.pour_reverts_to_class { p.class().as_ref().clone() } else { p.material.as_ref().clone() };
+        let class = p.class().clone();
+        dst.add_instance(material, class, 0.0)?;
+    }
+    if let Some(q) = src.portions_mut().iter_mut().find(|q| q.material.name == name) {
+        q.mol -= mol;
+    }
+    if let Some(q) = dst.portions_mut().iter_mut().find(|q| q.material.name == name) {
+        q.mol += mol;
+    }
+    Ok(())
+}
+
+/// A vessel together with its layer state: what benches hold and what the lab hands on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LayeredVessel {
+    /// The contents.
+    pub vessel: Vessel,
+    /// The layer separation state.
+    pub layers: LayerState,
+}
+
+impl LayeredVessel {
+    /// Wraps a vessel with a fresh layer state.
+    #[must_use]
+    pub fn new(vessel: Vessel) -> LayeredVessel {
+        let layers = LayerState::new(vessel.volume);
+        LayeredVessel { vessel, layers }
+    }
+
+    /// Shakes (`t < 0`) or settles (`t > 0`) for `t`, without redrawing the image.
+    pub fn mix(&mut self, t: f64) -> Result<()> {
+        self.layers.mix(&mut self.vessel, t)
+    }
+
+    /// The original's end-of-queue update: `mix(t)` then a fresh layer image.
+    pub fn settle_and_draw(&mut self, t: f64, rng: &mut LegacyRng) -> Result<()> {
+        if self.vessel.ignore_layout {
+            return Ok(());
+        }
+        self.layers.mix(&mut self.vessel, t)?;
+        self.layers.refresh_image(rng);
+        Ok(())
+    }
+
+    /// The layer image an agent observes; computes it (mix with t = 0) when none exists yet, as
+    /// the original's `get_layers` does.
+    pub fn observe(&mut self, rng: &mut LegacyRng) -> Result<&[f32]> {
+        if self.layers.image.is_none() {
+            self.settle_and_draw(0.0, rng)?;
+        }
+        Ok(self.layers.image.as_deref().unwrap_or(&[]))
+    }
+
+    /// Drains the bottom `n_pixel` pixels of the last image into `target` (the original's
+    /// `drain by pixel`): for each solvent layer, the fraction of its pixels among the drained
+    /// ones, divided by its layer volume, of the solvent and of every solute dissolved in it.
+    ///
+    /// In [`LayerMode::ChemGymRL`] a pixel is 0.01 L and only solvents drain (spec §10.6); in
+    /// [`LayerMode::Corrected`] a pixel is capacity/100 L and undissolved layers drain too.
+    /// The target's overflow decides the status.
+    pub fn drain_by_pixel(&mut self, target: &mut Vessel, n_pixel: usize, mode: LayerMode) -> Result<EventStatus> {
+        if self.vessel.ignore_layout || self.layers.indices.is_empty() {
+            return Ok(EventStatus::Done);
+        }
+        let n_pixel = n_pixel.min(LAYER_PIXELS);
+        let drained = &self.layers.indices[..n_pixel];
+        let pixel_litres = match mode {
+            LayerMode::ChemGymRL => 1.0 / LAYER_PIXELS as f64,
+            LayerMode::Corrected => self.layers.layer_volumes.iter().sum::<f64>() / LAYER_PIXELS as f64,
+        };
+        let solvents: Vec<String> = self.vessel.solvents().to_vec();
+        for (i, key) in solvents.iter().enumerate() {
+            let volume = drained.iter().filter(|&&k| k == i).count() as f64 * pixel_litres;
+            if volume <= 1e-12 {
+                continue;
+            }
+            let layer = self.layers.layer_volumes.get(i).copied().unwrap_or(0.0);
+            let fraction = if layer > 0.0 { (volume / layer).clamp(0.0, 1.0) } else { 1.0 };
+            let mol = self.vessel.mol(key) * fraction;
+            transfer(&mut self.vessel, key, target, mol)?;
+            let n_rows = self.vessel.solute_table().len();
+            for r in 0..n_rows {
+                let (name, removed) = {
+                    let row = &mut self.vessel.solute_table_mut()[r];
+                    let Some(cell) = row.1.get_mut(i) else { continue };
+                    let removed = fraction * *cell;
+                    *cell -= removed;
+                    (row.0.clone(), removed)
+                };
+                if removed <= 1e-12 {
+                    continue;
+                }
+                transfer(&mut self.vessel, &name, target, removed)?;
+            }
+        }
+        if mode == LayerMode::Corrected {
+            let n_solv = self.layers.n_solvents;
+            let n_layers = self.layers.layer_volumes.len();
+            for j in n_solv..n_layers.saturating_sub(1) {
+                let volume = drained.iter().filter(|&&k| k == j).count() as f64 * pixel_litres;
+                if volume <= 1e-12 {
+                    continue;
+                }
+                let name = self.layers.materials[j].clone();
+                let layer = self.layers.layer_volumes[j];
+                let fraction = if layer > 0.0 { (volume / layer).clamp(0.0, 1.0) } else { 1.0 };
+                let mol = self.vessel.mol(&name) * fraction;
+                transfer(&mut self.vessel, &name, target, mol)?;
+            }
+        }
+        target.validate_solvents();
+        target.validate_solutes();
+        Ok(target.handle_overflow())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pixel_positions_match_the_original_f32_linspace() {
+        assert_eq!(layer_x(0), -0.019f32);
+        assert!((layer_x(99) - 0.981).abs() < 1e-6);
+    }
+}

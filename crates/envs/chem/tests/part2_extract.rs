@@ -1,0 +1,113 @@
+//! Extraction bench against the original's reference returns (spec §9, `chemgymrl` data set),
+//! and its penalty, end action and corrected mode.
+
+use gomdp_chem::{DataSet, ExtractBench, ExtractConfig, ExtractKind, water_oil_heuristic, wurtz_extract_heuristic};
+use gomdp_core::{Action, Env};
+
+/// Runs `actions` from `reset(seed)`; returns the target and the return (and the step rewards).
+fn episode(kind: ExtractKind, data: DataSet, seed: u64, actions: &[usize]) -> (String, f64, Vec<f64>) {
+    let mut env = ExtractBench::new(kind, &ExtractConfig::new(data)).unwrap();
+    env.reset(Some(seed)).unwrap();
+    let target = env.target().to_owned();
+    let mut rewards = Vec::new();
+    for &a in actions {
+        let (_, r, done, _, _) = env.step(&Action::Discrete(a)).unwrap();
+        rewards.push(r);
+        if done {
+            break;
+        }
+    }
+    (target, rewards.iter().sum(), rewards)
+}
+
+#[test]
+fn wurtz_extract_heuristics_match_the_original() {
+    // Spec §9: seeds 2, 10, 5, 1, 9 draw dodecane, 5-MU, 5,6-DMD, 4,5-DEO, NaCl.
+    let cases = [
+        (2u64, "dodecane", 0.510567, 0.654272),
+        (10, "5-methylundecane", 0.510567, 0.654272),
+        (5, "5,6-dimethyldecane", 0.510629, 0.654273),
+        (1, "4,5-diethyloctane", 0.510723, 0.654273),
+        (9, "NaCl", 0.411101, 0.493511),
+    ];
+    for (seed, name, l2, l3) in cases {
+        let (t, r2, _) = episode(ExtractKind::WurtzV2, DataSet::ChemGymRL, seed, &wurtz_extract_heuristic(2));
+        assert_eq!(t, name);
+        // The reference values are printed to 6 decimals: allow the rounding plus 1e-6.
+        assert!((r2 - l2).abs() < 1.5e-6, "{name} level 2: {r2}");
+        let (_, r3, _) = episode(ExtractKind::WurtzV2, DataSet::ChemGymRL, seed, &wurtz_extract_heuristic(3));
+        assert!((r3 - l3).abs() < 1.5e-6, "{name} level 3: {r3}");
+    }
+}
+
+#[test]
+fn water_oil_lesson_and_heuristics_match_the_original() {
+    let lesson = [33, 39, 39, 9, 39, 39, 4, 4, 4, 4, 24, 40];
+    for seq in [lesson.to_vec(), water_oil_heuristic(2)] {
+        let (t, r, _) = episode(ExtractKind::WaterOilV0, DataSet::ChemGymRL, 0, &seq);
+        assert_eq!(t, "NaCl");
+        assert!((r - 0.8213018800367559).abs() < 1e-6, "{seq:?}: {r}");
+    }
+    let (_, r3, _) = episode(ExtractKind::WaterOilV0, DataSet::ChemGymRL, 0, &water_oil_heuristic(3));
+    assert!((r3 - 0.968067).abs() < 1.5e-6, "{r3}");
+}
+
+#[test]
+fn level_two_does_not_depend_on_the_layer_seed() {
+    // Spec §9: the L2 return is independent of the layer image's random stream.
+    let (_, a, _) = episode(ExtractKind::WurtzV2, DataSet::ChemGymRL, 2, &wurtz_extract_heuristic(2));
+    let (_, b, _) = episode(ExtractKind::WurtzV2, DataSet::ChemGymRL, 16, &wurtz_extract_heuristic(2));
+    assert!((a - b).abs() < 1e-9);
+}
+
+#[test]
+fn ending_at_once_and_pouring_everything_out_return_zero() {
+    let (_, r, rewards) = episode(ExtractKind::WurtzV2, DataSet::ChemGymRL, 2, &[40]);
+    assert_eq!(rewards.len(), 1);
+    assert!(r.abs() < 1e-12, "{r}");
+    // A proportional split leaves the purity reward unchanged (spec §4).
+    let (_, r, _) = episode(ExtractKind::WurtzV2, DataSet::ChemGymRL, 2, &[24, 40]);
+    assert!(r.abs() < 1e-9, "{r}");
+}
+
+#[test]
+fn overflow_costs_a_tenth_and_episodes_last_fifty_steps() {
+    // A 0.1 L pour fits into the 0.69 L extraction vessel; each 0.5 L pour then overflows.
+    let (_, _, rewards) = episode(ExtractKind::WurtzV2, DataSet::ChemGymRL, 2, &[25, 29, 29]);
+    assert_eq!(rewards[0], 0.0);
+    assert!((rewards[1] + 0.1).abs() < 1e-12 && (rewards[2] + 0.1).abs() < 1e-12, "{rewards:?}");
+    let mut env = ExtractBench::new(ExtractKind::WurtzV2, &ExtractConfig::new(DataSet::ChemGymRL)).unwrap();
+    env.reset(Some(3)).unwrap();
+    for k in 0..50 {
+        let (_, _, done, truncated, _) = env.step(&Action::Discrete(37)).unwrap();
+        assert!(!truncated);
+        assert_eq!(done, k == 49);
+    }
+    assert!(env.step(&Action::Discrete(37)).is_err());
+
+}
+
+#[test]
+fn observations_are_layer_images_and_targets() {
+    let mut env = ExtractBench::new(ExtractKind::WurtzV2, &ExtractConfig::new(DataSet::ChemGymRL)).unwrap();
+    let (obs, _) = env.reset(Some(2)).unwrap();
+    assert_eq!(obs.len(), 321);
+    assert!(env.observation_space().contains(&Action::Continuous(obs.clone())));
+    // Beaker 1 is empty: all air (0.65); targets one-hot for dodecane (index 0).
+    assert!(obs[107..207].iter().all(|x| (*x - 0.65).abs() < 1e-7));
+    assert_eq!(&obs[207..214], &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let mut wo = ExtractBench::new(ExtractKind::WaterOilV0, &ExtractConfig::new(DataSet::ChemGymRL)).unwrap();
+    let (obs, _) = wo.reset(Some(0)).unwrap();
+    assert_eq!(obs.len(), 202);
+}
+
+#[test]
+fn corrected_mode_runs_the_same_heuristics_and_is_reproducible() {
+    for kind in [ExtractKind::WurtzV2, ExtractKind::WaterOilV0] {
+        let seq = if kind == ExtractKind::WurtzV2 { wurtz_extract_heuristic(3) } else { water_oil_heuristic(3) };
+        let (_, a, _) = episode(kind, DataSet::Corrected, 4, &seq);
+        let (_, b, _) = episode(kind, DataSet::Corrected, 4, &seq);
+        assert!(a.is_finite() && a == b, "{a} {b}");
+        assert!(a > 0.0, "{kind:?} corrected return {a}");
+    }
+}
