@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 
 use gomdp_mdp::SparseMatrix;
 use gomdp_mdp::pomdp::{
-    Belief, DiscountedPomdp, ExactConfig, FiniteHorizonPomdp, Labels, PbviConfig, PomdpStage, ValueIterationConfig,
+    Belief, BoundKind, DiscountedPomdp, ExactConfig, FiniteHorizonPomdp, Labels, PbviConfig, PomdpStage, ValueIterationConfig,
     qmdp_finite_horizon, reachable_beliefs, solve_discounted_exact, solve_discounted_pbvi, solve_finite_horizon,
     solve_finite_horizon_pbvi,
 };
@@ -200,7 +200,7 @@ proptest! {
         // Point-based value iteration: a lower bound whose gap certifies V*(ρ_0).
         let pbvi = solve_discounted_pbvi(
             &model,
-            &PbviConfig { epsilon: 1e-6, max_iterations: 500, n_expansions: 4, max_beliefs: 32 },
+            &PbviConfig { epsilon: 1e-6, max_iterations: 500, n_expansions: 4, max_beliefs: 32, exact_bound_max_vectors: 10_000 },
             &mut |_, _| {},
         ).unwrap();
         let b0 = model.initial_belief();
@@ -208,5 +208,9 @@ proptest! {
         let v_pbvi = pbvi.value_function.value(b0);
         prop_assert!(v_pbvi <= v_star + v_tight.bound + 1e-9);
         prop_assert!(v_star <= v_pbvi + pbvi.bound + v_tight.bound + 1e-9);
+        if pbvi.bound_kind == BoundKind::SupNorm {
+            let distance = pbvi.value_function.sup_distance(&v_tight.value_function).unwrap();
+            prop_assert!(distance <= pbvi.bound + v_tight.bound + 1e-9, "{} > {}", distance, pbvi.bound);
+        }
     }
 }

@@ -167,7 +167,7 @@ fn exact_discounted_value_iteration_bound_holds_and_pbvi_brackets_it() {
     // PBVI is a lower bound, and its gap certifies the exact value at ρ_0.
     let pbvi = solve_discounted_pbvi(
         &model,
-        &PbviConfig { epsilon: 1e-4, max_iterations: 1000, n_expansions: 6, max_beliefs: 64 },
+        &PbviConfig { epsilon: 1e-4, max_iterations: 1000, n_expansions: 6, max_beliefs: 64, exact_bound_max_vectors: 0 },
         &mut |_, _| {},
     )
     .unwrap();
@@ -178,6 +178,18 @@ fn exact_discounted_value_iteration_bound_holds_and_pbvi_brackets_it() {
     assert!(v_star - fine.bound <= v_pbvi + pbvi.bound + 1e-9);
     // On Tiger a few dozen beliefs already recover V*(ρ_0) closely.
     assert!(v_star - v_pbvi < 0.5, "PBVI {v_pbvi} far below V* {v_star}");
+    assert_eq!(pbvi.bound_kind, BoundKind::InitialBeliefGap);
+    // With one exact backup the bound covers the whole simplex, and it holds.
+    let certified = solve_discounted_pbvi(
+        &model,
+        &PbviConfig { epsilon: 1e-4, max_iterations: 1000, n_expansions: 6, max_beliefs: 64, exact_bound_max_vectors: 10_000 },
+        &mut |_, _| {},
+    )
+    .unwrap();
+    assert_eq!(certified.bound_kind, BoundKind::SupNorm);
+    let distance = certified.value_function.sup_distance(&fine.value_function).unwrap();
+    assert!(distance <= certified.bound + fine.bound, "{distance} > {}", certified.bound);
+    assert!(certified.bound < pbvi.bound);
     // QMDP is an upper bound (it assumes the tiger's side is revealed after one step).
     let qmdp = qmdp_discounted(&model, &tight).unwrap();
     for b in grid(50) {

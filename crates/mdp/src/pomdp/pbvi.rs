@@ -9,15 +9,17 @@
 //! initial belief reported as the solution's bound.
 //!
 //! Deviation: the a-posteriori bound of thesis eq. (2.54) holds for exact backups only; for PBVI
-//! the stopping rule (2.53) is applied to the largest change over `B`, and the reported bound is the
-//! certified gap `V_QMDP(ρ_0) − V_n(ρ_0) ≥ V*(ρ_0) − V_n(ρ_0)` instead.
+//! the stopping rule (2.53) is applied to the largest change over `B`. The reported bound is the
+//! smaller of two certified ones: the gap `V_QMDP(ρ_0) − V_n(ρ_0) ≥ V*(ρ_0) − V_n(ρ_0)` at the initial
+//! belief, and, when one exact backup `HV_n` fits in `exact_bound_max_vectors`, the sup-norm bound
+//! `sup_ρ |V_n − V*| ≤ sup_ρ |HV_n − V_n| / (1 − γ)` over the whole simplex.
 
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::pomdp::alpha::{AlphaSet, AlphaVector};
 use crate::pomdp::belief::{Belief, dot};
-use crate::pomdp::exact::{BoundKind, DiscountedSolution, FiniteHorizonSolution, ValueIterationConfig};
+use crate::pomdp::exact::{BoundKind, DiscountedSolution, FiniteHorizonSolution, ValueIterationConfig, exact_backup};
 use crate::pomdp::model::{DiscountedPomdp, FiniteHorizonPomdp, PomdpStage};
 use crate::pomdp::qmdp::qmdp_upper_bound;
 
@@ -30,6 +32,9 @@ pub struct PbviConfig {
     pub max_iterations: usize,
     /// Number of belief-set expansions after the first set `{ρ_0}`; each at most doubles the set.
     pub n_expansions: usize,
+    /// After convergence, try one exact backup `HV` with at most this many alpha-vectors to certify
+    /// `sup_ρ |V − V*| ≤ sup_ρ |HV − V| / (1 − γ)` over the whole simplex; 0 skips the check.
+    pub exact_bound_max_vectors: usize,
     /// Largest belief set.
     pub max_beliefs: usize,
 }
@@ -93,15 +98,20 @@ pub fn solve_discounted_pbvi(
         &ValueIterationConfig { epsilon: config.epsilon, max_iterations: 100_000, max_vectors: 0 },
     )?;
     let b0 = model.initial_belief();
-    let bound = (upper.value(b0) - value_function.value(b0)).max(0.0);
-    Ok(DiscountedSolution {
-        value_function,
-        iterations,
-        residual,
-        bound,
-        bound_kind: BoundKind::InitialBeliefGap,
-        converged,
-    })
+    let mut bound = (upper.value(b0) - value_function.value(b0)).max(0.0);
+    let mut bound_kind = BoundKind::InitialBeliefGap;
+    if config.exact_bound_max_vectors > 0
+        && let Ok(backed) = exact_backup(stage, value_function.vectors(), gamma, config.exact_bound_max_vectors)
+    {
+        // sup |V − V*| ≤ sup |HV − V| / (1 − γ) for any bounded V (the contraction argument behind
+        // thesis eq. (2.54)); both sides are alpha-vector sets, so the sup is exact.
+        let sup_norm = AlphaSet::new(backed)?.sup_distance(&value_function)? / (1.0 - gamma);
+        if sup_norm < bound {
+            bound = sup_norm;
+            bound_kind = BoundKind::SupNorm;
+        }
+    }
+    Ok(DiscountedSolution { value_function, iterations, residual, bound, bound_kind, converged })
 }
 
 /// Finite-horizon point-based DP: at each epoch `t = T−1, ..., 0` one point-based backup at every
