@@ -4,8 +4,9 @@
 //! models of up to [`EXACT_EVALUATION_MAX_STATES`] states; iterative evaluation applies
 //! v <- r_pi + gamma P_pi v until successive iterates differ by at most a tolerance.
 
-use faer::Mat;
-use faer::prelude::Solve;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::lu::partial_pivoting::{factor, solve};
+use faer::{Mat, Par};
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
@@ -111,7 +112,14 @@ fn evaluate_exact(mdp: &DiscountedMdp, policy: &Policy) -> Result<PolicyEvaluati
         }
     }
     let mut rhs = Mat::<f64>::from_fn(n, 1, |s, _| mdp.expected_reward(s, policy.action(s)));
-    system.partial_piv_lu().solve_in_place(&mut rhs);
+    // Sequential LU (Par::Seq) so the result does not depend on the rayon pool's size.
+    let mut perm_fwd = vec![0usize; n];
+    let mut perm_bwd = vec![0usize; n];
+    let mut factor_scratch = MemBuffer::new(factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default()));
+    let (_, perm) =
+        factor::lu_in_place(system.as_mut(), &mut perm_fwd, &mut perm_bwd, Par::Seq, MemStack::new(&mut factor_scratch), Default::default());
+    let mut solve_scratch = MemBuffer::new(solve::solve_in_place_scratch::<usize, f64>(n, 1, Par::Seq));
+    solve::solve_in_place(system.as_ref(), system.as_ref(), perm, rhs.as_mut(), Par::Seq, MemStack::new(&mut solve_scratch));
     let values: Vec<f64> = (0..n).map(|s| rhs[(s, 0)]).collect();
     if let Some(s) = values.iter().position(|v| !v.is_finite()) {
         return Err(Error::SolverFailed(format!("exact policy evaluation produced {} at state {s}", values[s])));

@@ -112,6 +112,16 @@ fn results_do_not_depend_on_the_thread_count() {
     assert_eq!(one.residual.to_bits(), two.residual.to_bits());
     assert!(one.values.values().iter().zip(two.values.values()).all(|(a, b)| a.to_bits() == b.to_bits()));
     assert_eq!(one.policy, two.policy);
+    // Policy iteration with the dense exact evaluation, too.
+    let small = random_mdp(98, 300, 4, 6, 0.97, false);
+    let pi_config = PolicyIterationConfig { evaluation: EvaluationMethod::Exact, max_iterations: 1000 };
+    let solve_pi = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| policy_iteration(&small, &pi_config, &|_, _| {}).unwrap())
+    };
+    let (one, two) = (solve_pi(1), solve_pi(2));
+    assert!(one.values.values().iter().zip(two.values.values()).all(|(a, b)| a.to_bits() == b.to_bits()));
+    assert_eq!(one.policy, two.policy);
 }
 
 proptest! {
