@@ -1,0 +1,405 @@
+//! The distillation bench (thesis §6.1.4, §6.5; spec §4 "DiT"): `GenWurtzDistill-v2`, purifying a
+//! Wurtz product by boiling off the hexane it is dissolved in. Heat contact follows Newton
+//! cooling with the boiling-point cascade (thesis eqs. 6.1-6.2): the vapour condenses into Beaker
+//! 1; salt dissolves and precipitates by the `precipitation` reaction set every step; the reward
+//! is the absolute purity amount²/Σmol summed over the three vessels.
+
+use std::sync::Arc;
+
+use gomdp_core::{Action, Env, Info, InfoValue, Space, StepResult};
+
+use crate::catalog::{Catalog, DataSet};
+use crate::error::{Error, Result};
+use crate::extract::{dissolved_amount, pair};
+use crate::integrator::{IntegrationStats, Integrator, OdeSystem};
+use crate::layers::LayeredVessel;
+use crate::legacy_rng::LegacyRng;
+use crate::material::Phase;
+use crate::reaction::Reactor;
+use crate::reaction_bench::shared_catalog;
+use crate::spectrometer::Spectrometer;
+use crate::vessel::{EventStatus, Vessel};
+
+/// The Wurtz products, the targets of `GenWurtzDistill-v2` (one-hot order).
+const TARGETS: [&str; 7] = ["dodecane", "5-methylundecane", "4-ethyldecane", "5,6-dimethyldecane", "4-ethyl-5-methylnonane", "4,5-diethyloctane", "NaCl"];
+
+/// Reservoir temperatures (K) and heat-transfer × time (J/K) of actions 0-9: a water bath
+/// (`linspace(270, 300, 5)`, 200) and a Bunsen burner (`linspace(370, 1000, 5)`, 30).
+pub const DISTILL_HEAT: [(f64, f64); 10] = [
+    (270.0, 200.0),
+    (277.5, 200.0),
+    (285.0, 200.0),
+    (292.5, 200.0),
+    (300.0, 200.0),
+    (370.0, 30.0),
+    (527.5, 30.0),
+    (685.0, 30.0),
+    (842.5, 30.0),
+    (1000.0, 30.0),
+];
+
+/// The original's `newton` solver (spec §3): explicit Euler on N base sub-steps dt/N with an
+/// adaptive multiplier (doubled while the largest relative decrease is below 5e-4 and the
+/// multiplier below 10, halved while above 0.1), concentrations clipped at 0 every sub-step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveEuler {
+    /// Number of base sub-steps N (the original uses 100).
+    pub steps: usize,
+    /// Safety cap on the number of sub-steps per call.
+    pub max_iterations: usize,
+}
+
+impl Default for AdaptiveEuler {
+    fn default() -> Self {
+        AdaptiveEuler { steps: 100, max_iterations: 10_000_000 }
+    }
+}
+
+impl Integrator for AdaptiveEuler {
+    fn integrate(&self, system: &dyn OdeSystem, y: &mut [f64], duration: f64) -> Result<IntegrationStats> {
+        let ddt = duration / self.steps.max(1) as f64;
+        let mut left = duration;
+        let mut factor = 1.0f64;
+        let mut d = vec![0.0; y.len()];
+        let mut stats = IntegrationStats::default();
+        while left > 0.0 {
+            if stats.accepted >= self.max_iterations {
+                return Err(Error::Integration(format!("adaptive Euler exceeded {} sub-steps", self.max_iterations)));
+            }
+            y.iter_mut().for_each(|c| *c = c.max(0.0));
+            system.rhs(y, &mut d);
+            stats.evaluations += 1;
+            d.iter_mut().for_each(|x| *x *= ddt);
+            let ratio = d.iter().zip(y.iter()).map(|(di, ci)| -di / (ci + 1e-6)).fold(f64::NEG_INFINITY, f64::max);
+            while ratio * factor < 5e-4 && factor < 10.0 {
+                factor *= 2.0;
+            }
+            while ratio * factor > 0.1 {
+                factor *= 0.5;
+            }
+            if factor * ddt >= left {
+                factor = left / ddt;
+                left = 0.0;
+            }
+            left -= factor * ddt;
+            for (c, di) in y.iter_mut().zip(&d) {
+                *c += di * factor;
+            }
+            stats.accepted += 1;
+        }
+        Ok(stats)
+    }
+}
+
+/// Configuration of the distillation bench.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DistillConfig {
+    /// Data set; [`DataSet::ChemGymRL`] keeps the original's initial-reward bug (computed before
+    /// the salt's first dissolution step, spec §10.9), [`DataSet::Corrected`] lets the starting
+    /// vessel reach dissolution equilibrium (one reaction step) before the initial reward.
+    pub data_set: DataSet,
+    /// Fix the target instead of drawing it at reset.
+    pub target: Option<String>,
+    /// Fix whether the second material (NaCl, or dodecane for the NaCl target) is added,
+    /// instead of the original's coin (still drawn, so seeds keep their targets).
+    pub second_material: Option<bool>,
+}
+
+impl DistillConfig {
+    /// Defaults for `data_set`.
+    #[must_use]
+    pub fn new(data_set: DataSet) -> DistillConfig {
+        DistillConfig { data_set, target: None, second_material: None }
+    }
+}
+
+/// `GenWurtzDistill-v2`.
+///
+/// # Arguments
+///
+/// | Name | Default | Purpose | Range |
+/// |---|---|---|---|
+/// | `data` | `chemgymrl` | data set and bug fidelity | `chemgymrl`, `corrected` |
+/// | `target` | drawn | fix the target | a target name |
+///
+/// # Observation
+/// Per vessel (boil vessel, Beaker 1, Beaker 2): layer image (100), PVT (3), target one-hot (7):
+/// Box(0, 1, (330,)).
+///
+/// # Action
+/// Discrete(31): 0-9 heat contact of the boil vessel with the reservoirs of [`DISTILL_HEAT`]
+/// (vapour into Beaker 1); 10-19 pour `k/9` L boil vessel → Beaker 1; 20-29 pour Beaker 1 →
+/// Beaker 2; 30 end.
+///
+/// # Version History
+/// - v2: port of ChemGymRL@ab8227b (its registered TimeLimit of 100 is never reached: episodes
+///   last at most 50 steps).
+#[derive(Debug, Clone)]
+pub struct DistillBench {
+    config: DistillConfig,
+    catalog: Arc<Catalog>,
+    reactor: Reactor,
+    vessels: Vec<LayeredVessel>,
+    targets: Vec<String>,
+    target: usize,
+    steps: u32,
+    max_steps: u32,
+    initial_reward: f64,
+    target_rng: LegacyRng,
+    layer_rng: LegacyRng,
+    obs_space: Space,
+    act_space: Space,
+    started: bool,
+}
+
+impl DistillBench {
+    /// A new bench (not yet reset).
+    pub fn new(config: &DistillConfig) -> Result<DistillBench> {
+        let catalog = shared_catalog(config.data_set)?;
+        let targets: Vec<String> = TARGETS.iter().map(|s| (*s).to_owned()).collect();
+        if let Some(t) = &config.target {
+            if !targets.contains(t) {
+                return Err(Error::Config(format!("unknown target `{t}` of GenWurtzDistill-v2; known: {}", targets.join(", "))));
+            }
+        }
+        let set = catalog.reaction_set("precipitation")?.clone();
+        let reactor = Reactor::new(set, Arc::new(AdaptiveEuler::default()));
+        let obs_space = Space::uniform_box(3 * (100 + 3 + targets.len()), 0.0, 1.0)?;
+        let mut bench = DistillBench {
+            config: config.clone(),
+            catalog,
+            reactor,
+            vessels: Vec::new(),
+            targets,
+            target: 0,
+            steps: 0,
+            max_steps: 50,
+            initial_reward: 0.0,
+            target_rng: LegacyRng::new(0),
+            layer_rng: LegacyRng::new(5489),
+            obs_space,
+            act_space: Space::Discrete { n: 31 },
+            started: false,
+        };
+        bench.reset_state(Some(0))?;
+        bench.started = false;
+        Ok(bench)
+    }
+
+    /// The vessels: boil vessel, Beaker 1 (receiver), Beaker 2 (storage).
+    #[must_use]
+    pub fn vessels(&self) -> &[LayeredVessel] {
+        &self.vessels
+    }
+
+    /// The current target.
+    #[must_use]
+    pub fn target(&self) -> &str {
+        &self.targets[self.target]
+    }
+
+    /// Whether Na, Cl or NaCl (more than 1e-3 mol) is in any vessel.
+    #[must_use]
+    pub fn has_salt(&self) -> bool {
+        self.vessels.iter().any(|v| ["Na", "Cl", "NaCl"].iter().any(|m| v.vessel.mol(m) > 1e-3))
+    }
+
+    fn fresh(&self, label: &str) -> Vessel {
+        let mut v = Vessel::new(label, 1.0);
+        v.quirks.pour_reverts_to_class = self.config.data_set == DataSet::ChemGymRL;
+        v
+    }
+
+    fn build(&self, target: &str, second: bool) -> Result<Vessel> {
+        let cat = &self.catalog;
+        let mut bv = self.fresh("boil_vessel");
+        bv.add(cat.material("C6H14")?, 4.0)?;
+        let class = cat.material(target)?.clone();
+        let mut m = class.as_ref().clone();
+        if target != "NaCl" {
+            m.solute = true;
+            m.phase = Phase::Liquid;
+        }
+        bv.add_instance(m, class, 1.0)?;
+        if second {
+            let other = if target == "NaCl" { "dodecane" } else { "NaCl" };
+            bv.add(cat.material(other)?, 1.0)?;
+        }
+        bv.default_dt = 0.01;
+        Ok(bv)
+    }
+
+    fn react_all(&mut self) -> Result<()> {
+        for v in &mut self.vessels {
+            let dt = v.vessel.default_dt;
+            self.reactor.react(&mut v.vessel, dt)?;
+        }
+        Ok(())
+    }
+
+    fn begin(&mut self) -> Result<()> {
+        self.steps = 0;
+        self.started = true;
+        if self.config.data_set != DataSet::ChemGymRL {
+            self.react_all()?;
+        }
+        self.initial_reward = self.reward_value();
+        Ok(())
+    }
+
+    /// Resets with `seed`: target and second-material coin from `np.random.seed(seed)`'s stream,
+    /// layer image stream seeded with the same seed (`None` continues both).
+    pub fn reset_state(&mut self, seed: Option<u64>) -> Result<()> {
+        if let Some(s) = seed {
+            self.target_rng.reseed(s);
+            self.layer_rng.reseed(s);
+        }
+        let drawn = self.target_rng.choice(self.targets.len());
+        self.target = match &self.config.target {
+            Some(t) => self.targets.iter().position(|x| x == t).unwrap_or(drawn),
+            None => drawn,
+        };
+        let coin = self.target_rng.choice(2) == 1;
+        let second = self.config.second_material.unwrap_or(coin);
+        let target = self.targets[self.target].clone();
+        let bv = self.build(&target, second)?;
+        self.vessels = vec![LayeredVessel::new(bv), LayeredVessel::new(self.fresh("Beaker 1")), LayeredVessel::new(self.fresh("Beaker 2"))];
+        self.begin()
+    }
+
+    /// Starts an episode from a given boil vessel (the lab's hand-over, unchanged); Beakers are
+    /// fresh.
+    pub fn reset_with(&mut self, input: LayeredVessel, target: &str, seed: Option<u64>) -> Result<()> {
+        self.target = self.targets.iter().position(|x| x == target).ok_or_else(|| Error::Config(format!("unknown target `{target}` of GenWurtzDistill-v2")))?;
+        if let Some(s) = seed {
+            self.layer_rng.reseed(s);
+        }
+        self.vessels = vec![input, LayeredVessel::new(self.fresh("Beaker 1")), LayeredVessel::new(self.fresh("Beaker 2"))];
+        self.begin()
+    }
+
+    /// Writes the observation.
+    pub fn observe(&mut self, obs: &mut [f32]) -> Result<()> {
+        let width = 103 + self.targets.len();
+        for v in 0..3 {
+            let image = self.vessels[v].observe(&mut self.layer_rng)?;
+            let out = &mut obs[v * width..(v + 1) * width];
+            for (o, x) in out[..100].iter_mut().zip(image) {
+                *o = x.clamp(0.0, 1.0);
+            }
+            out[100..103].copy_from_slice(&Spectrometer.pvt(&self.vessels[v].vessel));
+            for (k, o) in out[103..].iter_mut().enumerate() {
+                *o = if k == self.target { 1.0 } else { 0.0 };
+            }
+        }
+        Ok(())
+    }
+
+    /// R = Σ_v amount²/Σ mol (solvents included; dissolved Na⁺/Cl⁻ pairs count for NaCl).
+    #[must_use]
+    pub fn reward_value(&self) -> f64 {
+        let target = self.target();
+        self.vessels
+            .iter()
+            .map(|lv| {
+                let v = &lv.vessel;
+                let (dissolved, exclude) = dissolved_amount(v, target);
+                let amount = dissolved + v.mol(target);
+                let all = v.total_mol() - exclude;
+                if all > 0.0 { amount * amount / all } else { 0.0 }
+            })
+            .sum()
+    }
+
+    fn apply(&mut self, a: usize) -> Result<(bool, f64)> {
+        let (src, dt, status, terminal) = match a {
+            0..=9 => {
+                let (tf, ht) = DISTILL_HEAT[a];
+                let (s, d) = pair(&mut self.vessels, 0, 1);
+                (0, 0.01, s.vessel.heat_contact(tf, ht, Some(&mut d.vessel))?, false)
+            }
+            10..=19 => {
+                let (s, d) = pair(&mut self.vessels, 0, 1);
+                (0, 0.01, s.vessel.pour_by_volume(&mut d.vessel, (a - 10) as f64 / 9.0)?, false)
+            }
+            20..=29 => {
+                let (s, d) = pair(&mut self.vessels, 1, 2);
+                (1, 0.01, s.vessel.pour_by_volume(&mut d.vessel, (a - 20) as f64 / 9.0)?, false)
+            }
+            30 => {
+                self.vessels[0].mix(0.0)?;
+                (0, 0.0, EventStatus::Done, true)
+            }
+            _ => return Err(Error::InvalidArgument { what: "distillation action", value: a.to_string() }),
+        };
+        let penalty = if status == EventStatus::Illegal { -0.1 } else { 0.0 };
+        self.vessels[src].settle_and_draw(dt, &mut self.layer_rng)?;
+        for v in 0..3 {
+            if v != src {
+                self.vessels[v].settle_and_draw(dt, &mut self.layer_rng)?;
+            }
+        }
+        self.react_all()?;
+        Ok((terminal, penalty))
+    }
+
+    fn final_info(&self, ret: f64) -> Info {
+        let target = self.target().to_owned();
+        let best = self.vessels.iter().map(|v| v.vessel.mol(&target) / v.vessel.total_mol().max(1e-300)).fold(0.0, f64::max);
+        Info::new()
+            .with("outcome", InfoValue::Text(if ret > 0.0 { "success" } else { "failure" }.into()))
+            .with("target", InfoValue::Text(target))
+            .with("best_purity", InfoValue::Float(best))
+    }
+}
+
+impl Env for DistillBench {
+    fn observation_space(&self) -> &Space {
+        &self.obs_space
+    }
+
+    fn action_space(&self) -> &Space {
+        &self.act_space
+    }
+
+    fn reset_into(&mut self, seed: Option<u64>, obs: &mut [f32]) -> gomdp_core::Result<Info> {
+        self.reset_state(seed)?;
+        self.observe(obs)?;
+        Ok(Info::new().with("target", InfoValue::Text(self.target().to_owned())).with("salt", InfoValue::Bool(self.has_salt())))
+    }
+
+    fn step_into(&mut self, action: &Action, obs: &mut [f32]) -> gomdp_core::Result<StepResult> {
+        if !self.started {
+            return Err(gomdp_core::Error::StepBeforeReset);
+        }
+        if self.steps >= self.max_steps {
+            return Err(gomdp_core::Error::StepAfterEnd);
+        }
+        self.act_space.check(action)?;
+        let Action::Discrete(a) = action else {
+            return Err(gomdp_core::Error::ActionOutOfSpace { action: format!("{action:?}"), space: self.act_space.to_string() });
+        };
+        let (terminal, mut reward) = self.apply(*a)?;
+        self.steps += 1;
+        let done = terminal || self.steps >= self.max_steps;
+        if done {
+            reward += self.reward_value() - self.initial_reward;
+            self.steps = self.max_steps;
+        }
+        self.observe(obs)?;
+        let info = if done { self.final_info(reward) } else { Info::new() };
+        Ok(StepResult { reward, terminated: done, truncated: false, info })
+    }
+}
+
+/// The original's `WurtzDistillHeuristic` (spec §6) for levels 2 and 3: level 2 is
+/// [9, 9, 9, 9, 30]; level 3 adds a pour of everything into Beaker 2 and a second boil when
+/// salt is present.
+#[must_use]
+pub fn wurtz_distill_heuristic(level: u8, salt: bool) -> Vec<usize> {
+    if level == 3 && salt {
+        vec![9, 9, 9, 9, 9, 29, 9, 9, 9, 9, 9, 30]
+    } else {
+        vec![9, 9, 9, 9, 30]
+    }
+}
