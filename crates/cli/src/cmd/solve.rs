@@ -89,6 +89,9 @@ struct SolutionFile {
     bound: f64,
     converged: bool,
     seconds: f64,
+    /// The model's action names, when it has them (the policy holds indices into this list).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    action_names: Option<Vec<String>>,
 }
 
 /// Runs `gomdp solve`.
@@ -126,6 +129,7 @@ pub fn run_solve(args: SolveArgs) -> anyhow::Result<()> {
                 bound: solution.bound,
                 converged: solution.converged,
                 seconds: 0.0,
+                action_names: document.action_names.clone(),
             }
         }
         TabularModel::FiniteHorizon(mdp) => {
@@ -154,6 +158,7 @@ pub fn run_solve(args: SolveArgs) -> anyhow::Result<()> {
                 bound: solution.bound,
                 converged: true,
                 seconds: 0.0,
+                action_names: document.action_names.clone(),
             }
         }
         _ => anyhow::bail!("{} is not a model kind gomdp solve handles", args.model.display()),
@@ -239,11 +244,20 @@ impl SolveProgress {
     }
 }
 
-/// JSON with one top-level field per line and each value compact (readable for long vectors).
+/// Order of the fields in the solution file: the scalars first, the long vectors last.
+const FIELD_ORDER: [&str; 15] = [
+    "format_version", "kind", "model", "method", "discount", "horizon", "epsilon", "iterations", "residual", "bound", "converged", "seconds",
+    "action_names", "values", "policy",
+];
+
+/// JSON with one top-level field per line, in [`FIELD_ORDER`], each value compact (readable for
+/// long vectors).
 fn one_field_per_line(value: &serde_json::Value) -> anyhow::Result<String> {
     let Some(object) = value.as_object() else { return Ok(serde_json::to_string(value)? + "\n") };
+    let mut keys: Vec<&String> = object.keys().collect();
+    keys.sort_by_key(|k| FIELD_ORDER.iter().position(|f| f == k).unwrap_or(FIELD_ORDER.len()));
     let fields: Vec<String> =
-        object.iter().map(|(key, v)| Ok(format!("  {}: {}", serde_json::to_string(key)?, serde_json::to_string(v)?))).collect::<anyhow::Result<_>>()?;
+        keys.iter().map(|key| Ok(format!("  {}: {}", serde_json::to_string(key)?, serde_json::to_string(&object[key.as_str()])?))).collect::<anyhow::Result<_>>()?;
     Ok(format!("{{\n{}\n}}\n", fields.join(",\n")))
 }
 
