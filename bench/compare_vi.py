@@ -203,6 +203,9 @@ def main():
         print(f"{'gomdp (span rule)':<20} {gomdp['load_s']:>9.3f} {g_run:>9.3f} {gomdp['span']['iterations']:>6} "
               f"{1.0:>8.2f} {0:>10} {gomdp['span']['policy_disagreements_vs_star']:>8} "
               f"{gomdp['span']['max_error_vs_star']:>10.3f}")
+        print(f"{'gomdp (1 thread)':<20} {gomdp['load_s']:>9.3f} {gomdp['span']['seconds_1_thread']:>9.3f} "
+              f"{gomdp['span']['iterations']:>6} {gomdp['span']['seconds_1_thread'] / g_run:>8.2f} {0:>10} "
+              f"{gomdp['span']['policy_disagreements_vs_star']:>8} {gomdp['span']['max_error_vs_star']:>10.3f}")
         result = {"n_states": n, "n_actions": m, "nnz": gomdp["nnz"], "gomdp": gomdp, "python_load_s": load_s, "tools": []}
         for row in rows:
             ratio = row["run_s"] / g_run

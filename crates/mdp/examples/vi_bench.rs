@@ -119,7 +119,7 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
     let threads = rayon::current_num_threads();
 
     // Memory bandwidth first, while the machine holds nothing else of ours.
-    let bandwidth = streaming_read_bandwidth(1 << 29, 5);
+    let bandwidth = streaming_read_bandwidth(1 << 26, 5);
 
     let start = Instant::now();
     let arrays = read_npz(&path)?;
@@ -148,6 +148,16 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
         span_s = span_s.min(start.elapsed().as_secs_f64());
     }
     println!("gomdp VI, span rule eps={epsilon}: {} sweeps, {span_s:.3} s best of {repeats} ({:.1} ms/sweep)", span.iterations, 1e3 * span_s / span.iterations as f64);
+
+    // The same run on one thread: the per-core comparison with the single-threaded toolboxes.
+    let single = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    let mut span_1thread_s = f64::INFINITY;
+    for _ in 0..repeats.max(1) {
+        let start = Instant::now();
+        single.install(|| model.value_iteration(&span_config))?;
+        span_1thread_s = span_1thread_s.min(start.elapsed().as_secs_f64());
+    }
+    println!("gomdp VI, span rule, 1 thread: {span_1thread_s:.3} s best of {repeats}");
 
     // The best single sweep beside the bandwidth bound.
     let mut values = span.values.clone();
@@ -207,7 +217,7 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
         "bandwidth_bytes_per_s": bandwidth, "bytes_per_sweep": bytes, "bandwidth_bound_s": bound_s,
         "sweep_best_s": best_sweep, "sweep_median_s": median_sweep,
         "sweep_f32_best_s": times32[0], "bytes_per_sweep_f32": bytes32,
-        "span": {"iterations": span.iterations, "seconds": span_s, "converged": span.converged, "max_error_vs_star": span_err,
+        "span": {"iterations": span.iterations, "seconds": span_s, "seconds_1_thread": span_1thread_s, "converged": span.converged, "max_error_vs_star": span_err,
                   "midpoint_error_vs_star": span_mid_err, "policy_disagreements_vs_star": disagree},
         "star": {"iterations": tight.iterations, "seconds": star_s, "bound": star_bound},
     });
