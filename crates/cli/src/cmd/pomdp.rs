@@ -44,8 +44,8 @@ pub struct SolveArgs {
     ///
     /// `exact` is alpha-vector dynamic programming with exact LP pruning (eq. 2.47; value
     /// iteration eq. 2.52 for discounted models); `pbvi` is point-based value iteration over
-    /// beliefs reached from the initial belief (a lower bound; the bound reported is its gap to
-    /// the QMDP upper bound at the initial belief); `qmdp` acts on the MDP's Q-function (eq.
+    /// beliefs reached from the initial belief (a lower bound, certified as described under
+    /// --bound-max-vectors); `qmdp` acts on the MDP's Q-function (eq.
     /// 2.57, an upper bound on the value).
     #[arg(long, value_enum, value_name = "METHOD", default_value_t = Method::Exact)]
     method: Method,
@@ -55,6 +55,13 @@ pub struct SolveArgs {
     /// Give up an exact backup whose cross-sum would exceed N alpha-vectors.
     #[arg(long, value_name = "N", default_value_t = 1_000_000)]
     max_vectors: usize,
+    /// Certify discounted pbvi with one exact backup of at most N alpha-vectors (0: skip).
+    ///
+    /// If the backup HV fits, the reported bound is sup |V - V*| <= sup |HV - V| / (1 - gamma) over
+    /// all beliefs (bound_kind sup_norm) when that is smaller than the gap to QMDP at the initial
+    /// belief (bound_kind initial_belief_gap).
+    #[arg(long, value_name = "N", default_value_t = 10_000)]
+    bound_max_vectors: usize,
     /// Largest belief set of pbvi.
     #[arg(long, value_name = "N", default_value_t = 1000)]
     max_beliefs: usize,
@@ -154,6 +161,7 @@ fn run_solve(args: SolveArgs) -> anyhow::Result<()> {
                         max_iterations: args.max_iterations,
                         n_expansions: args.expansions,
                         max_beliefs: args.max_beliefs,
+                        exact_bound_max_vectors: args.bound_max_vectors,
                     },
                     &mut tick,
                 )?,
@@ -257,9 +265,14 @@ fn finite_file(
             let root = Belief::new(b0.clone())?;
             let beliefs = reachable_beliefs(model, &[root], model.horizon() - 1, args.max_beliefs)?;
             let solution = solve_finite_horizon_pbvi(model, &beliefs)?;
-            let upper = qmdp_finite_horizon(model)?;
-            let gap = (upper.value(0, &b0) - solution.value(0, &b0)).max(0.0);
-            (solution, Some(gap), "initial_belief_gap")
+            if beliefs.len() < args.max_beliefs {
+                // Every belief reachable from ρ_0 is in the set: point-based DP is exact at ρ_0.
+                (solution, Some(0.0), "exact_at_initial_belief")
+            } else {
+                let upper = qmdp_finite_horizon(model)?;
+                let gap = (upper.value(0, &b0) - solution.value(0, &b0)).max(0.0);
+                (solution, Some(gap), "initial_belief_gap")
+            }
         }
         Method::Qmdp => (qmdp_finite_horizon(model)?, None, "none"),
     };
