@@ -195,15 +195,21 @@ pub fn read_header(text: &str, syntax: FileSyntax) -> Result<FileHeader> {
 
 /// Reads and validates a model file (JSON, or TOML for `.toml`).
 pub fn read_model(path: &Path) -> Result<ModelDocument> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::ModelFile { path: path.display().to_string(), message: e.to_string() })?;
-    let check = check_model_text(&text, FileSyntax::from_path(path)).map_err(|e| match e {
-        Error::ModelFile { message, .. } => Error::ModelFile { path: path.display().to_string(), message },
-        other => other,
-    })?;
+    let check = check_model_path(path)?;
     match check.document {
         Some(doc) if check.findings.is_empty() => Ok(doc),
         _ => Err(Error::InvalidModel(check.findings)),
     }
+}
+
+/// Reads, parses and validates a model file, returning every finding; a file that cannot be read
+/// or parsed is an [`Error::ModelFile`] naming the path.
+pub fn check_model_path(path: &Path) -> Result<ModelCheck> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::ModelFile { path: path.display().to_string(), message: e.to_string() })?;
+    check_model_text(&text, FileSyntax::from_path(path)).map_err(|e| match e {
+        Error::ModelFile { message, .. } => Error::ModelFile { path: path.display().to_string(), message },
+        other => other,
+    })
 }
 
 /// Parses and validates a model text; a syntax error is an [`Error::ModelFile`], every broken

@@ -40,7 +40,7 @@ pub use error::{Error, Result};
 pub use backward_induction::{backward_induction, evaluate_finite_horizon_policy};
 pub use format::{
     FORMAT_VERSION, FileHeader, FileSyntax, KIND_DISCOUNTED_MDP, KIND_FINITE_HORIZON_MDP, MdpFile, ModelCheck, ModelDocument, RewardSpec, RowSpec,
-    TabularModel, check_model_file, check_model_text, model_to_file, model_to_json, read_header, read_model,
+    TabularModel, check_model_file, check_model_path, check_model_text, model_to_file, model_to_json, read_header, read_model,
 };
 pub use gomdp::{
     ConditionReport, ConditionStatus, GomdpReport, MAX_LISTED_VIOLATIONS, discounted_gomdp_report, finite_horizon_gomdp_report, gomdp_report,

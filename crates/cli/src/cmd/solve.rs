@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 
 use gomdp_mdp::{
-    EvaluationMethod, FileSyntax, PolicyIterationConfig, Solution, TabularModel, ValueIterationConfig, backward_induction, check_model_text,
+    EvaluationMethod, FileSyntax, PolicyIterationConfig, Solution, TabularModel, ValueIterationConfig, backward_induction, check_model_path,
     gomdp_report, policy_iteration, read_header, read_model, value_iteration,
 };
 
@@ -180,9 +180,8 @@ pub fn run_solve(args: SolveArgs) -> anyhow::Result<()> {
 pub fn run_check(args: CheckArgs) -> anyhow::Result<()> {
     let path = &args.model;
     let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let syntax = FileSyntax::from_path(path);
-    let header = read_header(&text, syntax).with_context(|| format!("cannot parse {}", path.display()))?;
-    if header.kind.as_deref().is_some_and(|k| k.ends_with("pomdp")) {
+    let header = read_header(&text, FileSyntax::from_path(path)).ok();
+    if let Some(header) = header.filter(|h| h.kind.as_deref().is_some_and(|k| k.ends_with("pomdp"))) {
         return match gomdp_mdp::pomdp::Pomdp::load(path) {
             Ok(_) => {
                 println!("{}: valid {}", path.display(), header.kind.unwrap_or_default());
@@ -192,7 +191,7 @@ pub fn run_check(args: CheckArgs) -> anyhow::Result<()> {
             Err(err) => Err(anyhow::anyhow!("{}: invalid model: {err}", path.display())),
         };
     }
-    let check = check_model_text(&text, syntax).with_context(|| format!("cannot parse {}", path.display()))?;
+    let check = check_model_path(path)?;
     if !check.findings.is_empty() {
         println!("{}: {} finding(s)", path.display(), check.findings.len());
         for finding in &check.findings {
