@@ -21,7 +21,12 @@ pub struct Experiment {
 /// Every experiment, in report order (data flows: models -> solvers -> environments -> analysis).
 #[must_use]
 pub fn experiments() -> Vec<Experiment> {
-    vec![Experiment { name: "solve", description: "chapter 2: exact solvers, the value-iteration bound", run: crate::solve::reproduce }]
+    vec![
+        Experiment { name: "solve", description: "chapter 2: exact MDP and POMDP solvers, the value-iteration bound", run: crate::solve::reproduce },
+        Experiment { name: "analysis", description: "chapter 3: topology, path classes, sample-complexity bounds", run: crate::analysis::reproduce },
+        Experiment { name: "heat", description: "chapter 4: the model heat engine, reference cycles, evolution", run: crate::heat::reproduce },
+        Experiment { name: "chem", description: "chapter 6: the ChemGymRL reaction bench", run: crate::chem::reproduce },
+    ]
 }
 
 /// A finished section as stored on disk (`<out>/<name>/section.json`).

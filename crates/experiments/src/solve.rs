@@ -139,14 +139,14 @@ fn tiger(dir: &std::path::Path) -> Result<(Table, Figure)> {
     }
     let pbvi = solve_discounted_pbvi(
         model,
-        &PbviConfig { epsilon: 1e-6, max_iterations: 2000, n_expansions: 6, max_beliefs: 64 },
+        &PbviConfig { epsilon: 1e-6, max_iterations: 2000, n_expansions: 6, max_beliefs: 64, exact_bound_max_vectors: 10_000 },
         &mut |_, _| {},
     )?;
     rows.push(vec![
         format!("PBVI, gamma = {}", model.discount()),
         format!("{:.6}", pbvi.value_function.value(&b0)),
         pbvi.value_function.len().to_string(),
-        format!("V* - V <= {:.3e} at b0", pbvi.bound),
+        format!("|V - V*| <= {:.3e} ({:?})", pbvi.bound, pbvi.bound_kind),
     ]);
     let qmdp = qmdp_discounted(model, &gomdp_mdp::pomdp::ValueIterationConfig { epsilon: 1e-9, max_iterations: 100_000, max_vectors: 1000 })?;
     rows.push(vec![
