@@ -7,10 +7,10 @@ use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use gomdp_mdp::SparseMatrix;
+use gomdp_mdp::{SparseMatrix, backward_induction, value_iteration};
 use gomdp_mdp::pomdp::{
     Belief, BoundKind, DiscountedPomdp, ExactConfig, FiniteHorizonPomdp, Labels, PbviConfig, PomdpStage, ValueIterationConfig,
-    qmdp_finite_horizon, reachable_beliefs, solve_discounted_exact, solve_discounted_pbvi, solve_finite_horizon,
+    qmdp_discounted, qmdp_finite_horizon, reachable_beliefs, solve_discounted_exact, solve_discounted_pbvi, solve_finite_horizon,
     solve_finite_horizon_pbvi,
 };
 
@@ -130,6 +130,32 @@ proptest! {
                 prop_assert!(belief.update(stage, a, o).is_err());
             }
             belief = next;
+        }
+    }
+
+    #[test]
+    fn qmdp_uses_the_underlying_mdp_values(seed in 0u64..1_000_000, n_states in 2usize..6, horizon in 1usize..5) {
+        // QMDP's own MDP recursion against the MDP solvers of this crate on the underlying MDP.
+        let model = random_finite(seed, n_states, 2, horizon);
+        let qmdp = qmdp_finite_horizon(&model).unwrap();
+        let mdp = backward_induction(&model.underlying_mdp().unwrap(), &|_, _| {});
+        for t in 0..horizon {
+            for s in 0..n_states {
+                let point = Belief::point(n_states, s);
+                prop_assert!((qmdp.value(t, point.as_slice()) - mdp.values[t].value(s)).abs() < 1e-12);
+            }
+        }
+        let discounted = random_discounted(seed, n_states, 0.9);
+        let config = ValueIterationConfig { epsilon: 1e-10, max_iterations: 10_000, max_vectors: 0 };
+        let q = qmdp_discounted(&discounted, &config).unwrap();
+        let vi = value_iteration(
+            &discounted.underlying_mdp().unwrap(),
+            &gomdp_mdp::ValueIterationConfig { epsilon: 1e-10, max_iterations: 10_000 },
+            &|_, _| {},
+        ).unwrap();
+        for s in 0..n_states {
+            let point = Belief::point(n_states, s);
+            prop_assert!((q.value_function.value(point.as_slice()) - vi.values.value(s)).abs() < 1e-8);
         }
     }
 

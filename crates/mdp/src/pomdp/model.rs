@@ -6,6 +6,7 @@
 //! validates its input and reports every finding, each naming the offending action and row.
 
 use crate::error::{Error, Result};
+use crate::model::{DiscountedMdp, FiniteHorizonMdp, RewardModel};
 use crate::sparse::SparseMatrix;
 
 /// Rows of a probability matrix must sum to 1 within this tolerance.
@@ -177,6 +178,11 @@ impl PomdpStage {
         &self.rewards[action * self.n_states..(action + 1) * self.n_states]
     }
 
+    fn mdp_parts(&self) -> (Vec<SparseMatrix>, RewardModel) {
+        let rewards = (0..self.n_actions()).map(|a| self.reward(a).to_vec()).collect();
+        (self.transitions.clone(), RewardModel::StateAction(rewards))
+    }
+
     /// Smallest and largest one-step reward.
     #[must_use]
     pub fn reward_range(&self) -> (f64, f64) {
@@ -307,6 +313,13 @@ impl FiniteHorizonPomdp {
         self.horizon
     }
 
+    /// The underlying fully observed MDP (thesis eq. (2.5)): the same `P(a, t)`, `r(s, a, t)` and
+    /// `r_T` without the observation model (a POMDP is a controlled HMM over this chain, §2.4).
+    pub fn underlying_mdp(&self) -> Result<FiniteHorizonMdp> {
+        let (transitions, rewards): (Vec<_>, Vec<_>) = self.stages.iter().map(PomdpStage::mdp_parts).unzip();
+        FiniteHorizonMdp::new(self.horizon, transitions, rewards, self.terminal_reward.clone())
+    }
+
     /// The model of epoch `t < T`.
     #[must_use]
     pub fn stage(&self, t: usize) -> &PomdpStage {
@@ -393,6 +406,13 @@ impl DiscountedPomdp {
     #[must_use]
     pub fn discount(&self) -> f64 {
         self.discount
+    }
+
+    /// The underlying fully observed MDP (thesis eq. (2.6)): the same `P(a)`, `r(s, a)` and γ
+    /// without the observation model.
+    pub fn underlying_mdp(&self) -> Result<DiscountedMdp> {
+        let (transitions, rewards) = self.stage.mdp_parts();
+        DiscountedMdp::new(transitions, rewards, self.discount)
     }
 
     /// The initial belief `ρ_0`.
