@@ -481,10 +481,11 @@ fn build_finite_horizon(file: &MdpFile, findings: &mut Vec<Finding>) -> Option<T
             None
         }
         // No rewards at all: r = 0, only the terminal reward counts (as in thesis Figure 2.1).
-        (None, None) => Some(vec![RewardModel::StateAction(vec![vec![0.0; n_states]; n_actions])]),
+        // Allocated only once the transitions have proven n_states rows exist in the file.
+        (None, None) => transitions.as_ref().map(|_| vec![RewardModel::StateAction(vec![vec![0.0; n_states]; n_actions])]),
     };
-    let terminal_reward = file.terminal_reward.clone().unwrap_or_else(|| vec![0.0; n_states]);
     let (transitions, rewards) = (transitions?, rewards?);
+    let terminal_reward = file.terminal_reward.clone().unwrap_or_else(|| vec![0.0; n_states]);
     FiniteHorizonMdp::new(horizon, transitions, rewards, terminal_reward).map(TabularModel::FiniteHorizon).map_err(|e| push_model_error(e, findings)).ok()
 }
 

@@ -123,3 +123,10 @@ fn a_missing_file_names_its_path() {
     assert!(matches!(err, Error::ModelFile { .. }));
     assert!(err.to_string().starts_with("cannot read model file /nonexistent/model.json: "), "{err}");
 }
+
+#[test]
+fn absurd_sizes_are_findings_not_allocations() {
+    let text = r#"{"format_version": 1, "kind": "finite_horizon_mdp", "n_states": 1000000000000000, "n_actions": 1, "horizon": 1,
+        "transitions": [[[1.0]]]}"#;
+    check(text, &["transitions[action 0]: 1 rows, expected n_states = 1000000000000000"]);
+}
