@@ -105,4 +105,5 @@ pub fn register(reg: &mut Registry) {
         max_episode_steps: None,
         constructor: make_bandit_v1,
     });
+    crate::manager::register_lab(reg);
 }
