@@ -396,7 +396,7 @@ pub fn length_bounded_classes(
     while let Some(sid) = queue.pop_front() {
         let (v, w, _, depth) = states[sid].clone();
         for u in complex.neighbors(v) {
-            if depth + 1 + d_t.distance(u) > max_len {
+            if (depth + 1).saturating_add(d_t.distance(u)) > max_len {
                 continue;
             }
             let mut w2 = w.clone();

@@ -6,6 +6,13 @@
 //! - [`OccupancyGrid`] and [`CubicalComplex`] (Algorithm 8.1) discretise a navigation space;
 //!   [`betti_numbers`], [`Holes`] and [`estimate_tc`] give its Betti numbers, holes and
 //!   topological-complexity estimate.
+//! - [`ShortestPathDag`] (Algorithm 8.2) holds all shortest paths as a DAG with exact counts;
+//!   [`PathLabeling`] gives reduced words that classify paths up to homotopy; [`flip_classes`]
+//!   (Algorithm 8.3), [`geodesic_classes`] and [`length_bounded_classes`] find the classes.
+//! - [`algorithm_8_5`] runs Algorithms 8.3–8.5 as printed or corrected (it is not TC).
+//! - [`SeparatedPathModel`] is the abstraction of figure 3.2 as a tabular MDP.
+//! - The bounds of §3.4 ([`azar_lower_bound`], [`xi_sa`], [`q_function_bound`], ...,
+//!   [`pomdp_bound`]) and their empirical check ([`failure_probability`], ...).
 //!
 //! ```
 //! use gomdp_analysis::{Boundary, CubicalComplex, OccupancyGrid, estimate_tc};
@@ -15,6 +22,11 @@
 //! let est = estimate_tc(&complex);
 //! assert_eq!((est.betti.b0, est.betti.b1), (1, 2));
 //! assert_eq!(est.tc, Some(3));
+//!
+//! use gomdp_analysis::{Constants, azar_lower_bound, q_function_bound};
+//! assert_eq!(azar_lower_bound(30, 0.9, 0.1, 0.01).unwrap().t, 2302);
+//! let b = q_function_bound(&[vec![0.9, 0.8], vec![0.7, 0.6]], 0.9, 0.5, 0.05, Constants::Corrected, None).unwrap();
+//! assert_eq!(b.total.t, 261);
 //! ```
 #![deny(missing_docs)]
 

@@ -319,11 +319,17 @@ fn q_function_check(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Figure
             }
         }
     }
+    let mut ranges = Vec::new();
     for delta in [0.1, 0.01] {
         let s: Vec<f64> = slacks.iter().filter(|(d, _)| *d == delta).map(|(_, s)| *s).collect();
         let (lo, hi) = s.iter().fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(*x), b.max(*x)));
-        let _ = write!(text, "Per pair (ξ_sa, eq. 3.10) over the in-domain grid γ ∈ {{0.5, 0.9, 0.99}}, p ∈ {{0.55, 0.75, 0.95}}, ε = f·Q*, f ∈ {{0.05, 0.1}}: slack T_emp/ξ at δ = {delta} is {lo:.1}–{hi:.1} (theory.md §4: 21.5–23.3 at 0.1, 9.55–10.4 at 0.01). ");
+        ranges.push(format!("{lo:.1}–{hi:.1} at δ = {delta}"));
     }
+    let _ = write!(
+        text,
+        "Per pair (ξ_sa, eq. 3.10) over the in-domain grid γ ∈ {{0.5, 0.9, 0.99}}, p ∈ {{0.55, 0.75, 0.95}}, ε = f·Q*, f ∈ {{0.05, 0.1}}, the slack T_emp/ξ is {} (theory.md §4: 21.5–23.3 at 0.1, 9.55–10.4 at 0.01). ",
+        ranges.join(" and ")
+    );
     let _ = write!(
         text,
         "Violations of the lower bound (some T < ξ with failure ≤ δ): {violations}. Whole models: below the bound (3.13) the failure probability stays above δ, so the bound is a valid lower bound for the ML estimate, with the slack in the table."
@@ -373,7 +379,7 @@ fn pomdp_check(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Vec<Figure>
         .collect::<Result<Vec<_>>>()?;
     for (i, (rho, b, pts, t_emp, min_below)) in results.into_iter().enumerate() {
         let h = belief_entropy(&rho);
-        curves.push(Series::new(format!("H(ρ) = {h:.2}"), pts, i));
+        curves.push(Series::new(format!("H(ρ) = {:.2}", h.abs()), pts, i));
         curves.push(Series::new("", vec![(b.xi_prime.log10(), 0.0), (b.xi_prime.log10(), 1.0)], i));
         bound_pts.push((h, b.xi_prime));
         if let Some(t) = t_emp {
@@ -381,7 +387,7 @@ fn pomdp_check(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Vec<Figure>
         }
         rows.push(vec![
             format!("{rho:.3?}"),
-            format!("{h:.3}"),
+            format!("{:.3}", h.abs()),
             format!("{:.1}", b.xi_model),
             format!("{:.1}", b.zeta),
             format!("{:.1} ({:?})", b.xi_prime, b.dominant).to_lowercase(),
