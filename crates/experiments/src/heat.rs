@@ -253,6 +253,7 @@ pub fn plot_efficiency_against_cycles(path: &Path, run: &CycleRun) -> Result<()>
         .filter_map(|(k, eta)| eta.map(|e| ((k + 1) as f64 / per_cycle, e)))
         .collect();
     let n_cycles = run.ledger.len() as f64 / per_cycle;
+    let lowest = curve.iter().map(|p| p.1).fold(0.0f64, f64::min).max(-1.0);
     let flat = |y: f64| vec![(0.0, y), (n_cycles, y)];
     let (cold, hot) = (run.engine.cold_temp(), run.engine.hot_temp());
     let full_ratio = run.engine.max_volume() / run.engine.min_volume();
@@ -264,7 +265,7 @@ pub fn plot_efficiency_against_cycles(path: &Path, run: &CycleRun) -> Result<()>
     ];
     let axes = Axes::new(format!("thermal efficiency of repeated {} cycles", run.kind.name()), "cycles", "η_K")
         .with_x_range(0.0, n_cycles)
-        .with_y_range(-0.2, 0.5);
+        .with_y_range(lowest - 0.05, 0.45);
     line_plot(path, &axes, &series)
 }
 
@@ -303,7 +304,7 @@ pub fn write_evolution_outputs(dir: &Path, run: &HeatEvolutionRun) -> Result<Vec
     let median: Vec<(f64, f64)> = run.history.iter().map(|r| (r.generation as f64, r.median)).collect();
     let n_gen = run.history.len() as f64;
     let (fitness, reference, reference_name, y_range) = match run.config.engine {
-        EngineKind::Pomdp => ("η = max_K η_K", run.grid_optimum, "grid optimum", (0.0, 0.42)),
+        EngineKind::Pomdp => ("η = max_K η_K", run.grid_optimum, "grid optimum", (-0.05, 0.42)),
         EngineKind::Mdp => {
             let ceiling = mdp_work_ceiling(&engine, THESIS_HEAT_BUDGET);
             ("ΔW (kJ)", ceiling, "ceiling η_C Q_0*", (-0.05, ceiling * 1.1))
@@ -315,9 +316,9 @@ pub fn write_evolution_outputs(dir: &Path, run: &HeatEvolutionRun) -> Result<Vec
             .with_x_range(1.0, n_gen.max(2.0))
             .with_y_range(y_range.0, y_range.1),
         &[
-            Series::new("best of generation", best, 0),
-            Series::new("median of generation", median.into_iter().map(|(g, m)| (g, m.max(y_range.0))).collect(), 1),
             Series::new(reference_name, vec![(1.0, reference), (n_gen.max(2.0), reference)], 7),
+            Series::new("median of generation", median.into_iter().map(|(g, m)| (g, m.max(y_range.0))).collect(), 1),
+            Series::new("best of generation", best, 0),
         ],
     )?;
 
