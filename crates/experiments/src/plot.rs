@@ -17,7 +17,8 @@ use crate::error::{Error, Result};
 pub struct Series {
     /// Legend label; empty for none.
     pub name: String,
-    /// `(x, y)` points in drawing order.
+    /// `(x, y)` points in drawing order; a point with a NaN coordinate breaks the line there
+    /// (for paths that wrap around a periodic domain).
     pub points: Vec<(f64, f64)>,
     /// Colour index into the palette ([`palette`]).
     pub color: usize,
@@ -122,6 +123,11 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Plot { path: path.to_path_buf(), message: e.to_string() }
 }
 
+/// The runs of finite points between NaN breaks.
+fn segments(points: &[(f64, f64)]) -> impl Iterator<Item = &[(f64, f64)]> {
+    points.split(|p| !(p.0.is_finite() && p.1.is_finite())).filter(|seg| !seg.is_empty())
+}
+
 fn data_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| v.is_finite()) {
@@ -166,12 +172,13 @@ fn xy_plot(path: &Path, axes: &Axes, series: &[Series], markers: bool) -> Result
     let mut any_label = false;
     for s in series {
         let color = palette(s.color);
+        let finite = s.points.iter().filter(|p| p.0.is_finite() && p.1.is_finite());
         let drawn = if markers {
-            chart
-                .draw_series(s.points.iter().map(|p| Circle::new(*p, 3, color.filled())))
-                .map_err(|e| plot_err(path, e))?
+            chart.draw_series(finite.map(|p| Circle::new(*p, 3, color.filled()))).map_err(|e| plot_err(path, e))?
         } else {
-            chart.draw_series(LineSeries::new(s.points.iter().copied(), color.stroke_width(2))).map_err(|e| plot_err(path, e))?
+            chart
+                .draw_series(segments(&s.points).map(|seg| PathElement::new(seg.to_vec(), color.stroke_width(2))))
+                .map_err(|e| plot_err(path, e))?
         };
         if !s.name.is_empty() {
             any_label = true;
@@ -259,7 +266,9 @@ pub fn heatmap(path: &Path, axes: &Axes, grid: &Grid, overlays: &[Series]) -> Re
     }
     for s in overlays {
         let color = palette(s.color);
-        chart.draw_series(LineSeries::new(s.points.iter().copied(), color.stroke_width(2))).map_err(|e| plot_err(path, e))?;
+        chart
+            .draw_series(segments(&s.points).map(|seg| PathElement::new(seg.to_vec(), color.stroke_width(2))))
+            .map_err(|e| plot_err(path, e))?;
     }
     // Colour bar.
     let mut cbar = ChartBuilder::on(&bar)
@@ -312,6 +321,13 @@ mod tests {
             assert!(bytes.len() > 2000);
         }
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn nan_points_break_lines() {
+        let pts = [(0.0, 0.0), (1.0, 1.0), (f64::NAN, f64::NAN), (2.0, 2.0), (f64::NAN, 0.0)];
+        let segs: Vec<_> = segments(&pts).collect();
+        assert_eq!(segs, vec![&pts[0..2], &pts[3..4]]);
     }
 
     #[test]
