@@ -69,31 +69,29 @@ pub fn bellman_sweep(
         .enumerate()
         .map(|(chunk_idx, (value_chunk, policy_chunk))| {
             let first_state = chunk_idx * STATES_PER_TASK;
-            let mut residual: f64 = 0.0;
-            for (offset, (value_out, action_out)) in value_chunk.iter_mut().zip(policy_chunk.iter_mut()).enumerate() {
-                let state = first_state + offset;
-                let rewards = &expected_reward[state * n_actions..(state + 1) * n_actions];
-                let mut best_q = f64::NEG_INFINITY;
-                let mut best_action = 0;
-                for (action, p) in transitions.iter().enumerate() {
-                    let (lo, hi) = (p.row_ptr()[state], p.row_ptr()[state + 1]);
-                    let cols = &p.col_idx()[lo..hi];
-                    let probs = &p.values()[lo..hi];
+            let n = value_chunk.len();
+            // Action-outer within the block: each action's rows for the block are contiguous, so
+            // the sweep streams one matrix at a time. Per state, actions are still visited in
+            // order with a strict `>`, so ties go to the lowest index.
+            value_chunk.fill(f64::NEG_INFINITY);
+            for (action, p) in transitions.iter().enumerate() {
+                let row_ptr = &p.row_ptr()[first_state..=first_state + n];
+                let (cols, probs) = (p.col_idx(), p.values());
+                let rewards = expected_reward[first_state * n_actions + action..].iter().step_by(n_actions);
+                for (((bounds, reward), best_q), best_action) in row_ptr.windows(2).zip(rewards).zip(value_chunk.iter_mut()).zip(policy_chunk.iter_mut()) {
+                    let (lo, hi) = (bounds[0], bounds[1]);
                     let mut expectation = 0.0;
-                    for (c, prob) in cols.iter().zip(probs) {
+                    for (c, prob) in cols[lo..hi].iter().zip(&probs[lo..hi]) {
                         expectation += prob * values[*c as usize];
                     }
-                    let q = rewards[action] + discount * expectation;
-                    if q > best_q {
-                        best_q = q;
-                        best_action = action;
+                    let q = reward + discount * expectation;
+                    if q > *best_q {
+                        *best_q = q;
+                        *best_action = action;
                     }
                 }
-                residual = residual.max((best_q - values[state]).abs());
-                *value_out = best_q;
-                *action_out = best_action;
             }
-            residual
+            value_chunk.iter().zip(&values[first_state..first_state + n]).map(|(new, old)| (new - old).abs()).fold(0.0, f64::max)
         })
         .reduce(|| 0.0, f64::max)
 }
