@@ -1,6 +1,8 @@
 //! Occupancy grids: the discretised navigation space that Algorithm 8.1 turns into a cubical complex.
 //!
-//! Text format (one row per line, top row first, `x` to the right, `y` downwards):
+//! Files are either PGM images (`P2` ASCII or `P5` binary greymap; a pixel brighter than half the
+//! maximum is free water, darker is blocked land) or the text format (one row per line, top row
+//! first, `x` to the right, `y` downwards):
 //! `.` (also ` `, `0`, `S`, `G`) is a free cell, `#` (also `1`, `X`, `@`) is a blocked cell;
 //! lines starting with `;` are comments; trailing empty lines are ignored; all rows must have the
 //! same length.
@@ -123,11 +125,69 @@ impl OccupancyGrid {
         OccupancyGrid::new(width, height, rows.concat())
     }
 
-    /// Reads a grid file in the text format.
+    /// Reads a grid file: a PGM image (`P2`/`P5` magic) or the text format.
     pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::File { path: path.to_path_buf(), message: e.to_string() })?;
-        OccupancyGrid::parse(&text).map_err(|e| Error::File { path: path.to_path_buf(), message: e.to_string() })
+        let bytes = std::fs::read(path).map_err(|e| Error::File { path: path.to_path_buf(), message: e.to_string() })?;
+        let parsed = if bytes.starts_with(b"P2") || bytes.starts_with(b"P5") {
+            OccupancyGrid::parse_pgm(&bytes)
+        } else {
+            match std::str::from_utf8(&bytes) {
+                Ok(text) => OccupancyGrid::parse(text),
+                Err(e) => Err(Error::InvalidGrid(format!("not UTF-8 text and not a PGM image: {e}"))),
+            }
+        };
+        parsed.map_err(|e| Error::File { path: path.to_path_buf(), message: e.to_string() })
+    }
+
+    /// Parses a PGM greymap (`P2` ASCII or `P5` binary, 8- or 16-bit): pixels brighter than half
+    /// of the maximum value are free.
+    pub fn parse_pgm(bytes: &[u8]) -> Result<Self> {
+        let mut pos = 2;
+        let mut header = [0usize; 3];
+        for value in &mut header {
+            // Skip whitespace and `#` comments, then read one decimal number.
+            loop {
+                match bytes.get(pos) {
+                    Some(b) if b.is_ascii_whitespace() => pos += 1,
+                    Some(b'#') => {
+                        while bytes.get(pos).is_some_and(|b| *b != b'\n') {
+                            pos += 1;
+                        }
+                    }
+                    _ => break,
+                }
+            }
+            let start = pos;
+            while bytes.get(pos).is_some_and(u8::is_ascii_digit) {
+                pos += 1;
+            }
+            *value = std::str::from_utf8(&bytes[start..pos])
+                .ok()
+                .and_then(|s| s.parse().ok())
+                .ok_or_else(|| Error::InvalidGrid(format!("bad PGM header at byte {start}")))?;
+        }
+        let [width, height, max] = header;
+        if max == 0 || max > 65535 {
+            return Err(Error::InvalidGrid(format!("PGM maximum value {max} outside 1..=65535")));
+        }
+        let n = width * height;
+        let pixels: Vec<usize> = if bytes.starts_with(b"P5") {
+            let data = &bytes[(pos + 1).min(bytes.len())..];
+            let per = if max < 256 { 1 } else { 2 };
+            if data.len() < n * per {
+                return Err(Error::InvalidGrid(format!("PGM has {} data bytes, expected {}", data.len(), n * per)));
+            }
+            (0..n).map(|i| if per == 1 { usize::from(data[i]) } else { usize::from(data[2 * i]) << 8 | usize::from(data[2 * i + 1]) }).collect()
+        } else {
+            let text = std::str::from_utf8(&bytes[pos..]).map_err(|e| Error::InvalidGrid(format!("PGM P2 data is not text: {e}")))?;
+            let values: std::result::Result<Vec<usize>, _> = text.split_ascii_whitespace().take(n).map(str::parse).collect();
+            let values = values.map_err(|e| Error::InvalidGrid(format!("bad PGM pixel: {e}")))?;
+            if values.len() < n {
+                return Err(Error::InvalidGrid(format!("PGM has {} pixels, expected {n}", values.len())));
+            }
+            values
+        };
+        OccupancyGrid::new(width, height, pixels.iter().map(|&v| 2 * v > max).collect())
     }
 
     /// The grid in the text format (`.` free, `#` blocked), one line per row.
@@ -246,6 +306,19 @@ mod tests {
         let err = OccupancyGrid::parse("...\n..\n").unwrap_err().to_string();
         assert!(err.contains("row 2 has 2 cells"), "{err}");
         assert!(OccupancyGrid::parse("\n\n").is_err());
+    }
+
+    #[test]
+    fn pgm_images_parse() {
+        let ascii = b"P2\n# a ring\n3 3\n255\n255 255 255\n255 0 255\n255 255 255\n";
+        let g = OccupancyGrid::parse_pgm(ascii).unwrap();
+        assert_eq!(g, OccupancyGrid::parse("...\n.#.\n...\n").unwrap());
+        let mut binary = b"P5 3 1 255\n".to_vec();
+        binary.extend_from_slice(&[0, 200, 100]);
+        let g = OccupancyGrid::parse_pgm(&binary).unwrap();
+        assert_eq!(g.free_mask(), &[false, true, false]);
+        assert!(OccupancyGrid::parse_pgm(b"P5 3 1 255\n\x00").is_err());
+        assert!(OccupancyGrid::parse_pgm(b"P2 x").is_err());
     }
 
     #[test]

@@ -158,7 +158,7 @@ impl SeparatedPathModel {
     pub fn recognize(mdp: &DiscountedMdp) -> Option<(SeparatedPathModel, RewardForm)> {
         let l = mdp.n_actions();
         let n = mdp.n_states();
-        if l == 0 || n % (1 + 2 * l) != 0 || n == 0 {
+        if l == 0 || n == 0 || !n.is_multiple_of(1 + 2 * l) {
             return None;
         }
         let k = n / (1 + 2 * l);

@@ -52,7 +52,7 @@ pub enum AnalyzeCommand {
 /// Where a grid comes from.
 #[derive(Debug, Args)]
 pub struct GridSource {
-    /// Occupancy-grid text file: one row per line, `.` free, `#` blocked (`;` comments).
+    /// Occupancy-grid file: text (one row per line, `.` free, `#` blocked, `;` comments) or a PGM image (bright = free).
     #[arg(long, value_name = "FILE", conflicts_with = "chart_seed")]
     grid: Option<PathBuf>,
     /// Use a nautical chart of chapter 5 with this seed (always periodic).
