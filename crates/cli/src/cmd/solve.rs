@@ -178,14 +178,16 @@ pub fn run_solve(args: SolveArgs) -> anyhow::Result<()> {
 
 /// Runs `gomdp check`.
 pub fn run_check(args: CheckArgs) -> anyhow::Result<()> {
+    use std::io::Write;
     let path = &args.model;
+    let mut out = std::io::stdout().lock();
     let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     let header = read_header(&text, FileSyntax::from_path(path)).ok();
     if let Some(header) = header.filter(|h| h.kind.as_deref().is_some_and(|k| k.ends_with("pomdp"))) {
         return match gomdp_mdp::pomdp::Pomdp::load(path) {
             Ok(_) => {
-                println!("{}: valid {}", path.display(), header.kind.unwrap_or_default());
-                println!("generalized-GOMDP report: computed for MDP kinds only");
+                writeln!(out, "{}: valid {}", path.display(), header.kind.unwrap_or_default())?;
+                writeln!(out, "generalized-GOMDP report: computed for MDP kinds only")?;
                 Ok(())
             }
             Err(err) => Err(anyhow::anyhow!("{}: invalid model: {err}", path.display())),
@@ -193,9 +195,9 @@ pub fn run_check(args: CheckArgs) -> anyhow::Result<()> {
     }
     let check = check_model_path(path)?;
     if !check.findings.is_empty() {
-        println!("{}: {} finding(s)", path.display(), check.findings.len());
+        writeln!(out, "{}: {} finding(s)", path.display(), check.findings.len())?;
         for finding in &check.findings {
-            println!("  {finding}");
+            writeln!(out, "  {finding}")?;
         }
         anyhow::bail!("{} is invalid ({} finding(s))", path.display(), check.findings.len());
     }
@@ -208,8 +210,8 @@ pub fn run_check(args: CheckArgs) -> anyhow::Result<()> {
         TabularModel::FiniteHorizon(m) => format!("horizon {}", m.horizon()),
         _ => String::new(),
     };
-    println!("{}: valid {} ({} states, {} actions, {shape})", path.display(), model.kind(), model.n_states(), model.n_actions());
-    print!("{}", gomdp_report(model));
+    writeln!(out, "{}: valid {} ({} states, {} actions, {shape})", path.display(), model.kind(), model.n_states(), model.n_actions())?;
+    write!(out, "{}", gomdp_report(model))?;
     Ok(())
 }
 
