@@ -409,10 +409,7 @@ impl LayerState {
         let mut n: Vec<i64> = a.iter().map(|ai| (ai / sum_a * LAYER_PIXELS as f64 + f32r(0.95)).trunc() as i64).collect();
         let count: i64 = n[..n_layers - 1].iter().sum::<i64>() - LAYER_PIXELS as i64;
         if count > 0 {
-            for _ in 0..count {
-                let m = (0..n_layers).fold(0, |m, j| if n[j] > n[m] { j } else { m });
-                n[m] -= 1;
-            }
+            take_excess(&mut n, count);
         } else {
             n[n_layers - 1] = -count;
         }
@@ -470,6 +467,20 @@ impl LayerState {
         }
         self.image = Some(colors);
         self.indices = idx;
+    }
+}
+
+/// Removes `count` pixels from the budgets the way the original does, one at a time from the
+/// (first) largest; a stock vessel holding 1e6 mol has budgets of millions, so whole runs are
+/// taken at once (same result: the largest drops to the next largest, ties in index order).
+fn take_excess(n: &mut [i64], count: i64) {
+    let mut left = count;
+    while left > 0 {
+        let m = (0..n.len()).fold(0, |m, j| if n[j] > n[m] { j } else { m });
+        let next = (0..n.len()).filter(|&j| j != m).map(|j| n[j]).max().unwrap_or(i64::MIN);
+        let step = if next < n[m] { (n[m] - next).min(left) } else { 1 };
+        n[m] -= step;
+        left -= step;
     }
 }
 
@@ -615,6 +626,23 @@ impl LayeredVessel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pixel_budgets_take_runs_from_the_largest_like_single_pixels() {
+        // Reference: the original's loop, one pixel at a time from the first largest budget.
+        let slow = |mut n: Vec<i64>, count: i64| {
+            for _ in 0..count {
+                let m = (0..n.len()).fold(0, |m, j| if n[j] > n[m] { j } else { m });
+                n[m] -= 1;
+            }
+            n
+        };
+        for (n, count) in [(vec![50i64, 50, 30, 3], 30i64), (vec![1000, 7, -900], 907), (vec![40, 40, 40, 0], 20), (vec![5, 90, 12, 0], 7), (vec![13_156_500, 1, -13_156_400], 13_156_401)] {
+            let mut fast = n.clone();
+            take_excess(&mut fast, count);
+            assert_eq!(fast, slow(n.clone(), count), "{n:?} {count}");
+        }
+    }
 
     #[test]
     fn pixel_positions_match_the_original_f32_linspace() {
