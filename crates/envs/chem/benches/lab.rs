@@ -1,0 +1,62 @@
+//! Speed of the extraction and distillation benches against the original (spec §9, 2-core Xeon:
+//! GenWurtzExtract-v2 240-260 µs per step and 440-470 µs per reset, WaterOilExtract-v0 175-220 /
+//! 340-375 µs, GenWurtzDistill-v2 365-370 / 420-425 µs; random actions):
+//! `cargo bench -p gomdp-chem --bench lab`. Step timings exclude the resets between episodes.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use gomdp_chem::{DataSet, DistillBench, DistillConfig, ExtractBench, ExtractConfig, ExtractKind};
+use gomdp_core::{Action, Env, EnvRng, Space};
+
+fn random_actions(space: &Space, n: usize) -> Vec<Action> {
+    let mut rng = EnvRng::from_seed(7);
+    (0..n).map(|_| space.sample(rng.rng())).collect()
+}
+
+fn bench_env(c: &mut Criterion, name: &str, env: &mut dyn Env) {
+    let mut obs = vec![0.0f32; env.observation_space().flat_dim()];
+    let actions = random_actions(env.action_space(), 4096);
+    c.bench_function(&format!("lab/{name}/reset"), |b| {
+        let mut seed = 0;
+        b.iter(|| {
+            seed += 1;
+            black_box(env.reset_into(Some(seed), &mut obs).unwrap());
+        });
+    });
+    c.bench_function(&format!("lab/{name}/step-random"), |b| {
+        b.iter_custom(|iters| {
+            let mut spent = Duration::ZERO;
+            let mut seed = 0;
+            env.reset_into(Some(seed), &mut obs).unwrap();
+            for k in 0..iters {
+                let action = &actions[(k as usize) % actions.len()];
+                let start = Instant::now();
+                let result = env.step_into(action, &mut obs).unwrap();
+                spent += start.elapsed();
+                if result.terminated || result.truncated {
+                    seed += 1;
+                    env.reset_into(Some(seed), &mut obs).unwrap();
+                }
+            }
+            spent
+        });
+    });
+}
+
+fn benches(c: &mut Criterion) {
+    let mut ext = ExtractBench::new(ExtractKind::WurtzV2, &ExtractConfig::new(DataSet::ChemGymRL)).unwrap();
+    bench_env(c, "GenWurtzExtract-v2", &mut ext);
+    let mut oil = ExtractBench::new(ExtractKind::WaterOilV0, &ExtractConfig::new(DataSet::ChemGymRL)).unwrap();
+    bench_env(c, "WaterOilExtract-v0", &mut oil);
+    let mut dit = DistillBench::new(&DistillConfig::new(DataSet::ChemGymRL)).unwrap();
+    bench_env(c, "GenWurtzDistill-v2", &mut dit);
+}
+
+criterion_group! {
+    name = lab;
+    config = Criterion::default().sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
+    targets = benches
+}
+criterion_main!(lab);
