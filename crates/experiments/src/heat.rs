@@ -564,10 +564,12 @@ mod tests {
     /// trajectory scores what the search recorded.
     #[test]
     fn evolution_on_the_pomdp_engine_learns_and_replays() {
-        let run = run_evolution(&quick_config(1, 40), &mut |_| {}).unwrap();
+        let run = run_evolution(&quick_config(7, 60), &mut |_| {}).unwrap();
         let first = run.history[0].best;
         let last = run.history.last().unwrap().best_ever;
         assert!(last > first, "no progress: {first} -> {last}");
+        // Seed 7 rediscovers the grid optimum early (generation 42 in the 10-seed measurement).
+        assert!(run.generation_within_tolerance.is_some_and(|g| g <= 60), "{:?}", run.history.last());
         assert!(last <= 0.4 + 1e-12);
         assert!((run.efficiency - last).abs() < 1e-12, "replay {} vs search {last}", run.efficiency);
         assert!((run.grid_optimum - 0.399990).abs() < 5e-7);
@@ -608,6 +610,24 @@ mod tests {
         }
         eprintln!("{report}");
         assert!(reached >= 8, "only {reached} of 10 seeds reached the grid optimum:\n{report}");
+    }
+
+    /// The quick-scale report section writes every figure it lists. Slow: GOMDP_SLOW_TESTS=1.
+    #[test]
+    fn quick_reproduce_writes_its_figures() {
+        if std::env::var("GOMDP_SLOW_TESTS").as_deref() != Ok("1") {
+            return;
+        }
+        let out = std::env::temp_dir().join(format!("gomdp-heat-reproduce-{}", std::process::id()));
+        let ctx = ReproduceContext { out_dir: out.clone(), scale: Scale::Quick, seed: 0, progress: &|_, _, _| {} };
+        let t = std::time::Instant::now();
+        let section = reproduce(&ctx).unwrap();
+        eprintln!("quick reproduce took {:.1} s\n{}", t.elapsed().as_secs_f64(), section.body);
+        for fig in &section.figures {
+            assert!(out.join(&fig.path).is_file(), "{} missing", fig.path.display());
+        }
+        assert!(out.join("heat/evolution_pomdp_curve.csv").is_file());
+        let _ = std::fs::remove_dir_all(&out);
     }
 
     #[test]
