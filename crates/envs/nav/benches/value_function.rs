@@ -1,0 +1,35 @@
+//! Benchmarks: one chart's W = 0 value function (152 x 152 grid x 96 actions) on one core, and
+//! one policy decision of the controlled-sensing navigator.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use gomdp_nav::{DiscRule, Interpolation, NavConfig, Navigator, NavigatorConfig, Scenario};
+
+fn value_function(c: &mut Criterion) {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("thread pool");
+    let config = NavConfig::thesis();
+    let scenario = Scenario::sample(&config, 2525, 18).expect("scenario");
+    let (chart, target) = (scenario.chart().clone(), *scenario.target());
+    c.bench_function("value_function/grid-152x152/actions-96/islands-18/threads-1", |b| {
+        b.iter(|| pool.install(|| Scenario::new(&config, chart.clone(), target).expect("solve")));
+    });
+    let nav = Navigator::new(
+        &scenario,
+        NavigatorConfig { growth: 0.3, w_max: 0.3, rule: DiscRule::standard(), interpolation: Interpolation::Bilinear },
+    );
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+    let start = scenario.sample_start(&mut rng).expect("start");
+    let mut belief = nav.initial_belief(start, [0.1, 0.0]);
+    belief.sigma_p = 0.3;
+    belief.sigma_w = 0.2;
+    c.bench_function("navigator/q_values/rule-1x6/both-discs", |b| {
+        let mut q = vec![0.0; config.n_moves()];
+        b.iter(|| nav.q_values(&belief, &mut q));
+    });
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(10);
+    targets = value_function
+}
+criterion_main!(benches);

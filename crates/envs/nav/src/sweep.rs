@@ -1,0 +1,428 @@
+//! The chapter 5 experiment (§5.4-5.5): success, crash and timeout rates over island density,
+//! maximum current and uncertainty growth rate, as independent shards with resumable records.
+//!
+//! A shard is one chart: [`run_shard`] is a pure function of (config, shard index) -> records,
+//! so shards can run in any order, on any machine (the Python/Ray helper spreads them), and an
+//! interrupted [`run_sweep`] resumes by skipping the shards whose record files exist.
+
+use std::path::{Path, PathBuf};
+
+use gomdp_core::derive_seed;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::config::NavConfig;
+use crate::error::{Error, Result};
+use crate::policy::{DiscRule, Navigator, NavigatorConfig};
+use crate::scenario::Scenario;
+use crate::value::Interpolation;
+use crate::voyage::{NavOutcome, Sea, sail};
+
+/// Version of the record and config files.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// An island-density class: how many islands its charts have and how many charts it holds.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Density {
+    /// Name (`low`, `medium`, `high`); also seeds its charts, so filtering classes keeps charts.
+    pub name: String,
+    /// Island counts N, drawn uniformly in [lo, hi] per chart.
+    pub islands: (usize, usize),
+    /// Number of charts.
+    pub charts: usize,
+}
+
+/// The sweep: charts x starts x maximum currents x growth rates.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SweepConfig {
+    /// File format version ([`FORMAT_VERSION`]).
+    pub format_version: u32,
+    /// The navigation MDP.
+    pub nav: NavConfig,
+    /// Density classes.
+    pub densities: Vec<Density>,
+    /// Starts per chart (thesis: 10).
+    pub starts_per_chart: usize,
+    /// Maximum currents w_max (thesis: over [0, 1]).
+    pub w_max: Vec<f64>,
+    /// Uncertainty growth rates (thesis: over [0, 1]).
+    pub growth: Vec<f64>,
+    /// Quadrature rule of the policy.
+    pub rule: DiscRule,
+    /// How the policy reads V between grid points.
+    pub interpolation: Interpolation,
+    /// Run seed; every chart, target and start derives from it.
+    pub seed: u64,
+}
+
+/// The thesis's three density classes (§5.4) with the given chart counts.
+fn densities(low: usize, medium: usize, high: usize) -> Vec<Density> {
+    vec![
+        Density { name: "low".into(), islands: (1, 5), charts: low },
+        Density { name: "medium".into(), islands: (8, 12), charts: medium },
+        Density { name: "high".into(), islands: (16, 20), charts: high },
+    ]
+}
+
+fn steps(n: usize) -> Vec<f64> {
+    (0..n).map(|i| i as f64 / (n - 1) as f64).collect()
+}
+
+impl SweepConfig {
+    /// Thesis scale (§5.4): 100 / 150 / 250 charts x 10 starts, w_max and growth each over
+    /// 0, 0.1, ..., 1.
+    #[must_use]
+    pub fn thesis(seed: u64) -> Self {
+        SweepConfig {
+            format_version: FORMAT_VERSION,
+            nav: NavConfig::thesis(),
+            densities: densities(100, 150, 250),
+            starts_per_chart: 10,
+            w_max: steps(11),
+            growth: steps(11),
+            rule: DiscRule::standard(),
+            interpolation: Interpolation::Bilinear,
+            seed,
+        }
+    }
+
+    /// The `gomdp nav sweep` default, about a minute on 2 cores: 8 charts per class x 4 starts,
+    /// w_max and growth over 0, 0.2, ..., 1.
+    #[must_use]
+    pub fn standard(seed: u64) -> Self {
+        SweepConfig {
+            densities: densities(8, 8, 8),
+            starts_per_chart: 4,
+            w_max: steps(6),
+            growth: steps(6),
+            ..SweepConfig::thesis(seed)
+        }
+    }
+
+    /// A few seconds: 4 charts per class x 3 starts, w_max in {0, 0.25, 0.5}, growth in
+    /// {0, 0.3, 0.6}.
+    #[must_use]
+    pub fn quick(seed: u64) -> Self {
+        SweepConfig {
+            densities: densities(4, 4, 4),
+            starts_per_chart: 3,
+            w_max: vec![0.0, 0.25, 0.5],
+            growth: vec![0.0, 0.3, 0.6],
+            ..SweepConfig::thesis(seed)
+        }
+    }
+
+    /// Keeps only the density class `name` (`low`, `medium`, `high`).
+    pub fn only_density(mut self, name: &str) -> Result<Self> {
+        if !self.densities.iter().any(|d| d.name == name) {
+            let known: Vec<_> = self.densities.iter().map(|d| d.name.as_str()).collect();
+            return Err(Error::Config(format!("unknown density `{name}`; known: {}", known.join(", "))));
+        }
+        self.densities.retain(|d| d.name == name);
+        Ok(self)
+    }
+
+    /// Checks every field.
+    pub fn check(&self) -> Result<()> {
+        self.nav.check()?;
+        if self.format_version != FORMAT_VERSION {
+            return Err(Error::Config(format!("format version {} is not {FORMAT_VERSION}", self.format_version)));
+        }
+        for d in &self.densities {
+            if d.islands.0 > d.islands.1 {
+                return Err(Error::Config(format!("density {}: islands {:?} not lo <= hi", d.name, d.islands)));
+            }
+        }
+        let unit = |v: &[f64]| v.iter().all(|x| x.is_finite() && (0.0..=2.0).contains(x));
+        if !unit(&self.w_max) || !unit(&self.growth) || self.w_max.is_empty() || self.growth.is_empty() {
+            return Err(Error::Config(format!(
+                "w_max {:?} and growth {:?} must be non-empty lists in [0, 2]",
+                self.w_max, self.growth
+            )));
+        }
+        if self.rule.rings == 0 || self.rule.spokes == 0 || self.starts_per_chart == 0 {
+            return Err(Error::Config("quadrature rings, spokes and starts per chart must be positive".into()));
+        }
+        Ok(())
+    }
+
+    /// Number of shards (charts over all density classes).
+    #[must_use]
+    pub fn n_shards(&self) -> usize {
+        self.densities.iter().map(|d| d.charts).sum()
+    }
+
+    /// Episodes in the whole sweep.
+    #[must_use]
+    pub fn n_episodes(&self) -> usize {
+        self.n_shards() * self.starts_per_chart * self.w_max.len() * self.growth.len()
+    }
+
+    /// (density index, chart index within it) of `shard`.
+    pub fn locate(&self, shard: usize) -> Result<(usize, usize)> {
+        let mut rest = shard;
+        for (i, d) in self.densities.iter().enumerate() {
+            if rest < d.charts {
+                return Ok((i, rest));
+            }
+            rest -= d.charts;
+        }
+        Err(Error::Config(format!("shard {shard} is out of range 0..{}", self.n_shards())))
+    }
+
+    /// File name of `shard`'s records.
+    pub fn shard_file(&self, shard: usize) -> Result<String> {
+        let (d, c) = self.locate(shard)?;
+        Ok(format!("{}-{c:04}.jsonl", self.densities[d].name))
+    }
+
+    /// Seed and island count of chart `chart` of density `density`.
+    #[must_use]
+    pub fn chart_identity(&self, density: usize, chart: usize) -> (u64, usize) {
+        let d = &self.densities[density];
+        let stream = derive_seed(derive_seed(self.seed, name_stream(&d.name)), chart as u64);
+        let span = (d.islands.1 - d.islands.0 + 1) as u64;
+        let n = d.islands.0 + (derive_seed(stream, 0) % span) as usize;
+        (stream, n)
+    }
+}
+
+/// A stable stream number for a density name (FNV-1a).
+fn name_stream(name: &str) -> u64 {
+    name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
+}
+
+/// One episode of the sweep.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EpisodeRecord {
+    /// File format version.
+    pub format_version: u32,
+    /// Density class.
+    pub density: String,
+    /// Chart index within the class.
+    pub chart: usize,
+    /// Chart seed.
+    pub chart_seed: u64,
+    /// Islands N.
+    pub n_islands: usize,
+    /// Start index on the chart.
+    pub start: usize,
+    /// Maximum current.
+    pub w_max: f64,
+    /// Uncertainty growth rate.
+    pub growth: f64,
+    /// Outcome.
+    pub outcome: NavOutcome,
+    /// Movement actions.
+    pub moves: usize,
+    /// GPS fixes.
+    pub gps_fixes: usize,
+    /// Profiles.
+    pub profiles: usize,
+    /// Total measurement cost.
+    pub measurement_cost: f64,
+    /// Undiscounted return.
+    pub episodic_return: f64,
+}
+
+/// The starts of a scenario for a sweep: drawn from the chart's stream.
+pub fn sweep_starts(scenario: &Scenario, chart_stream: u64, n: usize) -> Result<Vec<[f64; 2]>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(chart_stream, 2));
+    (0..n).map(|_| scenario.sample_start(&mut rng)).collect()
+}
+
+/// The records of `shard` (one chart, every start x w_max x growth): a pure function of
+/// (`config`, `shard`).
+pub fn run_shard(config: &SweepConfig, shard: usize) -> Result<Vec<EpisodeRecord>> {
+    config.check()?;
+    let (d, c) = config.locate(shard)?;
+    let (stream, n_islands) = config.chart_identity(d, c);
+    let scenario = Scenario::sample(&config.nav, stream, n_islands)?;
+    let starts = sweep_starts(&scenario, stream, config.starts_per_chart)?;
+    let mut jobs = Vec::new();
+    for (s, start) in starts.iter().enumerate() {
+        for &w_max in &config.w_max {
+            for &growth in &config.growth {
+                jobs.push((s, *start, w_max, growth));
+            }
+        }
+    }
+    let records = jobs
+        .into_par_iter()
+        .map(|(s, start, w_max, growth)| {
+            let nav = Navigator::new(
+                &scenario,
+                NavigatorConfig { growth, w_max, rule: config.rule, interpolation: config.interpolation },
+            );
+            let v = sail(&Sea::new(&scenario, w_max), &nav, start);
+            EpisodeRecord {
+                format_version: FORMAT_VERSION,
+                density: config.densities[d].name.clone(),
+                chart: c,
+                chart_seed: stream,
+                n_islands,
+                start: s,
+                w_max,
+                growth,
+                outcome: v.outcome,
+                moves: v.moves,
+                gps_fixes: v.gps_fixes,
+                profiles: v.profiles,
+                measurement_cost: v.measurement_cost,
+                episodic_return: v.episodic_return,
+            }
+        })
+        .collect();
+    Ok(records)
+}
+
+/// Runs every shard of `config` not yet on disk under `dir/shards/` (all of them unless
+/// `resume`), writing each shard's records atomically when it finishes, then returns all records
+/// in shard order. `progress(done, total)` is called after each shard.
+///
+/// With `resume`, `dir/config.json` must hold the same config, so a resumed sweep's tables equal
+/// those of an uninterrupted one.
+pub fn run_sweep(
+    config: &SweepConfig,
+    dir: &Path,
+    resume: bool,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<EpisodeRecord>> {
+    config.check()?;
+    let shards_dir = dir.join("shards");
+    std::fs::create_dir_all(&shards_dir).map_err(|e| Error::Io { path: shards_dir.clone(), source: e })?;
+    let config_path = dir.join("config.json");
+    let json = serde_json::to_string_pretty(config).map_err(|e| record_error(&config_path, e))?;
+    if resume && config_path.exists() {
+        let old = std::fs::read_to_string(&config_path).map_err(|e| Error::Io { path: config_path.clone(), source: e })?;
+        let old: SweepConfig = serde_json::from_str(&old).map_err(|e| record_error(&config_path, e))?;
+        if &old != config {
+            return Err(Error::Config(format!(
+                "{} holds a different sweep configuration; resume with the same flags or use another directory",
+                config_path.display()
+            )));
+        }
+    }
+    write_atomic(&config_path, json.as_bytes())?;
+    let total = config.n_shards();
+    let mut pending = Vec::new();
+    for shard in 0..total {
+        let path = shards_dir.join(config.shard_file(shard)?);
+        if !(resume && read_shard(&path).is_ok()) {
+            pending.push(shard);
+        }
+    }
+    let done = std::sync::atomic::AtomicUsize::new(total - pending.len());
+    progress(done.load(std::sync::atomic::Ordering::Relaxed), total);
+    pending.par_iter().try_for_each(|&shard| -> Result<()> {
+        let records = run_shard(config, shard)?;
+        let path = shards_dir.join(config.shard_file(shard)?);
+        let mut text = String::new();
+        for r in &records {
+            text.push_str(&serde_json::to_string(r).map_err(|e| record_error(&path, e))?);
+            text.push('\n');
+        }
+        write_atomic(&path, text.as_bytes())?;
+        let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        progress(d, total);
+        Ok(())
+    })?;
+    let mut all = Vec::with_capacity(config.n_episodes());
+    for shard in 0..total {
+        all.extend(read_shard(&shards_dir.join(config.shard_file(shard)?))?);
+    }
+    Ok(all)
+}
+
+/// The records of one shard file.
+pub fn read_shard(path: &Path) -> Result<Vec<EpisodeRecord>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })?;
+    text.lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let r: EpisodeRecord = serde_json::from_str(l).map_err(|e| record_error(path, e))?;
+            if r.format_version != FORMAT_VERSION {
+                return Err(Error::Record { path: path.to_path_buf(), message: format!("format version {}", r.format_version) });
+            }
+            Ok(r)
+        })
+        .collect()
+}
+
+/// Rates of one (density, w_max, growth) cell.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CellSummary {
+    /// Density class.
+    pub density: String,
+    /// Maximum current.
+    pub w_max: f64,
+    /// Growth rate.
+    pub growth: f64,
+    /// Episodes.
+    pub episodes: usize,
+    /// Success rate.
+    pub success: f64,
+    /// Crash rate.
+    pub crash: f64,
+    /// Timeout rate.
+    pub timeout: f64,
+    /// Measurement cost per movement action.
+    pub measurement_cost: f64,
+}
+
+/// One [`CellSummary`] per (density, w_max, growth) of `config`, in config order.
+#[must_use]
+pub fn summarize(config: &SweepConfig, records: &[EpisodeRecord]) -> Vec<CellSummary> {
+    let mut out = Vec::new();
+    for d in &config.densities {
+        for &w in &config.w_max {
+            for &g in &config.growth {
+                let cell: Vec<&EpisodeRecord> =
+                    records.iter().filter(|r| r.density == d.name && r.w_max == w && r.growth == g).collect();
+                let n = cell.len().max(1) as f64;
+                let count = |o: NavOutcome| cell.iter().filter(|r| r.outcome == o).count() as f64 / n;
+                let moves: usize = cell.iter().map(|r| r.moves).sum();
+                let cost: f64 = cell.iter().map(|r| r.measurement_cost).sum();
+                out.push(CellSummary {
+                    density: d.name.clone(),
+                    w_max: w,
+                    growth: g,
+                    episodes: cell.len(),
+                    success: count(NavOutcome::Success),
+                    crash: count(NavOutcome::Crash),
+                    timeout: count(NavOutcome::Timeout),
+                    measurement_cost: cost / moves.max(1) as f64,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// The summaries as CSV with columns density, w_max, growth, success, crash, timeout,
+/// measurement_cost, episodes.
+#[must_use]
+pub fn summary_csv(cells: &[CellSummary]) -> String {
+    let mut s = String::from("density,w_max,growth,success,crash,timeout,measurement_cost,episodes\n");
+    for c in cells {
+        s.push_str(&format!(
+            "{},{},{},{:.6},{:.6},{:.6},{:.6},{}\n",
+            c.density, c.w_max, c.growth, c.success, c.crash, c.timeout, c.measurement_cost, c.episodes
+        ));
+    }
+    s
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let mut tmp: PathBuf = path.to_path_buf();
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    tmp.set_file_name(format!(".{name}.tmp"));
+    std::fs::write(&tmp, bytes).map_err(|e| Error::Io { path: tmp.clone(), source: e })?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })
+}
+
+fn record_error(path: &Path, e: serde_json::Error) -> Error {
+    Error::Record { path: path.to_path_buf(), message: e.to_string() }
+}
