@@ -523,29 +523,29 @@ pub fn draw_topology(path: &Path, complex: &CubicalComplex, classes: &[PathClass
             };
         }
     }
-    let overlays: Vec<Series> = classes
-        .iter()
-        .take(8)
-        .enumerate()
-        .map(|(i, c)| {
-            let mut pts = Vec::new();
-            for pair in c.representative.windows(2) {
-                let (a, b) = (pair[0], pair[1]);
-                // Do not draw the wrap-around segments of periodic paths across the whole picture.
-                if a.0.abs_diff(b.0) > 1 || a.1.abs_diff(b.1) > 1 {
-                    pts.push((f64::NAN, f64::NAN));
-                }
-                if pts.is_empty() {
-                    pts.push((a.0 as f64 + 0.5, (h - a.1) as f64 - 0.5));
-                }
-                pts.push((b.0 as f64 + 0.5, (h - b.1) as f64 - 0.5));
+    // One polyline per class, split where a periodic path wraps around the picture's edge.
+    let mut overlays: Vec<Series> = Vec::new();
+    for (i, c) in classes.iter().take(8).enumerate() {
+        let to_point = |(x, y): (usize, usize)| (x as f64 + 0.5, (h - y) as f64 - 0.5);
+        let mut piece: Vec<(f64, f64)> = c.representative.first().map(|&a| vec![to_point(a)]).unwrap_or_default();
+        let mut first = true;
+        let mut flush = |piece: &mut Vec<(f64, f64)>, first: &mut bool| {
+            let name = if *first { format!("class {} (length {})", i + 1, c.length) } else { String::new() };
+            overlays.push(Series::new(name, std::mem::take(piece), i));
+            *first = false;
+        };
+        for pair in c.representative.windows(2) {
+            let (a, b) = (pair[0], pair[1]);
+            if a.0.abs_diff(b.0) > 1 || a.1.abs_diff(b.1) > 1 {
+                flush(&mut piece, &mut first);
             }
-            Series::new(format!("class {} (length {})", i + 1, c.length), pts.into_iter().filter(|p| p.0.is_finite()).collect(), i)
-        })
-        .collect();
+            piece.push(to_point(b));
+        }
+        flush(&mut piece, &mut first);
+    }
     heatmap(
         path,
-        &Axes::new(title, "x (cells)", "y (cells, row 0 at the top)"),
+        &Axes::new(title, "x (cells)", "rows from the bottom (first line of the file at the top)"),
         &Grid { values, x_range: (0.0, w as f64), y_range: (0.0, h as f64), value_range: Some((0.0, n_holes.max(1) as f64)), annotate: false },
         &overlays,
     )
