@@ -418,13 +418,16 @@ impl LayerState {
         for l in 0..LAYER_PIXELS {
             let xl = f64::from(layer_x(l) * total as f32);
             for j in 0..n_layers {
+                if n[j] == 0 {
+                    // Exhausted layers are never placed (their clipped Gaussian is not read).
+                    p_clip[j] = 0.0;
+                    p[j] = 0.0;
+                    b1[j] += 1e9;
+                    continue;
+                }
                 let raw = (-0.5 * ((xl - b[j]) / c[j]).powi(2)).exp();
                 p_clip[j] = if raw > MINP || xl > b[j] { raw } else { 0.0 };
                 p[j] = a[j] / c[j] * p_clip[j];
-                if n[j] == 0 {
-                    p[j] = 0.0;
-                    b1[j] += 1e9;
-                }
             }
             let j_min = argmin((0..n_layers).map(|j| b1[j] - width[j]));
             let lowest = argmin(b1.iter().copied());
