@@ -88,6 +88,49 @@ pub fn bandit_search(id: &str, data: DataSet, pulls: usize, seed: u64) -> Result
     Ok(results.into_iter().fold((f64::NEG_INFINITY, Vec::new()), |best, r| if r.0 > best.0 { r } else { best }))
 }
 
+/// Cross-entropy search on a bandit id: `generations` rounds of `population` pulls from a
+/// Gaussian over [0, 1]^dim (clipped), refitted to the best `population / 5` each round.
+/// Returns the best return seen, its action, and the total number of pulls.
+pub fn bandit_cross_entropy(id: &str, data: DataSet, population: usize, generations: usize, seed: u64) -> Result<(f64, Vec<f32>, usize)> {
+    let probe = ReactionEnv::make(id, &options(data))?;
+    let dim = probe.action_space().flat_dim();
+    let n_elite = (population / 5).max(1);
+    let mut mean = vec![0.5f64; dim];
+    let mut std = vec![0.35f64; dim];
+    let mut best = (f64::NEG_INFINITY, Vec::new());
+    for generation in 0..generations {
+        let mut scored: Vec<(f64, Vec<f32>)> = (0..population)
+            .into_par_iter()
+            .map(|member| -> Result<(f64, Vec<f32>)> {
+                let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(seed, (generation * population + member) as u64));
+                let action: Vec<f32> = (0..dim)
+                    .map(|d| {
+                        // Box-Muller normal draw.
+                        let (u1, u2) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
+                        let z = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos();
+                        (mean[d] + std[d] * z).clamp(0.0, 1.0) as f32
+                    })
+                    .collect();
+                let mut env = ReactionEnv::make(id, &options(data))?;
+                env.reset(Some(0))?;
+                let (_, reward, _, _, _) = env.step(&Action::Continuous(action.clone()))?;
+                Ok((reward, action))
+            })
+            .collect::<Result<_>>()?;
+        scored.sort_by(|a, b| b.0.total_cmp(&a.0));
+        if scored[0].0 > best.0 {
+            best = scored[0].clone();
+        }
+        for d in 0..dim {
+            let m = scored[..n_elite].iter().map(|(_, a)| f64::from(a[d])).sum::<f64>() / n_elite as f64;
+            let v = scored[..n_elite].iter().map(|(_, a)| (f64::from(a[d]) - m).powi(2)).sum::<f64>() / n_elite as f64;
+            mean[d] = m;
+            std[d] = v.sqrt().max(0.02);
+        }
+    }
+    Ok((best.0, best.1, population * generations))
+}
+
 /// Plots the amount of every material in the reaction vessel through an episode.
 pub fn plot_amounts(path: &Path, trace: &EpisodeTrace, dt: f64) -> Result<()> {
     let mut names: Vec<String> = Vec::new();
@@ -193,14 +236,27 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
         rows.push(vec![id.to_owned(), "random".into(), format!("0-{}", n_random - 1), reference.into(), format!("{mean:.4} ± {se:.4}"), format!("{corrected:.4}")]);
     }
     tick();
-    let (best, action) = bandit_search("FictReactBandit-v1", DataSet::ChemGymRL, pulls, derive_seed(ctx.seed, 2))?;
+    let (best, _) = bandit_search("FictReactBandit-v1", DataSet::ChemGymRL, pulls, derive_seed(ctx.seed, 2))?;
+    let (best_corrected, _) = bandit_search("FictReactBandit-v1", DataSet::Corrected, pulls, derive_seed(ctx.seed, 2))?;
     rows.push(vec![
         "FictReactBandit-v1".into(),
         format!("random search, {pulls} pulls (best)"),
         "0".into(),
         "0.286320 (fict_I heuristic)".into(),
         format!("{best:.4}"),
-        "-".into(),
+        format!("{best_corrected:.4}"),
+    ]);
+    let population = 40;
+    let generations = pulls / population;
+    let (cem, cem_action, cem_pulls) = bandit_cross_entropy("FictReactBandit-v1", DataSet::ChemGymRL, population, generations, derive_seed(ctx.seed, 3))?;
+    let (cem_corrected, _, _) = bandit_cross_entropy("FictReactBandit-v1", DataSet::Corrected, population, generations, derive_seed(ctx.seed, 3))?;
+    rows.push(vec![
+        "FictReactBandit-v1".into(),
+        format!("cross-entropy, {cem_pulls} pulls (best)"),
+        "0".into(),
+        "0.286320 (fict_I heuristic)".into(),
+        format!("{cem:.4}"),
+        format!("{cem_corrected:.4}"),
     ]);
     tick();
     let means = Table {
@@ -237,10 +293,15 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
          which raises the cross products' yields). Targets are drawn from the reset seed exactly as the original does \
          (MT19937, `np.random.choice`), so each row compares the same episode. Reaction kinetics (eqs. 8.6-8.8) are \
          integrated with Dormand-Prince 5(4) at the original's tolerances (rtol 1e-3, atol 1e-6). The bandit row searches \
-         FictReactBandit-v1 (target fict_I) with {pulls} uniform random 9-dimensional actions (run seed {}).",
+         FictReactBandit-v1 (target fict_I, one pull = one 20-step episode) with {pulls} uniform random 9-dimensional \
+         actions (run seed {}).",
         ctx.seed
     );
-    let _ = action;
+    let body = format!(
+        "{body} The cross-entropy row refits a Gaussian to the best fifth of {population} pulls per round; its best action was \
+         [{}].",
+        cem_action.iter().map(|a| format!("{a:.2}")).collect::<Vec<_>>().join(", ")
+    );
     Ok(Section { title: "Chapter 6: ChemGymRL reaction bench".into(), body, tables: vec![per_target, means], figures })
 }
 
@@ -267,6 +328,15 @@ mod tests {
         // Spec §9: random 0.110 ± 0.009 (its standard error); ours over 400 seeds.
         let (mean, se) = mean_return("FictReact-v2", DataSet::ChemGymRL, 0..400, Some(5)).unwrap();
         assert!((mean - 0.110).abs() < 3.0 * (se * se + 0.009f64 * 0.009).sqrt(), "{mean} ± {se}");
+    }
+
+    #[test]
+    fn cross_entropy_improves_on_its_first_generation() {
+        let (first, _, _) = bandit_cross_entropy("FictReactBandit-v1", DataSet::ChemGymRL, 16, 1, 4).unwrap();
+        let (later, action, pulls) = bandit_cross_entropy("FictReactBandit-v1", DataSet::ChemGymRL, 16, 6, 4).unwrap();
+        assert_eq!(pulls, 96);
+        assert_eq!(action.len(), 9);
+        assert!(later >= first);
     }
 
     #[test]

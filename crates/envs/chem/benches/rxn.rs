@@ -22,6 +22,9 @@ fn bench_steps(c: &mut Criterion) {
                 black_box(env.reset_into(Some(seed), &mut obs).unwrap());
             });
         });
+        c.bench_function(&format!("rxn/{name}/reset-unseeded"), |b| {
+            b.iter(|| black_box(env.reset_into(None, &mut obs).unwrap()));
+        });
         c.bench_function(&format!("rxn/{name}/step-random"), |b| {
             let mut idx = 0;
             env.reset_into(Some(0), &mut obs).unwrap();

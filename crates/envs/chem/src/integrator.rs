@@ -4,7 +4,11 @@
 use differential_equations::methods::{DormandPrince as DormandPrinceFamily, ExplicitRungeKutta, Ordinary};
 use differential_equations::tolerance::Tolerance;
 use differential_equations::ode::{ODE, solve_ode};
-use differential_equations::solout::DefaultSolout;
+use differential_equations::control::ControlFlag;
+use differential_equations::interpolate::Interpolation;
+use differential_equations::solout::{DefaultSolout, Solout};
+use differential_equations::solution::Solution;
+use differential_equations::traits::State;
 
 use crate::error::{Error, Result};
 
@@ -122,6 +126,23 @@ fn scipy_initial_step(system: &dyn OdeSystem, y0: &[f64], duration: f64, tol: To
     (100.0 * h0).min(h1).min(duration)
 }
 
+/// Keeps only the state at the end of the interval (the original takes `.y[:, -1]`).
+struct FinalState {
+    t_end: f64,
+}
+
+impl<Y: State<f64>> Solout<f64, Y> for FinalState {
+    fn solout<I>(&mut self, t_curr: f64, _t_prev: f64, y_curr: &Y, _y_prev: &Y, _interpolator: &mut I, solution: &mut Solution<f64, Y>) -> ControlFlag<f64, Y>
+    where
+        I: Interpolation<f64, Y> + ?Sized,
+    {
+        if (self.t_end - t_curr).abs() <= 10.0 * f64::EPSILON * self.t_end.abs().max(1.0) {
+            solution.push(t_curr, y_curr.clone());
+        }
+        ControlFlag::Continue
+    }
+}
+
 /// Systems up to this size integrate on a fixed-size stack array.
 const PADDED: usize = 16;
 
@@ -191,7 +212,7 @@ impl Integrator for DormandPrince {
             let mut y0 = [0.0; PADDED];
             y0[..n].copy_from_slice(y);
             let adapter = Padded { system, n };
-            let mut solout = DefaultSolout::new();
+            let mut solout = FinalState { t_end: duration };
             let solution = solve_ode(&mut method, &adapter, 0.0, duration, &y0, &mut solout).map_err(|e| Error::Integration(describe(&e)))?;
             let last = solution.y.last().ok_or_else(|| Error::Integration("the solver returned no state".into()))?;
             y.copy_from_slice(&last[..n]);

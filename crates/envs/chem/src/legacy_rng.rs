@@ -47,12 +47,16 @@ impl LegacyRng {
 
     fn init_upto(&mut self, end: usize) {
         let end = end.min(N);
-        while self.initialized < end {
-            let i = self.initialized;
-            let prev = self.state[i - 1];
-            self.state[i] = 1_812_433_253u32.wrapping_mul(prev ^ (prev >> 30)).wrapping_add(i as u32);
-            self.initialized += 1;
+        if self.initialized >= end {
+            return;
         }
+        let start = self.initialized;
+        let mut prev = self.state[start - 1];
+        for (i, slot) in self.state[start..end].iter_mut().enumerate() {
+            prev = 1_812_433_253u32.wrapping_mul(prev ^ (prev >> 30)).wrapping_add((start + i) as u32);
+            *slot = prev;
+        }
+        self.initialized = end;
     }
 
     fn twist_one(&mut self, i: usize) {

@@ -254,7 +254,7 @@ impl Reactor {
             return Err(Error::InvalidArgument { what: "reaction time in s", value: dt.to_string() });
         }
         let species = &self.set.species;
-        let mut n: Vec<f64> = species.iter().map(|m| vessel.mol(&m.name)).collect();
+        let mut n: Vec<f64> = species.iter().map(|m| vessel.mol_of(m)).collect();
         if n.iter().sum::<f64>() < 1e-12 || dt == 0.0 {
             return Ok(IntegrationStats::default());
         }

@@ -138,6 +138,12 @@ impl Vessel {
         self.portion(name).map_or(0.0, |p| p.mol)
     }
 
+    /// Amount of `material`'s species in mol (0 when absent); faster than [`Vessel::mol`].
+    #[must_use]
+    pub fn mol_of(&self, material: &Material) -> f64 {
+        self.contents.iter().find(|p| p.material.same_species(material)).map_or(0.0, |p| p.mol)
+    }
+
     /// Total amount of all materials in mol.
     #[must_use]
     pub fn total_mol(&self) -> f64 {
