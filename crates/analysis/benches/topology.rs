@@ -27,11 +27,11 @@ fn bench(c: &mut Criterion) {
         c.bench_function(&format!("betti/periodic-{n}x{n}/islands-{islands}"), |b| b.iter(|| betti_numbers(&periodic)));
         c.bench_function(&format!("holes-dual/planar-{n}x{n}/islands-{islands}"), |b| b.iter(|| Holes::of(&planar).unwrap().count()));
     }
-    let grid = island_grid(200, 150, 2);
+    let grid = island_grid(200, 12, 2);
     let k = CubicalComplex::new(grid, Boundary::Planar).unwrap();
     let lab = PathLabeling::new(&k).unwrap();
     let (s, t) = (0, 200 * 200 - 1);
-    c.bench_function("geodesic-classes/planar-200x200/islands-150/corner-to-corner", |b| {
+    c.bench_function("geodesic-classes/planar-200x200/islands-12/corner-to-corner", |b| {
         b.iter(|| geodesic_classes(&k, &lab, s, t, 10_000_000).unwrap().len())
     });
 }

@@ -279,7 +279,7 @@ pub struct PathClass {
     pub word: ClassWord,
     /// Length (number of edges) of the shortest path in the class.
     pub length: u32,
-    /// Number of shortest paths of the class when the class is geodesic (exact, saturating), else 0.
+    /// Number of shortest paths of the class when the class is geodesic (exact; saturates at `u128::MAX`), else 0.
     pub geodesic_count: u128,
     /// One shortest representative, as cell coordinates.
     pub representative: Vec<(usize, usize)>,

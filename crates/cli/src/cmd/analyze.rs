@@ -485,7 +485,8 @@ fn run_paths(args: PathsArgs) -> anyhow::Result<()> {
     println!("distance d = {d}, shortest paths |Pi(s,t)| = {count}");
     println!("geodesic classes N0 = {}:", geodesic.len());
     for (i, c) in geodesic.iter().enumerate() {
-        println!("  class {}: {} shortest paths, word {:?}", i + 1, c.geodesic_count, c.word);
+        let count = if c.geodesic_count == u128::MAX { ">= 2^128 (saturated)".to_string() } else { c.geodesic_count.to_string() };
+        println!("  class {}: {count} shortest paths, word {:?}", i + 1, c.word);
     }
     println!("path classes with shortest length <= {}: {}", args.max_len.unwrap_or_else(|| default_len(d)), bounded.len());
     print_classes(&bounded, 50);
