@@ -108,13 +108,13 @@ def run_toolbox(name, cls, transitions, rewards, discount, epsilon, patch_bound,
         setup = time.perf_counter() - t0
     finally:
         cls._boundIter = original
-    run = math.inf
+    run, cpu = math.inf, math.inf
     for _ in range(repeats):
         vi.V, vi.iter = np.zeros(vi.S), 0  # run() starts from the current V and iteration count
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         vi.run()
-        run = min(run, time.perf_counter() - t0)
-    return {"tool": name, "setup_s": setup, "run_s": run, "iterations": int(vi.iter), "max_iter": int(vi.max_iter),
+        run, cpu = min(run, time.perf_counter() - t0), min(cpu, time.process_time() - c0)
+    return {"tool": name, "setup_s": setup, "run_s": run, "cpu_s": cpu, "iterations": int(vi.iter), "max_iter": int(vi.max_iter),
             "policy": np.asarray(vi.policy, dtype=np.int64), "values": np.asarray(vi.V, dtype=np.float64)}
 
 
@@ -122,9 +122,9 @@ def run_numpy(stacked, rewards, n, m, discount, epsilon, repeats):
     """A plain scipy CSR loop with the span rule: the floor a Python user gets without a toolbox."""
     r_stack = np.ascontiguousarray(rewards.T).ravel()  # action-major, like the stacked rows
     thresh = epsilon * (1 - discount) / discount
-    best = math.inf
+    best, cpu = math.inf, math.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         v = np.zeros(n)
         it = 0
         while True:
@@ -136,9 +136,14 @@ def run_numpy(stacked, rewards, n, m, discount, epsilon, repeats):
             v = v_new
             if variation < thresh or it >= 100_000:
                 break
-        best = min(best, time.perf_counter() - t0)
-    return {"tool": "numpy CSR loop", "setup_s": 0.0, "run_s": best, "iterations": it,
+        best, cpu = min(best, time.perf_counter() - t0), min(cpu, time.process_time() - c0)
+    return {"tool": "numpy CSR loop", "setup_s": 0.0, "run_s": best, "cpu_s": cpu, "iterations": it,
             "policy": policy.astype(np.int64), "values": v}
+
+
+def ratio(a, b):
+    """a / b, NaN when b is 0 (CPU times of runs shorter than the 10 ms clock tick)."""
+    return a / b if b > 0 else float("nan")
 
 
 def main():
@@ -198,24 +203,26 @@ def main():
                   "dense set-up take minutes and run out of memory at this size")
 
         g_run = gomdp["span"]["seconds"]
-        print(f"\n{'tool':<20} {'setup s':>9} {'run s':>9} {'iters':>6} {'x gomdp':>8} {'pol!=gomdp':>10} "
-              f"{'pol!=V*':>8} {'max|V-V*|':>10}")
-        print(f"{'gomdp (span rule)':<20} {gomdp['load_s']:>9.3f} {g_run:>9.3f} {gomdp['span']['iterations']:>6} "
-              f"{1.0:>8.2f} {0:>10} {gomdp['span']['policy_disagreements_vs_star']:>8} "
-              f"{gomdp['span']['max_error_vs_star']:>10.3f}")
-        print(f"{'gomdp (1 thread)':<20} {gomdp['load_s']:>9.3f} {gomdp['span']['seconds_1_thread']:>9.3f} "
-              f"{gomdp['span']['iterations']:>6} {gomdp['span']['seconds_1_thread'] / g_run:>8.2f} {0:>10} "
-              f"{gomdp['span']['policy_disagreements_vs_star']:>8} {gomdp['span']['max_error_vs_star']:>10.3f}")
+        g_cpu1 = gomdp["span"]["cpu_seconds_1_thread"]
+        print(f"load average now {os.getloadavg()[0]:.1f}; 'x gomdp' = run time / gomdp's (2 threads), "
+              f"'cpu x' = CPU time / gomdp's on 1 thread")
+        print(f"\n{'tool':<20} {'setup s':>9} {'run s':>9} {'cpu s':>8} {'iters':>6} {'x gomdp':>8} {'cpu x':>6} "
+              f"{'pol!=gomdp':>10} {'pol!=V*':>8} {'max|V-V*|':>10}")
+        for label, run_s, cpu_s in [("gomdp (span rule)", g_run, gomdp["span"]["cpu_seconds"]),
+                                    ("gomdp (1 thread)", gomdp["span"]["seconds_1_thread"], g_cpu1)]:
+            print(f"{label:<20} {gomdp['load_s']:>9.3f} {run_s:>9.4f} {cpu_s:>8.2f} {gomdp['span']['iterations']:>6} "
+                  f"{ratio(run_s, g_run):>8.2f} {ratio(cpu_s, g_cpu1):>6.2f} {0:>10} "
+                  f"{gomdp['span']['policy_disagreements_vs_star']:>8} {gomdp['span']['max_error_vs_star']:>10.3f}")
         result = {"n_states": n, "n_actions": m, "nnz": gomdp["nnz"], "gomdp": gomdp, "python_load_s": load_s, "tools": []}
         for row in rows:
-            ratio = row["run_s"] / g_run
+            run_ratio = ratio(row["run_s"], g_run)
             diff_gomdp = int(np.sum(row["policy"] != gomdp_policy))
             diff_star = int(np.sum(row["policy"] != star_policy))
             err = float(np.max(np.abs(row["values"] - star_values)))
-            print(f"{row['tool']:<20} {row['setup_s']:>9.3f} {row['run_s']:>9.3f} {row['iterations']:>6} {ratio:>8.2f} "
-                  f"{diff_gomdp:>10} {diff_star:>8} {err:>10.3f}")
+            print(f"{row['tool']:<20} {row['setup_s']:>9.3f} {row['run_s']:>9.4f} {row['cpu_s']:>8.2f} {row['iterations']:>6} "
+                  f"{run_ratio:>8.2f} {ratio(row['cpu_s'], g_cpu1):>6.2f} {diff_gomdp:>10} {diff_star:>8} {err:>10.3f}")
             result["tools"].append({k: v for k, v in row.items() if k not in ("policy", "values")}
-                                   | {"ratio_vs_gomdp": ratio, "policy_disagreements_vs_gomdp": diff_gomdp,
+                                   | {"ratio_vs_gomdp": run_ratio, "policy_disagreements_vs_gomdp": diff_gomdp,
                                       "policy_disagreements_vs_star": diff_star, "max_error_vs_star": err})
         sweep, bound = gomdp["sweep_best_s"], gomdp["bandwidth_bound_s"]
         print(f"gomdp sweep: {1e3 * sweep:.2f} ms best; {gomdp['bytes_per_sweep'] / 1e6:.1f} MB touched; "
