@@ -112,3 +112,67 @@ fn every_registered_id_builds_and_runs_through_the_registry() {
     assert!(reg.make("gomdp/GenWurtzReact-v2", &EnvOptions::new().with("data", "nonsense")).is_err());
     assert!(reg.make("gomdp/GenWurtzReact-v2", &EnvOptions::new().with("rtl", 1e-3)).is_err());
 }
+
+/// Runs FictReact-v2 / GenWurtzReact-v2 from `seed` with the same action every step.
+fn constant_action_return(kind: ReactionBenchKind, seed: u64, action: [f32; 5]) -> (String, f64, ReactionBench) {
+    let mut env = ReactionBench::new(kind, &ReactionBenchConfig::new(DataSet::ChemGymRL)).unwrap();
+    env.reset(Some(seed)).unwrap();
+    let mut ret = 0.0;
+    for _ in 0..20 {
+        ret += env.step(&gomdp_core::Action::Continuous(action.to_vec())).unwrap().1;
+    }
+    (env.target().to_owned(), ret, env)
+}
+
+#[test]
+fn cold_reservoir_changes_the_wurtz_return_by_only_1e_6() {
+    // Spec §9: the dodecane mask with a 156 K reservoir gives 0.449357 (T -> 262.56 K); E_a = 1 J/mol.
+    let (target, ret, env) = constant_action_return(ReactionBenchKind::GenWurtzV2, 2, [0.0, 1.0, 0.0, 0.0, 1.0]);
+    assert_eq!(target, "dodecane");
+    assert!((ret - 0.449357).abs() < TOL, "{ret}");
+    assert!((env.vessels()[0].temperature - 262.56).abs() < 0.01, "{}", env.vessels()[0].temperature);
+}
+
+#[test]
+fn fict_all_reactants_hot_every_step_matches_the_original() {
+    // Spec §9: "all reactants hot every step": E 0.354983, F/G/H 0.026511, I -0.105478.
+    let seeds = target_seeds("FictReact-v2");
+    for (target, expect) in [("fict_E", 0.354983), ("fict_F", 0.026511), ("fict_G", 0.026511), ("fict_H", 0.026511), ("fict_I", -0.105478)] {
+        let seed = seeds.iter().find(|(_, t)| t == target).map(|(s, _)| *s).unwrap();
+        let (_, ret, _) = constant_action_return(ReactionBenchKind::FictV2, seed, [1.0; 5]);
+        assert!((ret - expect).abs() < TOL, "{target}: {ret} vs {expect}");
+    }
+    // A static mask for fict_I ([1, 0, 0, 0, 0], no reagent) gives exactly 0.
+    let seed = seeds.iter().find(|(_, t)| t == "fict_I").map(|(s, _)| *s).unwrap();
+    assert_eq!(constant_action_return(ReactionBenchKind::FictV2, seed, [1.0, 0.0, 0.0, 0.0, 0.0]).1, 0.0);
+}
+
+#[test]
+fn uniform_target_means_match_the_original() {
+    // Spec §9: heuristic mean 0.6055 uniform over the 7 Wurtz targets, v0 0.3599 over its 6,
+    // FictReact 0.8266 over its 5.
+    let wurtz = ReactionPolicy::WurtzHeuristic { n_targets: 7 };
+    let mut returns = Vec::new();
+    for seed in [2, 10, 3, 5, 0, 1, 9] {
+        returns.push(episode(ReactionBenchKind::GenWurtzV2, DataSet::ChemGymRL, seed, &mut wurtz.clone()).1);
+    }
+    assert!((returns.iter().sum::<f64>() / 7.0 - 0.6055).abs() < 5e-5);
+    let v0 = ReactionPolicy::WurtzHeuristic { n_targets: 6 };
+    let mut seen = Vec::new();
+    let mut total = 0.0;
+    for (seed, target) in target_seeds("GenWurtzReact-v0") {
+        if !seen.contains(&target) {
+            let (got, ret, _) = episode(ReactionBenchKind::GenWurtzV0, DataSet::ChemGymRL, seed, &mut v0.clone());
+            assert_eq!(got, target);
+            seen.push(target);
+            total += ret;
+        }
+    }
+    assert_eq!(seen.len(), 6);
+    assert!((total / 6.0 - 0.3599).abs() < 5e-5, "{}", total / 6.0);
+    let mut fict = 0.0;
+    for seed in [2, 10, 3, 1, 0] {
+        fict += episode(ReactionBenchKind::FictV2, DataSet::ChemGymRL, seed, &mut ReactionPolicy::FictHeuristic).1 / 5.0;
+    }
+    assert!((fict - 0.8266).abs() < 5e-5, "{fict}");
+}
