@@ -157,10 +157,10 @@ impl DistillBench {
     pub fn new(config: &DistillConfig) -> Result<DistillBench> {
         let catalog = shared_catalog(config.data_set)?;
         let targets: Vec<String> = TARGETS.iter().map(|s| (*s).to_owned()).collect();
-        if let Some(t) = &config.target {
-            if !targets.contains(t) {
-                return Err(Error::Config(format!("unknown target `{t}` of GenWurtzDistill-v2; known: {}", targets.join(", "))));
-            }
+        if let Some(t) = &config.target
+            && !targets.contains(t)
+        {
+            return Err(Error::Config(format!("unknown target `{t}` of GenWurtzDistill-v2; known: {}", targets.join(", "))));
         }
         let set = catalog.reaction_set("precipitation")?.clone();
         let reactor = Reactor::new(set, Arc::new(AdaptiveEuler::default()));

@@ -127,10 +127,10 @@ impl ExtractBench {
             ExtractKind::WurtzV2 => WURTZ_TARGETS.iter().map(|s| (*s).to_owned()).collect(),
             ExtractKind::WaterOilV0 => vec!["NaCl".to_owned()],
         };
-        if let Some(t) = &config.target {
-            if !targets.contains(t) {
-                return Err(Error::Config(format!("unknown target `{t}` of {}; known: {}", kind.id(), targets.join(", "))));
-            }
+        if let Some(t) = &config.target
+            && !targets.contains(t)
+        {
+            return Err(Error::Config(format!("unknown target `{t}` of {}; known: {}", kind.id(), targets.join(", "))));
         }
         let n_working = match kind {
             ExtractKind::WurtzV2 => 3,

@@ -73,8 +73,11 @@ pub enum Driver<'a> {
         level: u8,
     },
     /// A trained (or any) policy.
-    Policy(Box<dyn FnMut(&[f32]) -> Action + 'a>),
+    Policy(PolicyFn<'a>),
 }
+
+/// A bench policy: observation → action.
+pub type PolicyFn<'a> = Box<dyn FnMut(&[f32]) -> Action + 'a>;
 
 impl std::fmt::Debug for Driver<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {

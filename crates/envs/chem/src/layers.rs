@@ -329,7 +329,7 @@ impl LayerState {
                     if mixing < 0.0 {
                         cosine = cosine.max(1.0 - cosine);
                     } else {
-                        cosine = (cosine.powf(1.5) * (mixing * t_scale * 5.0).powf(1.5)).min(1.0).max(1e-2);
+                        cosine = (cosine.powf(1.5) * (mixing * t_scale * 5.0).powf(1.5)).clamp(1e-2, 1.0);
                     }
                     for j in 0..n_solv {
                         row[j] = f32r(row[j] * (1.0 - cosine) + st[j] * cosine);
@@ -455,8 +455,8 @@ impl LayerState {
             } else {
                 let mut acc = 0.0;
                 let mut pick = n_layers - 1;
-                for j in 0..n_layers {
-                    acc += p[j];
+                for (j, pj) in p.iter().enumerate() {
+                    acc += pj;
                     if r - acc / psum < 1e-6 {
                         pick = j;
                         break;
