@@ -10,6 +10,10 @@
 //!   table, temperature and capacity; events pour, drain and heat-contact.
 //! - [`Reactor`] integrates a [`ReactionSet`]'s rate laws (eqs. 8.6-8.8) with an [`Integrator`].
 //! - [`Spectrometer`] measures any vessel's 200-point UV-Vis spectrum.
+//! - [`LayeredVessel`] adds layer separation (appendix 8.5.2); [`ExtractBench`] and
+//!   [`DistillBench`] are `GenWurtzExtract-v2`, `WaterOilExtract-v0` and `GenWurtzDistill-v2`;
+//!   [`run_workflow`] chains the benches (RxN → ExT → DiT) and [`LabManager`] is the lab-manager
+//!   env of §6.8 (see `docs/chem-lab.md`).
 //! - [`ReactionBench`] and [`ReactionBandit`] are the `GenWurtzReact-v2`, `GenWurtzReact-v0`,
 //!   `FictReact-v2` and `FictReactBandit-v0/-v1` environments; [`register`] adds them to a
 //!   [`gomdp_core::Registry`] as `gomdp/<name>`.
