@@ -23,7 +23,7 @@ pub enum ReactionPolicy {
         /// Action dimension.
         dim: usize,
         /// The stream.
-        rng: ChaCha8Rng,
+        rng: Box<ChaCha8Rng>,
     },
 }
 
@@ -31,7 +31,7 @@ impl ReactionPolicy {
     /// A random policy of dimension `dim` seeded with `seed`.
     #[must_use]
     pub fn random(dim: usize, seed: u64) -> ReactionPolicy {
-        ReactionPolicy::Random { dim, rng: ChaCha8Rng::seed_from_u64(seed) }
+        ReactionPolicy::Random { dim, rng: Box::new(ChaCha8Rng::seed_from_u64(seed)) }
     }
 
     /// The action for observation `obs`.

@@ -259,7 +259,7 @@ impl Reactor {
             return Ok(IntegrationStats::default());
         }
         let volume = vessel.filled_volume();
-        if !(volume > 0.0) {
+        if volume.is_nan() || volume <= 0.0 {
             return Ok(IntegrationStats::default());
         }
         n.iter_mut().for_each(|x| *x /= volume);

@@ -286,10 +286,8 @@ impl ReactionBench {
         let vessel = &self.vessels[0];
         let target = self.target();
         let mut r = vessel.mol(target);
-        if let Some(p) = &self.layout.penalized {
-            if p != target {
-                r -= vessel.mol(p);
-            }
+        if let Some(p) = self.layout.penalized.as_ref().filter(|p| *p != target) {
+            r -= vessel.mol(p);
         }
         r
     }
@@ -318,8 +316,8 @@ impl ReactionBench {
         let activ = if a0 > 0.0 { a0 } else { 0.0 };
         let tf = activ * (self.layout.max_temperature - self.layout.min_temperature) + self.layout.min_temperature;
         self.vessels[0].heat_contact(tf, self.layout.heat_transfer, None)?;
-        for idx in 1..action.len() {
-            let v = f64::from(action[idx]);
+        for (idx, value) in action.iter().enumerate().skip(1) {
+            let v = f64::from(*value);
             let fraction = if v > self.layout.pour_threshold { v } else { 0.0 };
             if fraction > 0.0 {
                 let (head, tail) = self.vessels.split_at_mut(idx);
@@ -475,7 +473,7 @@ impl Env for ReactionBandit {
             let step = f64::from(self.bench.steps);
             let mut act = base.to_vec();
             for (i, gate) in gates.iter().enumerate() {
-                if !(*gate < step) {
+                if *gate >= step {
                     act[1 + i] = 0.0;
                 }
             }

@@ -56,7 +56,7 @@ impl Spectrometer {
 
     fn accumulate(&self, vessel: &Vessel, absorbance: &mut [f64]) {
         let filled = vessel.filled_volume();
-        if !(filled > 0.0) {
+        if filled.is_nan() || filled <= 0.0 {
             return;
         }
         for portion in vessel.portions() {
