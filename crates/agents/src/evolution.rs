@@ -184,7 +184,13 @@ where
         .into_par_iter()
         .map(|i| {
             let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(init_seed, i as u64));
-            Mlp::random_normal(n_inputs, config.hidden, n_actions, config.init_std, &mut rng)
+            Mlp::random_normal(
+                n_inputs,
+                config.hidden,
+                n_actions,
+                config.init_std,
+                &mut rng,
+            )
         })
         .collect();
 
@@ -201,9 +207,15 @@ where
                     if env.is_none() {
                         *env = Some(make_env()?);
                     }
-                    let env = env.as_mut().ok_or(gomdp_core::Error::Env("no environment".into()))?;
+                    let env = env
+                        .as_mut()
+                        .ok_or(gomdp_core::Error::Env("no environment".into()))?;
                     let score = fitness(env, net, episode_seed)?;
-                    Ok(if score.is_nan() { f64::NEG_INFINITY } else { score })
+                    Ok(if score.is_nan() {
+                        f64::NEG_INFINITY
+                    } else {
+                        score
+                    })
                 },
             )
             .collect::<gomdp_core::Result<Vec<f64>>>()?;
@@ -212,7 +224,10 @@ where
         let mut order: Vec<usize> = (0..population.len()).collect();
         order.sort_by(|&a, &b| scores[b].total_cmp(&scores[a]).then(b.cmp(&a)));
         let top = order[0];
-        if best.as_ref().is_none_or(|(score, _, _)| scores[top] > *score) {
+        if best
+            .as_ref()
+            .is_none_or(|(score, _, _)| scores[top] > *score)
+        {
             best = Some((scores[top], population[top].clone(), generation));
         }
         let mut sorted: Vec<f64> = order.iter().map(|&i| scores[i]).collect();
@@ -231,8 +246,12 @@ where
         }
 
         // Select and mutate.
-        let survivors: Vec<Mlp> = order[..config.survivors].iter().map(|&i| population[i].clone()).collect();
-        let mutation_seed = derive_seed(derive_seed(config.seed, MUTATION_STREAM), generation as u64);
+        let survivors: Vec<Mlp> = order[..config.survivors]
+            .iter()
+            .map(|&i| population[i].clone())
+            .collect();
+        let mutation_seed =
+            derive_seed(derive_seed(config.seed, MUTATION_STREAM), generation as u64);
         let n_children = config.population - config.survivors;
         let children: Vec<Mlp> = (0..n_children)
             .into_par_iter()
@@ -247,9 +266,16 @@ where
         population = survivors;
         population.extend(children);
     }
-    let (best_fitness, best, best_generation) =
-        best.ok_or(EvolutionError::InvalidConfig { name: "generations", value: 0.0 })?;
-    Ok(EvolutionResult { history, best, best_fitness, best_generation })
+    let (best_fitness, best, best_generation) = best.ok_or(EvolutionError::InvalidConfig {
+        name: "generations",
+        value: 0.0,
+    })?;
+    Ok(EvolutionResult {
+        history,
+        best,
+        best_fitness,
+        best_generation,
+    })
 }
 
 /// The undiscounted return of one episode of the greedy (argmax) policy of `net`, from
@@ -259,7 +285,12 @@ where
 /// per distinct observation (bit for bit) within the episode: a trajectory that revisits states,
 /// as a repeated thermodynamic cycle does, pays for each forward pass once. The result is
 /// identical to evaluating the network on every step.
-pub fn episodic_return<E: Env + ?Sized>(env: &mut E, net: &Mlp, seed: u64, max_steps: u64) -> gomdp_core::Result<f64> {
+pub fn episodic_return<E: Env + ?Sized>(
+    env: &mut E,
+    net: &Mlp,
+    seed: u64,
+    max_steps: u64,
+) -> gomdp_core::Result<f64> {
     let mut scratch = net.scratch();
     let mut obs = vec![0.0f32; env.observation_space().flat_dim()];
     let mut memo = ActionMemo::new(obs.len());
@@ -340,7 +371,10 @@ impl ActionMemo {
     }
 
     fn matches(&self, slot: usize, obs: &[f32]) -> bool {
-        self.keys[slot * self.dim..(slot + 1) * self.dim].iter().zip(obs).all(|(k, x)| *k == x.to_bits())
+        self.keys[slot * self.dim..(slot + 1) * self.dim]
+            .iter()
+            .zip(obs)
+            .all(|(k, x)| *k == x.to_bits())
     }
 
     fn get(&self, obs: &[f32]) -> Option<usize> {
@@ -362,7 +396,10 @@ impl ActionMemo {
         while self.used[slot] {
             slot = (slot + 1) & (Self::CAPACITY - 1);
         }
-        for (k, x) in self.keys[slot * self.dim..(slot + 1) * self.dim].iter_mut().zip(obs) {
+        for (k, x) in self.keys[slot * self.dim..(slot + 1) * self.dim]
+            .iter_mut()
+            .zip(obs)
+        {
             *k = x.to_bits();
         }
         self.actions[slot] = action as u32;
@@ -373,7 +410,11 @@ impl ActionMemo {
 
 fn median(sorted: &[f64]) -> f64 {
     let n = sorted.len();
-    if n % 2 == 1 { sorted[n / 2] } else { 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]) }
+    if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+    }
 }
 
 #[cfg(test)]
@@ -392,7 +433,12 @@ mod tests {
 
     impl Line {
         fn new() -> gomdp_core::Result<Self> {
-            Ok(Line { pos: 0, steps: 0, obs_space: Space::uniform_box(2, -1.0, 1.0)?, act_space: Space::Discrete { n: 3 } })
+            Ok(Line {
+                pos: 0,
+                steps: 0,
+                obs_space: Space::uniform_box(2, -1.0, 1.0)?,
+                act_space: Space::Discrete { n: 3 },
+            })
         }
     }
 
@@ -409,23 +455,52 @@ mod tests {
             obs.copy_from_slice(&[0.0, 0.0]);
             Ok(Info::new())
         }
-        fn step_into(&mut self, action: &Action, obs: &mut [f32]) -> gomdp_core::Result<StepResult> {
+        fn step_into(
+            &mut self,
+            action: &Action,
+            obs: &mut [f32],
+        ) -> gomdp_core::Result<StepResult> {
             let a = self.act_space.check_discrete(action)?;
             self.pos += a as i64 - 1;
             self.steps += 1;
             obs[0] = (self.pos as f32 / 20.0).clamp(-1.0, 1.0);
             obs[1] = self.steps as f32 / 20.0;
             let done = self.steps == 20;
-            let reward = if done { -((self.pos - 7).abs() as f64) } else { 0.0 };
-            Ok(StepResult { reward, terminated: done, truncated: false, info: Info::new() })
+            let reward = if done {
+                -((self.pos - 7).abs() as f64)
+            } else {
+                0.0
+            };
+            Ok(StepResult {
+                reward,
+                terminated: done,
+                truncated: false,
+                info: Info::new(),
+            })
         }
     }
 
     fn run(seed: u64, threads: usize) -> EvolutionResult {
-        let config = EvolutionConfig { population: 30, survivors: 8, hidden: 16, generations: 40, ..EvolutionConfig::thesis(seed) };
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| evolve(&config, Line::new, |env, net, s| episodic_return(env, net, s, 100), &mut |_, _| {}))
-            .unwrap()
+        let config = EvolutionConfig {
+            population: 30,
+            survivors: 8,
+            hidden: 16,
+            generations: 40,
+            ..EvolutionConfig::thesis(seed)
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            evolve(
+                &config,
+                Line::new,
+                |env, net, s| episodic_return(env, net, s, 100),
+                &mut |_, _| {},
+            )
+        })
+        .unwrap()
     }
 
     #[test]
@@ -460,13 +535,33 @@ mod tests {
     fn bad_configs_are_errors() {
         let base = EvolutionConfig::thesis(0);
         for config in [
-            EvolutionConfig { survivors: 100, ..base.clone() },
-            EvolutionConfig { survivors: 0, ..base.clone() },
-            EvolutionConfig { mutation_std: f32::NAN, ..base.clone() },
-            EvolutionConfig { generations: 0, ..base.clone() },
+            EvolutionConfig {
+                survivors: 100,
+                ..base.clone()
+            },
+            EvolutionConfig {
+                survivors: 0,
+                ..base.clone()
+            },
+            EvolutionConfig {
+                mutation_std: f32::NAN,
+                ..base.clone()
+            },
+            EvolutionConfig {
+                generations: 0,
+                ..base.clone()
+            },
         ] {
-            let res = evolve(&config, Line::new, |env, net, s| episodic_return(env, net, s, 100), &mut |_, _| {});
-            assert!(matches!(res, Err(EvolutionError::InvalidConfig { .. })), "{config:?}");
+            let res = evolve(
+                &config,
+                Line::new,
+                |env, net, s| episodic_return(env, net, s, 100),
+                &mut |_, _| {},
+            );
+            assert!(
+                matches!(res, Err(EvolutionError::InvalidConfig { .. })),
+                "{config:?}"
+            );
         }
     }
 }

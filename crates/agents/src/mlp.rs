@@ -32,12 +32,23 @@ impl Mlp {
     #[must_use]
     pub fn zeros(n_inputs: usize, n_hidden: usize, n_outputs: usize) -> Self {
         let n = n_inputs * n_hidden + n_hidden + n_hidden * n_outputs + n_outputs;
-        Mlp { n_inputs, n_hidden, n_outputs, params: vec![0.0; n] }
+        Mlp {
+            n_inputs,
+            n_hidden,
+            n_outputs,
+            params: vec![0.0; n],
+        }
     }
 
     /// A network with every weight and bias drawn from N(0, `std`^2).
     #[must_use]
-    pub fn random_normal<R: Rng + ?Sized>(n_inputs: usize, n_hidden: usize, n_outputs: usize, std: f32, rng: &mut R) -> Self {
+    pub fn random_normal<R: Rng + ?Sized>(
+        n_inputs: usize,
+        n_hidden: usize,
+        n_outputs: usize,
+        std: f32,
+        rng: &mut R,
+    ) -> Self {
         let mut net = Mlp::zeros(n_inputs, n_hidden, n_outputs);
         for p in &mut net.params {
             let z: f32 = rng.sample(StandardNormal);
@@ -86,7 +97,10 @@ impl Mlp {
     /// Buffers for [`Mlp::forward`].
     #[must_use]
     pub fn scratch(&self) -> MlpScratch {
-        MlpScratch { hidden: vec![0.0; self.n_hidden], outputs: vec![0.0; self.n_outputs] }
+        MlpScratch {
+            hidden: vec![0.0; self.n_hidden],
+            outputs: vec![0.0; self.n_outputs],
+        }
     }
 
     /// The outputs for input `x` (length `n_inputs`; extra components are ignored, missing ones
@@ -104,7 +118,12 @@ impl Mlp {
             axpy(hidden, row, xi);
         }
         tanh_in_place(hidden);
-        for ((out, row), &b) in scratch.outputs.iter_mut().zip(w_out.chunks_exact(h)).zip(b_out) {
+        for ((out, row), &b) in scratch
+            .outputs
+            .iter_mut()
+            .zip(w_out.chunks_exact(h))
+            .zip(b_out)
+        {
             *out = b + dot(row, hidden);
         }
         &scratch.outputs
@@ -133,13 +152,15 @@ pub fn fast_tanh(x: f32) -> f32 {
     const A3: f32 = 6.372_619_3e-4;
     const A5: f32 = 1.485_722_4e-5;
     const A7: f32 = 5.122_297e-8;
-    const A9: f32 = -8.604_671_5e-11;
+    const A9: f32 = -8.604_672e-11;
     const A11: f32 = 2.000_188e-13;
     const A13: f32 = -2.760_768_5e-16;
     const B0: f32 = 4.893_525e-3;
     const B2: f32 = 2.268_434_7e-3;
     const B4: f32 = 1.185_347e-4;
     const B6: f32 = 1.198_258_4e-6;
+    // max/min rather than clamp: the same result, and it lowers to packed min/max.
+    #[allow(clippy::manual_clamp)]
     let x = x.max(-CLAMP).min(CLAMP);
     let x2 = x * x;
     let p = x * (A1 + x2 * (A3 + x2 * (A5 + x2 * (A7 + x2 * (A9 + x2 * (A11 + x2 * A13))))));
@@ -149,6 +170,7 @@ pub fn fast_tanh(x: f32) -> f32 {
 
 /// `y += a x`, eight lanes at a time.
 #[inline]
+#[allow(clippy::needless_range_loop)]
 fn axpy(y: &mut [f32], x: &[f32], a: f32) {
     let mut ys = y.chunks_exact_mut(8);
     let mut xs = x.chunks_exact(8);
@@ -166,6 +188,7 @@ fn axpy(y: &mut [f32], x: &[f32], a: f32) {
 
 /// tanh of every element, eight lanes at a time.
 #[inline]
+#[allow(clippy::needless_range_loop)]
 fn tanh_in_place(v: &mut [f32]) {
     let mut chunks = v.chunks_exact_mut(8);
     for c in &mut chunks {
@@ -181,6 +204,7 @@ fn tanh_in_place(v: &mut [f32]) {
 
 /// Dot product with eight independent accumulators (vectorises without reassociation flags).
 #[inline]
+#[allow(clippy::needless_range_loop)]
 fn dot(a: &[f32], b: &[f32]) -> f32 {
     let mut acc = [0.0f32; 8];
     let chunks_a = a.chunks_exact(8);
@@ -229,18 +253,33 @@ mod tests {
             let p: Vec<f64> = net.params().iter().map(|&v| f64::from(v)).collect();
             let w_in = &p[..n_in * n_hidden];
             let b_h = &p[n_in * n_hidden..n_in * n_hidden + n_hidden];
-            let w_out = &p[n_in * n_hidden + n_hidden..n_in * n_hidden + n_hidden + n_hidden * n_out];
+            let w_out =
+                &p[n_in * n_hidden + n_hidden..n_in * n_hidden + n_hidden + n_hidden * n_out];
             let b_out = &p[p.len() - n_out..];
             let hidden: Vec<f64> = (0..n_hidden)
-                .map(|j| (b_h[j] + (0..n_in).map(|i| w_in[i * n_hidden + j] * f64::from(x[i])).sum::<f64>()).tanh())
+                .map(|j| {
+                    (b_h[j]
+                        + (0..n_in)
+                            .map(|i| w_in[i * n_hidden + j] * f64::from(x[i]))
+                            .sum::<f64>())
+                    .tanh()
+                })
                 .collect();
             let expect: Vec<f64> = (0..n_out)
-                .map(|a| b_out[a] + (0..n_hidden).map(|j| w_out[a * n_hidden + j] * hidden[j]).sum::<f64>())
+                .map(|a| {
+                    b_out[a]
+                        + (0..n_hidden)
+                            .map(|j| w_out[a * n_hidden + j] * hidden[j])
+                            .sum::<f64>()
+                })
                 .collect();
             let mut scratch = net.scratch();
             let got = net.forward(&x, &mut scratch).to_vec();
             for (g, e) in got.iter().zip(&expect) {
-                assert!((f64::from(*g) - e).abs() < 1e-4 * (1.0 + e.abs()), "{g} vs {e}");
+                assert!(
+                    (f64::from(*g) - e).abs() < 1e-4 * (1.0 + e.abs()),
+                    "{g} vs {e}"
+                );
             }
             let best = (0..n_out).fold(0, |b, a| if expect[a] > expect[b] { a } else { b });
             assert_eq!(net.argmax(&x, &mut scratch), best);
@@ -255,7 +294,12 @@ mod tests {
         child.mutate(0.05, &mut rng);
         let n = child.params().len() as f64;
         let mean = child.params().iter().map(|&v| f64::from(v)).sum::<f64>() / n;
-        let var = child.params().iter().map(|&v| (f64::from(v) - mean).powi(2)).sum::<f64>() / n;
+        let var = child
+            .params()
+            .iter()
+            .map(|&v| (f64::from(v) - mean).powi(2))
+            .sum::<f64>()
+            / n;
         assert_eq!(n as usize, 2 * 256 + 256 + 256 * 8 + 8);
         assert!(mean.abs() < 0.003, "mean {mean}");
         assert!((var.sqrt() - 0.05).abs() < 0.002, "std {}", var.sqrt());

@@ -5,11 +5,14 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use gomdp_agents::{EvolutionConfig, EvolutionError, GenerationRecord, Mlp, episodic_return, evolve, rollout_greedy};
+use gomdp_agents::{
+    EvolutionConfig, EvolutionError, GenerationRecord, Mlp, episodic_return, evolve, rollout_greedy,
+};
 use gomdp_heat::{
-    CycleKind, Engine, EngineConfig, GridStart, HeatEngine, HeatEngineConfig, HeatEngineMdp, HeatEngineMdpConfig,
-    Process, ReferenceCycle, THESIS_HEAT_BUDGET, THESIS_VOLUME_STEP, ThermoLedger, best_grid_cycle, carnot_heat_in,
-    discretised_carnot, mdp_stirling_work, mdp_work_ceiling, otto_efficiency, otto_max_ratio, stirling_efficiency,
+    CycleKind, Engine, EngineConfig, GridStart, HeatEngine, HeatEngineConfig, HeatEngineMdp,
+    HeatEngineMdpConfig, Process, ReferenceCycle, THESIS_HEAT_BUDGET, THESIS_VOLUME_STEP,
+    ThermoLedger, best_grid_cycle, carnot_heat_in, discretised_carnot, mdp_stirling_work,
+    mdp_work_ceiling, otto_efficiency, otto_max_ratio, stirling_efficiency,
 };
 
 use crate::error::{Error, Result};
@@ -90,7 +93,9 @@ impl EngineKind {
         match name {
             "pomdp" => Ok(EngineKind::Pomdp),
             "mdp" => Ok(EngineKind::Mdp),
-            other => Err(Error::Config(format!("unknown heat engine `{other}`; expected pomdp or mdp"))),
+            other => Err(Error::Config(format!(
+                "unknown heat engine `{other}`; expected pomdp or mdp"
+            ))),
         }
     }
 
@@ -108,14 +113,23 @@ impl HeatEvolutionConfig {
     /// The thesis's run: dV = 2e-5 m^3, population 100, keep 25, ε = 0.05, 300 generations.
     #[must_use]
     pub fn thesis(engine: EngineKind, seed: u64) -> Self {
-        HeatEvolutionConfig { engine, volume_step: THESIS_VOLUME_STEP, evolution: EvolutionConfig::thesis(seed) }
+        HeatEvolutionConfig {
+            engine,
+            volume_step: THESIS_VOLUME_STEP,
+            evolution: EvolutionConfig::thesis(seed),
+        }
     }
 }
 
 /// Simulates `n_cycles` repetitions of the reference cycle `kind` (Stirling and Otto of
 /// compression ratio `ratio`; the thesis's 5 and 2 when `None`) with strokes split into steps of
 /// at most `volume_step` m^3.
-pub fn run_cycle(kind: CycleKind, ratio: Option<f64>, volume_step: f64, n_cycles: usize) -> Result<CycleRun> {
+pub fn run_cycle(
+    kind: CycleKind,
+    ratio: Option<f64>,
+    volume_step: f64,
+    n_cycles: usize,
+) -> Result<CycleRun> {
     let engine = EngineConfig::thesis(volume_step).check()?;
     let cycle = match (kind, ratio) {
         (CycleKind::Stirling, Some(r)) => ReferenceCycle::stirling(&engine, r)?,
@@ -137,17 +151,26 @@ pub fn run_cycle(kind: CycleKind, ratio: Option<f64>, volume_step: f64, n_cycles
 }
 
 /// Runs the evolutionary search of thesis §4.2 on a heat engine and replays the best network.
-pub fn run_evolution(config: &HeatEvolutionConfig, on_generation: &mut dyn FnMut(&GenerationRecord)) -> Result<HeatEvolutionRun> {
+pub fn run_evolution(
+    config: &HeatEvolutionConfig,
+    on_generation: &mut dyn FnMut(&GenerationRecord),
+) -> Result<HeatEvolutionRun> {
     let engine = EngineConfig::thesis(config.volume_step).check()?;
-    let grid_optimum = best_grid_cycle(&engine, GridStart::Anywhere).map_or(f64::NAN, |c| c.efficiency);
+    let grid_optimum =
+        best_grid_cycle(&engine, GridStart::Anywhere).map_or(f64::NAN, |c| c.efficiency);
     let max_steps = 1_000_000;
     let mut callback = |record: &GenerationRecord, _: &Mlp| on_generation(record);
     let (result, best_ledger, efficiency, net_work, heat_in) = match config.engine {
         EngineKind::Pomdp => {
             let env_config = HeatEngineConfig::thesis(config.volume_step);
             let make = || HeatEngine::new(&env_config).map_err(gomdp_core::Error::from);
-            let result = evolve(&config.evolution, make, |env, net, seed| episodic_return(env, net, seed, max_steps), &mut callback)
-                .map_err(evolution_error)?;
+            let result = evolve(
+                &config.evolution,
+                make,
+                |env, net, seed| episodic_return(env, net, seed, max_steps),
+                &mut callback,
+            )
+            .map_err(evolution_error)?;
             let mut env = HeatEngine::new(&env_config)?;
             rollout_greedy(&mut env, &result.best, 0, max_steps, &mut |_, _| {})?;
             let ledger = env.ledger().clone();
@@ -157,8 +180,13 @@ pub fn run_evolution(config: &HeatEvolutionConfig, on_generation: &mut dyn FnMut
         EngineKind::Mdp => {
             let env_config = HeatEngineMdpConfig::thesis(config.volume_step);
             let make = || HeatEngineMdp::new(&env_config).map_err(gomdp_core::Error::from);
-            let result = evolve(&config.evolution, make, |env, net, seed| episodic_return(env, net, seed, max_steps), &mut callback)
-                .map_err(evolution_error)?;
+            let result = evolve(
+                &config.evolution,
+                make,
+                |env, net, seed| episodic_return(env, net, seed, max_steps),
+                &mut callback,
+            )
+            .map_err(evolution_error)?;
             let mut env = HeatEngineMdp::new(&env_config)?;
             rollout_greedy(&mut env, &result.best, 0, max_steps, &mut |_, _| {})?;
             let (work, heat) = (env.net_work(), env.heat_used());
@@ -167,9 +195,11 @@ pub fn run_evolution(config: &HeatEvolutionConfig, on_generation: &mut dyn FnMut
         }
     };
     let generation_within_tolerance = match config.engine {
-        EngineKind::Pomdp => {
-            result.history.iter().find(|r| r.best >= grid_optimum - GRID_OPTIMUM_TOLERANCE).map(|r| r.generation)
-        }
+        EngineKind::Pomdp => result
+            .history
+            .iter()
+            .find(|r| r.best >= grid_optimum - GRID_OPTIMUM_TOLERANCE)
+            .map(|r| r.generation),
         EngineKind::Mdp => None,
     };
     Ok(HeatEvolutionRun {
@@ -189,7 +219,10 @@ pub fn run_evolution(config: &HeatEvolutionConfig, on_generation: &mut dyn FnMut
 fn best_prefix(ledger: &ThermoLedger) -> (f64, f64) {
     let k = ledger.best_efficiency().map_or(ledger.len(), |(_, k)| k);
     let steps = &ledger.steps()[..k];
-    (steps.iter().map(|s| s.work).sum(), steps.iter().map(|s| s.heat_in).sum())
+    (
+        steps.iter().map(|s| s.work).sum(),
+        steps.iter().map(|s| s.heat_in).sum(),
+    )
 }
 
 fn evolution_error(err: EvolutionError) -> Error {
@@ -203,30 +236,52 @@ fn evolution_error(err: EvolutionError) -> Error {
 pub fn write_learning_curve_csv(path: &Path, history: &[GenerationRecord]) -> Result<()> {
     let mut csv = String::from("generation,best,mean,median,best_ever\n");
     for r in history {
-        let _ = writeln!(csv, "{},{:.9},{:.9},{:.9},{:.9}", r.generation, r.best, r.mean, r.median, r.best_ever);
+        let _ = writeln!(
+            csv,
+            "{},{:.9},{:.9},{:.9},{:.9}",
+            r.generation, r.best, r.mean, r.median, r.best_ever
+        );
     }
     write_atomic(path, csv.as_bytes())
 }
 
 /// The P-V diagram of `ledger` with each step coloured by its process (figure 4.2 a-c), plus
 /// `overlays` drawn on top (V in L, P in kPa).
-pub fn plot_pv(path: &Path, title: &str, engine: &Engine, ledger: &ThermoLedger, overlays: Vec<Series>) -> Result<()> {
+pub fn plot_pv(
+    path: &Path,
+    title: &str,
+    engine: &Engine,
+    ledger: &ThermoLedger,
+    overlays: Vec<Series>,
+) -> Result<()> {
     let mut series = Vec::new();
     let mut labelled = [false; 8];
     for step in ledger.steps() {
-        let Some(process) = step.process else { continue };
+        let Some(process) = step.process else {
+            continue;
+        };
         if step.rejection.is_some() || step.before == step.after {
             continue;
         }
         let index = process.index();
-        let name = if labelled[index] { String::new() } else { process.label().to_owned() };
+        let name = if labelled[index] {
+            String::new()
+        } else {
+            process.label().to_owned()
+        };
         labelled[index] = true;
-        let points = step.path(engine, 12).into_iter().map(|(v, p)| (v * 1e3, p)).collect();
+        let points = step
+            .path(engine, 12)
+            .into_iter()
+            .map(|(v, p)| (v * 1e3, p))
+            .collect();
         series.push(Series::new(name, points, index));
     }
     series.extend(overlays);
-    let axes = Axes::new(title, "volume V (L)", "pressure P (kPa)")
-        .with_x_range(engine.min_volume() * 1e3 * 0.95, engine.max_volume() * 1e3 * 1.02);
+    let axes = Axes::new(title, "volume V (L)", "pressure P (kPa)").with_x_range(
+        engine.min_volume() * 1e3 * 0.95,
+        engine.max_volume() * 1e3 * 1.02,
+    );
     line_plot(path, &axes, &series)
 }
 
@@ -260,19 +315,32 @@ pub fn plot_efficiency_against_cycles(path: &Path, run: &CycleRun) -> Result<()>
     let series = vec![
         Series::new(format!("{} cycle", run.kind.name()), curve, 0),
         Series::new("η_max = 1 - T_c/T_h", flat(1.0 - cold / hot), 7),
-        Series::new(format!("η_S (r = {full_ratio})"), flat(stirling_efficiency(cold, hot, full_ratio)), 1),
+        Series::new(
+            format!("η_S (r = {full_ratio})"),
+            flat(stirling_efficiency(cold, hot, full_ratio)),
+            1,
+        ),
         Series::new("η_O (r = 2)", flat(otto_efficiency(2.0)), 2),
     ];
-    let axes = Axes::new(format!("thermal efficiency of repeated {} cycles", run.kind.name()), "cycles", "η_K")
-        .with_x_range(0.0, n_cycles)
-        .with_y_range(lowest - 0.05, 0.45);
+    let axes = Axes::new(
+        format!("thermal efficiency of repeated {} cycles", run.kind.name()),
+        "cycles",
+        "η_K",
+    )
+    .with_x_range(0.0, n_cycles)
+    .with_y_range(lowest - 0.05, 0.45);
     line_plot(path, &axes, &series)
 }
 
 /// Writes a reference cycle's P-V diagram and η-against-cycles plot into `dir`; returns the files.
 pub fn write_cycle_outputs(dir: &Path, run: &CycleRun) -> Result<(PathBuf, PathBuf)> {
     let pv = dir.join(format!("{}_pv.png", run.kind.name()));
-    let title = format!("{} cycle (r = {:.3}), η = {:.6}", run.kind.name(), run.ratio, run.efficiency);
+    let title = format!(
+        "{} cycle (r = {:.3}), η = {:.6}",
+        run.kind.name(),
+        run.ratio,
+        run.efficiency
+    );
     let one = ReferenceCycle::figure_4_2(&run.engine, run.kind).ok();
     let single = match (run.kind, one) {
         (CycleKind::Carnot, Some(c)) => c.simulate(&run.engine, 1, run.volume_step),
@@ -300,53 +368,118 @@ pub fn write_evolution_outputs(dir: &Path, run: &HeatEvolutionRun) -> Result<Vec
     write_learning_curve_csv(&csv, &run.history)?;
 
     let curve = dir.join(format!("evolution_{name}_curve.png"));
-    let best: Vec<(f64, f64)> = run.history.iter().map(|r| (r.generation as f64, r.best)).collect();
-    let median: Vec<(f64, f64)> = run.history.iter().map(|r| (r.generation as f64, r.median)).collect();
+    let best: Vec<(f64, f64)> = run
+        .history
+        .iter()
+        .map(|r| (r.generation as f64, r.best))
+        .collect();
+    let median: Vec<(f64, f64)> = run
+        .history
+        .iter()
+        .map(|r| (r.generation as f64, r.median))
+        .collect();
     let n_gen = run.history.len() as f64;
     let (fitness, reference, reference_name, y_range) = match run.config.engine {
-        EngineKind::Pomdp => ("η = max_K η_K", run.grid_optimum, "grid optimum", (-0.05, 0.42)),
+        EngineKind::Pomdp => (
+            "η = max_K η_K",
+            run.grid_optimum,
+            "grid optimum",
+            (-0.05, 0.42),
+        ),
         EngineKind::Mdp => {
             let ceiling = mdp_work_ceiling(&engine, THESIS_HEAT_BUDGET);
-            ("ΔW (kJ)", ceiling, "ceiling η_C Q_0*", (-0.05, ceiling * 1.1))
+            (
+                "ΔW (kJ)",
+                ceiling,
+                "ceiling η_C Q_0*",
+                (-0.05, ceiling * 1.1),
+            )
         }
     };
     line_plot(
         &curve,
-        &Axes::new(format!("evolutionary learning on the {name} engine (seed {})", run.config.evolution.seed), "generation", fitness)
-            .with_x_range(1.0, n_gen.max(2.0))
-            .with_y_range(y_range.0, y_range.1),
+        &Axes::new(
+            format!(
+                "evolutionary learning on the {name} engine (seed {})",
+                run.config.evolution.seed
+            ),
+            "generation",
+            fitness,
+        )
+        .with_x_range(1.0, n_gen.max(2.0))
+        .with_y_range(y_range.0, y_range.1),
         &[
-            Series::new(reference_name, vec![(1.0, reference), (n_gen.max(2.0), reference)], 7),
-            Series::new("median of generation", median.into_iter().map(|(g, m)| (g, m.max(y_range.0))).collect(), 1),
+            Series::new(
+                reference_name,
+                vec![(1.0, reference), (n_gen.max(2.0), reference)],
+                7,
+            ),
+            Series::new(
+                "median of generation",
+                median
+                    .into_iter()
+                    .map(|(g, m)| (g, m.max(y_range.0)))
+                    .collect(),
+                1,
+            ),
             Series::new("best of generation", best, 0),
         ],
     )?;
 
     let carnot = discretised_carnot(&engine)?;
-    let carnot_ledger = gomdp_heat::run_on_grid(&engine, 0, engine.initial_state(), &carnot.actions());
+    let carnot_ledger =
+        gomdp_heat::run_on_grid(&engine, 0, engine.initial_state(), &carnot.actions());
     let pv = dir.join(format!("evolution_{name}_pv.png"));
     plot_pv(
         &pv,
-        &format!("best {name} trajectory (η = {:.6}) over the discretised Carnot cycle", run.efficiency),
+        &format!(
+            "best {name} trajectory (η = {:.6}) over the discretised Carnot cycle",
+            run.efficiency
+        ),
         &engine,
         &run.best_ledger,
-        vec![pv_series("discretised Carnot cycle", &engine, &carnot_ledger, 7)],
+        vec![pv_series(
+            "discretised Carnot cycle",
+            &engine,
+            &carnot_ledger,
+            7,
+        )],
     )?;
 
     let work_heat = dir.join(format!("evolution_{name}_work_heat.png"));
     let unit = carnot_heat_in(&engine);
     let normalise = |ledger: &ThermoLedger| -> Vec<(f64, f64)> {
-        std::iter::once((0.0, 0.0)).chain(ledger.work_against_heat().into_iter().map(|(q, w)| (q / unit, w))).collect()
+        std::iter::once((0.0, 0.0))
+            .chain(
+                ledger
+                    .work_against_heat()
+                    .into_iter()
+                    .map(|(q, w)| (q / unit, w)),
+            )
+            .collect()
     };
     // The ideal trajectory under the MDP budget: as many discretised Carnot cycles as fit.
     let n_fit = (THESIS_HEAT_BUDGET / carnot.heat_in).floor() as usize;
-    let ideal = gomdp_heat::run_on_grid(&engine, 0, engine.initial_state(), &carnot.trajectory(n_fit.max(1)));
+    let ideal = gomdp_heat::run_on_grid(
+        &engine,
+        0,
+        engine.initial_state(),
+        &carnot.trajectory(n_fit.max(1)),
+    );
     let stirling = stirling_trajectory(&engine, 2);
     line_plot(
         &work_heat,
-        &Axes::new(format!("ΔW against ΔQ: best {name} trajectory and references"), "ΔQ (analytic Carnot cycles)", "ΔW (kJ)"),
+        &Axes::new(
+            format!("ΔW against ΔQ: best {name} trajectory and references"),
+            "ΔQ (analytic Carnot cycles)",
+            "ΔW (kJ)",
+        ),
         &[
-            Series::new(format!("best evolved ({name})"), normalise(&run.best_ledger), 0),
+            Series::new(
+                format!("best evolved ({name})"),
+                normalise(&run.best_ledger),
+                0,
+            ),
             Series::new("discretised Carnot cycles", normalise(&ideal), 7),
             Series::new("full-range Stirling cycles", normalise(&stirling), 1),
             Series::new("Q_0* budget", vec![(5.0, 0.0), (5.0, 0.35)], 3),
@@ -360,7 +493,10 @@ fn stirling_trajectory(engine: &Engine, n: usize) -> ThermoLedger {
     let steps = engine.n_volume_steps();
     let mut actions = Vec::new();
     for _ in 0..n {
-        actions.extend(std::iter::repeat_n(Process::ColdIsothermalCompression, steps));
+        actions.extend(std::iter::repeat_n(
+            Process::ColdIsothermalCompression,
+            steps,
+        ));
         actions.push(Process::IsochoricHeating);
         actions.extend(std::iter::repeat_n(Process::HotIsothermalExpansion, steps));
     }
@@ -375,8 +511,16 @@ pub fn reference_table() -> Result<Table> {
     for dv in [2e-4, THESIS_VOLUME_STEP] {
         for (kind, ratio, formula) in [
             (CycleKind::Carnot, None, "1 - T_c/T_h"),
-            (CycleKind::Stirling, Some(5.0), "(T_h - T_c) ln r / (T_h ln r + 1.5 (T_h - T_c))"),
-            (CycleKind::Stirling, Some(2.0), "(T_h - T_c) ln r / (T_h ln r + 1.5 (T_h - T_c))"),
+            (
+                CycleKind::Stirling,
+                Some(5.0),
+                "(T_h - T_c) ln r / (T_h ln r + 1.5 (T_h - T_c))",
+            ),
+            (
+                CycleKind::Stirling,
+                Some(2.0),
+                "(T_h - T_c) ln r / (T_h ln r + 1.5 (T_h - T_c))",
+            ),
             (CycleKind::Otto, Some(2.0), "1 - r^(-2/3)"),
         ] {
             let run = run_cycle(kind, ratio, dv, 5)?;
@@ -397,7 +541,10 @@ pub fn reference_table() -> Result<Table> {
             fmt(discretised.efficiency),
             fmt(if dv == 2e-4 { 0.347827 } else { 0.398519 }),
             "spec §3".into(),
-            diff(discretised.efficiency, if dv == 2e-4 { 0.347827 } else { 0.398519 }),
+            diff(
+                discretised.efficiency,
+                if dv == 2e-4 { 0.347827 } else { 0.398519 },
+            ),
         ]);
         let best = best_grid_cycle(&engine, GridStart::Anywhere).map_or(f64::NAN, |c| c.efficiency);
         let expect = if dv == 2e-4 { 0.397204 } else { 0.399990 };
@@ -423,7 +570,9 @@ pub fn reference_table() -> Result<Table> {
     rows.push(vec![
         "MDP ceiling η_C Q_0* (kJ)".into(),
         "-".into(),
-        fmt(ReferenceCycle::carnot(&engine)?.simulate(&engine, 5, THESIS_VOLUME_STEP).total_work()),
+        fmt(ReferenceCycle::carnot(&engine)?
+            .simulate(&engine, 5, THESIS_VOLUME_STEP)
+            .total_work()),
         fmt(mdp_work_ceiling(&engine, THESIS_HEAT_BUDGET)),
         "5 ideal Carnot cycles".into(),
         "-".into(),
@@ -451,11 +600,29 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
     let mut figures = Vec::new();
     let rel = |p: &Path| PathBuf::from("heat").join(p.file_name().unwrap_or_default());
     // Figure 4.2: the three reference cycles, five repetitions each.
-    for (kind, letters) in [(CycleKind::Carnot, "a, d"), (CycleKind::Stirling, "b, e"), (CycleKind::Otto, "c, f")] {
+    for (kind, letters) in [
+        (CycleKind::Carnot, "a, d"),
+        (CycleKind::Stirling, "b, e"),
+        (CycleKind::Otto, "c, f"),
+    ] {
         let run = run_cycle(kind, None, THESIS_VOLUME_STEP, 5)?;
         let (pv, eta) = write_cycle_outputs(&dir, &run)?;
-        figures.push(Figure { path: rel(&pv), caption: format!("{} cycle in the P-V plane, steps coloured by process (figure 4.2 {})", kind.name(), &letters[..1]) });
-        figures.push(Figure { path: rel(&eta), caption: format!("η_K of five repeated {} cycles (figure 4.2 {})", kind.name(), &letters[3..]) });
+        figures.push(Figure {
+            path: rel(&pv),
+            caption: format!(
+                "{} cycle in the P-V plane, steps coloured by process (figure 4.2 {})",
+                kind.name(),
+                &letters[..1]
+            ),
+        });
+        figures.push(Figure {
+            path: rel(&eta),
+            caption: format!(
+                "η_K of five repeated {} cycles (figure 4.2 {})",
+                kind.name(),
+                &letters[3..]
+            ),
+        });
     }
     let table = reference_table()?;
 
@@ -472,14 +639,18 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
     let mut done = 0u64;
     let mut runs = Vec::new();
     for k in 0..n_seeds {
-        let config = HeatEvolutionConfig::thesis(EngineKind::Pomdp, gomdp_core::derive_seed(ctx.seed, k as u64));
+        let config = HeatEvolutionConfig::thesis(
+            EngineKind::Pomdp,
+            gomdp_core::derive_seed(ctx.seed, k as u64),
+        );
         let run = run_evolution(&config, &mut |_| {
             done += 1;
             (ctx.progress)("heat", done, total);
         })?;
         runs.push(run);
     }
-    let mut mdp_config = HeatEvolutionConfig::thesis(EngineKind::Mdp, gomdp_core::derive_seed(ctx.seed, 100));
+    let mut mdp_config =
+        HeatEvolutionConfig::thesis(EngineKind::Mdp, gomdp_core::derive_seed(ctx.seed, 100));
     mdp_config.evolution.generations = mdp_generations;
     let mdp = run_evolution(&mdp_config, &mut |_| {
         done += 1;
@@ -487,8 +658,18 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
     })?;
     for (run, what) in [(&runs[0], "POMDP"), (&mdp, "MDP")] {
         let files = write_evolution_outputs(&dir, run)?;
-        figures.push(Figure { path: rel(&files[1]), caption: format!("learning curve of evolutionary learning on the {what} engine (§4.2, §4.4)") });
-        figures.push(Figure { path: rel(&files[2]), caption: format!("best {what} trajectory over the discretised Carnot cycle (figure 4.3 a)") });
+        figures.push(Figure {
+            path: rel(&files[1]),
+            caption: format!(
+                "learning curve of evolutionary learning on the {what} engine (§4.2, §4.4)"
+            ),
+        });
+        figures.push(Figure {
+            path: rel(&files[2]),
+            caption: format!(
+                "best {what} trajectory over the discretised Carnot cycle (figure 4.3 a)"
+            ),
+        });
         figures.push(Figure { path: rel(&files[3]), caption: format!("ΔW against ΔQ for the best {what} trajectory, the discretised Carnot and Stirling cycles (figure 4.3 c-d)") });
     }
 
@@ -499,11 +680,15 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
                 r.config.evolution.seed.to_string(),
                 format!("{:.6}", r.efficiency),
                 format!("{:.6}", r.grid_optimum - r.efficiency),
-                r.generation_within_tolerance.map_or("not reached".into(), |g| g.to_string()),
+                r.generation_within_tolerance
+                    .map_or("not reached".into(), |g| g.to_string()),
             ]
         })
         .collect();
-    let reached = runs.iter().filter(|r| r.generation_within_tolerance.is_some()).count();
+    let reached = runs
+        .iter()
+        .filter(|r| r.generation_within_tolerance.is_some())
+        .count();
     let engine = EngineConfig::thesis(THESIS_VOLUME_STEP).check()?;
     let mut body = String::new();
     let _ = writeln!(
@@ -569,9 +754,17 @@ mod tests {
         let last = run.history.last().unwrap().best_ever;
         assert!(last > first, "no progress: {first} -> {last}");
         // Seed 7 rediscovers the grid optimum early (generation 42 in the 10-seed measurement).
-        assert!(run.generation_within_tolerance.is_some_and(|g| g <= 60), "{:?}", run.history.last());
+        assert!(
+            run.generation_within_tolerance.is_some_and(|g| g <= 60),
+            "{:?}",
+            run.history.last()
+        );
         assert!(last <= 0.4 + 1e-12);
-        assert!((run.efficiency - last).abs() < 1e-12, "replay {} vs search {last}", run.efficiency);
+        assert!(
+            (run.efficiency - last).abs() < 1e-12,
+            "replay {} vs search {last}",
+            run.efficiency
+        );
         assert!((run.grid_optimum - 0.399990).abs() < 5e-7);
         // The first law holds on every step of the learned trajectory.
         let engine = EngineConfig::thesis(THESIS_VOLUME_STEP).check().unwrap();
@@ -605,11 +798,18 @@ mod tests {
         let mut report = String::new();
         for seed in 0..10 {
             let run = run_evolution(&quick_config(seed, 300), &mut |_| {}).unwrap();
-            let _ = writeln!(report, "seed {seed}: η = {:.6}, generation {:?}", run.efficiency, run.generation_within_tolerance);
+            let _ = writeln!(
+                report,
+                "seed {seed}: η = {:.6}, generation {:?}",
+                run.efficiency, run.generation_within_tolerance
+            );
             reached += usize::from(run.generation_within_tolerance.is_some());
         }
         eprintln!("{report}");
-        assert!(reached >= 8, "only {reached} of 10 seeds reached the grid optimum:\n{report}");
+        assert!(
+            reached >= 8,
+            "only {reached} of 10 seeds reached the grid optimum:\n{report}"
+        );
     }
 
     /// The quick-scale report section writes every figure it lists. Slow: GOMDP_SLOW_TESTS=1.
@@ -619,12 +819,25 @@ mod tests {
             return;
         }
         let out = std::env::temp_dir().join(format!("gomdp-heat-reproduce-{}", std::process::id()));
-        let ctx = ReproduceContext { out_dir: out.clone(), scale: Scale::Quick, seed: 0, progress: &|_, _, _| {} };
+        let ctx = ReproduceContext {
+            out_dir: out.clone(),
+            scale: Scale::Quick,
+            seed: 0,
+            progress: &|_, _, _| {},
+        };
         let t = std::time::Instant::now();
         let section = reproduce(&ctx).unwrap();
-        eprintln!("quick reproduce took {:.1} s\n{}", t.elapsed().as_secs_f64(), section.body);
+        eprintln!(
+            "quick reproduce took {:.1} s\n{}",
+            t.elapsed().as_secs_f64(),
+            section.body
+        );
         for fig in &section.figures {
-            assert!(out.join(&fig.path).is_file(), "{} missing", fig.path.display());
+            assert!(
+                out.join(&fig.path).is_file(),
+                "{} missing",
+                fig.path.display()
+            );
         }
         assert!(out.join("heat/evolution_pomdp_curve.csv").is_file());
         let _ = std::fs::remove_dir_all(&out);
@@ -641,4 +854,3 @@ mod tests {
         }
     }
 }
-

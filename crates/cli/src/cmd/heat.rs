@@ -8,8 +8,8 @@ use clap::{Args, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use gomdp_experiments::heat::{
-    EngineKind, GRID_OPTIMUM_TOLERANCE, HeatEvolutionConfig, run_cycle, run_evolution, write_cycle_outputs,
-    write_evolution_outputs,
+    EngineKind, GRID_OPTIMUM_TOLERANCE, HeatEvolutionConfig, run_cycle, run_evolution,
+    write_cycle_outputs, write_evolution_outputs,
 };
 use gomdp_heat::{CycleKind, EngineConfig, GridStart, best_grid_cycle, discretised_carnot};
 
@@ -110,7 +110,8 @@ fn run_cycle_command(args: &CycleArgs) -> anyhow::Result<()> {
         CycleName::Otto => CycleKind::Otto,
     };
     let run = run_cycle(kind, args.ratio, args.dv, args.cycles)?;
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     let (pv, eta) = write_cycle_outputs(&args.out, &run)?;
     println!(
         "{} cycle, compression ratio {:.4}, {} steps per cycle (dV <= {:e} m^3), {} cycles",
@@ -120,7 +121,10 @@ fn run_cycle_command(args: &CycleArgs) -> anyhow::Result<()> {
         args.dv,
         args.cycles
     );
-    println!("efficiency eta = {:.9}  (closed form {:.9})", run.efficiency, run.closed_form);
+    println!(
+        "efficiency eta = {:.9}  (closed form {:.9})",
+        run.efficiency, run.closed_form
+    );
     println!(
         "per cycle: W = {:.6} kJ, Q_in = {:.6} kJ",
         run.ledger.total_work() / args.cycles.max(1) as f64,
@@ -129,20 +133,23 @@ fn run_cycle_command(args: &CycleArgs) -> anyhow::Result<()> {
     if kind == CycleKind::Carnot {
         let engine = EngineConfig::thesis(args.dv).check()?;
         match discretised_carnot(&engine) {
-            Ok(c) => println!("discretised Carnot on the fixed dV grid (truncated strokes): eta = {:.6}", c.efficiency),
+            Ok(c) => println!(
+                "discretised Carnot on the fixed dV grid (truncated strokes): eta = {:.6}",
+                c.efficiency
+            ),
             Err(e) => println!("discretised Carnot on the fixed dV grid: {e}"),
         }
-        if engine.n_volume_steps() <= 200 {
-            if let Some(best) = best_grid_cycle(&engine, GridStart::Anywhere) {
-                println!(
-                    "best four-stroke cycle of the dV grid: eta = {:.6} (V = {:.3} -> {:.3} -> {:.3} -> {:.3} L)",
-                    best.efficiency,
-                    engine.grid_volume(best.start) * 1e3,
-                    engine.grid_volume(best.cold_end) * 1e3,
-                    engine.grid_volume(best.hot_start) * 1e3,
-                    engine.grid_volume(best.hot_end) * 1e3
-                );
-            }
+        if engine.n_volume_steps() <= 200
+            && let Some(best) = best_grid_cycle(&engine, GridStart::Anywhere)
+        {
+            println!(
+                "best four-stroke cycle of the dV grid: eta = {:.6} (V = {:.3} -> {:.3} -> {:.3} -> {:.3} L)",
+                best.efficiency,
+                engine.grid_volume(best.start) * 1e3,
+                engine.grid_volume(best.cold_end) * 1e3,
+                engine.grid_volume(best.hot_start) * 1e3,
+                engine.grid_volume(best.hot_end) * 1e3
+            );
         }
     }
     println!("wrote {} and {}", pv.display(), eta.display());
@@ -159,24 +166,37 @@ fn run_evolve(args: &EvolveArgs) -> anyhow::Result<()> {
     config.evolution.generations = args.generations;
     let bar = ProgressBar::new(args.generations as u64);
     bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] generation {pos}/{len} best {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] generation {pos}/{len} best {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
     );
     let run = run_evolution(&config, &mut |record| {
         bar.set_message(format!("{:.6}", record.best_ever));
         bar.inc(1);
     })?;
     bar.finish_and_clear();
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     let files = write_evolution_outputs(&args.out, &run)?;
     match engine {
         EngineKind::Pomdp => {
-            println!("best efficiency eta = {:.6} after {} generations (seed {})", run.efficiency, args.generations, args.seed);
-            println!("grid optimum (best four-stroke cycle at dV = {:e} m^3): {:.6}", args.dv, run.grid_optimum);
+            println!(
+                "best efficiency eta = {:.6} after {} generations (seed {})",
+                run.efficiency, args.generations, args.seed
+            );
+            println!(
+                "grid optimum (best four-stroke cycle at dV = {:e} m^3): {:.6}",
+                args.dv, run.grid_optimum
+            );
             match run.generation_within_tolerance {
-                Some(g) => println!("within {GRID_OPTIMUM_TOLERANCE} of the grid optimum from generation {g}"),
-                None => println!("did not come within {GRID_OPTIMUM_TOLERANCE} of the grid optimum"),
+                Some(g) => println!(
+                    "within {GRID_OPTIMUM_TOLERANCE} of the grid optimum from generation {g}"
+                ),
+                None => {
+                    println!("did not come within {GRID_OPTIMUM_TOLERANCE} of the grid optimum")
+                }
             }
         }
         EngineKind::Mdp => {

@@ -24,8 +24,26 @@ fn bench_step(c: &mut Criterion) {
         })
         .collect();
     for (name, mut env) in [
-        ("pomdp", Box::new(HeatEngine::new(&HeatEngineConfig { episode_steps: u64::MAX, ..HeatEngineConfig::thesis(2e-5) }).unwrap()) as Box<dyn Env>),
-        ("mdp", Box::new(HeatEngineMdp::new(&HeatEngineMdpConfig { episode_steps: u64::MAX, ..HeatEngineMdpConfig::thesis(2e-5) }).unwrap())),
+        (
+            "pomdp",
+            Box::new(
+                HeatEngine::new(&HeatEngineConfig {
+                    episode_steps: u64::MAX,
+                    ..HeatEngineConfig::thesis(2e-5)
+                })
+                .unwrap(),
+            ) as Box<dyn Env>,
+        ),
+        (
+            "mdp",
+            Box::new(
+                HeatEngineMdp::new(&HeatEngineMdpConfig {
+                    episode_steps: u64::MAX,
+                    ..HeatEngineMdpConfig::thesis(2e-5)
+                })
+                .unwrap(),
+            ),
+        ),
     ] {
         let mut obs = vec![0.0f32; env.observation_space().flat_dim()];
         env.reset_into(Some(0), &mut obs).unwrap();
@@ -48,7 +66,9 @@ fn bench_forward(c: &mut Criterion) {
     let net = Mlp::random_normal(2, 256, 8, 1.0, &mut rng);
     let mut scratch = net.scratch();
     let x = [0.3f32, 0.7];
-    c.bench_function("mlp_argmax/in-2/hidden-256-tanh/out-8", |b| b.iter(|| black_box(net.argmax(black_box(&x), &mut scratch))));
+    c.bench_function("mlp_argmax/in-2/hidden-256-tanh/out-8", |b| {
+        b.iter(|| black_box(net.argmax(black_box(&x), &mut scratch)))
+    });
 }
 
 fn bench_episode(c: &mut Criterion) {
@@ -62,18 +82,33 @@ fn bench_episode(c: &mut Criterion) {
 
 fn bench_evolution(c: &mut Criterion) {
     let mut group = c.benchmark_group("heat_evolution");
-    group.sample_size(10).measurement_time(Duration::from_secs(60)).warm_up_time(Duration::from_secs(1));
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(60))
+        .warm_up_time(Duration::from_secs(1));
     let config = EvolutionConfig::thesis(0);
     let env_config = HeatEngineConfig::thesis(2e-5);
     group.bench_function("pomdp/dv-2e-5/pop-100/gen-300/steps-200", |b| {
         b.iter(|| {
             let make = || HeatEngine::new(&env_config).map_err(gomdp_core::Error::from);
-            let res = evolve(&config, make, |env, net, seed| episodic_return(env, net, seed, 1000), &mut |_, _| {}).unwrap();
+            let res = evolve(
+                &config,
+                make,
+                |env, net, seed| episodic_return(env, net, seed, 1000),
+                &mut |_, _| {},
+            )
+            .unwrap();
             black_box(res.best_fitness)
         })
     });
     group.finish();
 }
 
-criterion_group!(benches, bench_step, bench_forward, bench_episode, bench_evolution);
+criterion_group!(
+    benches,
+    bench_step,
+    bench_forward,
+    bench_episode,
+    bench_evolution
+);
 criterion_main!(benches);

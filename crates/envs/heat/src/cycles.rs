@@ -124,9 +124,11 @@ impl CycleKind {
             "carnot" => Ok(CycleKind::Carnot),
             "stirling" => Ok(CycleKind::Stirling),
             "otto" => Ok(CycleKind::Otto),
-            other => {
-                Err(Error::UnknownName { what: "cycle", name: other.to_owned(), expected: "carnot, stirling, otto" })
-            }
+            other => Err(Error::UnknownName {
+                what: "cycle",
+                name: other.to_owned(),
+                expected: "carnot, stirling, otto",
+            }),
         }
     }
 
@@ -153,17 +155,32 @@ impl ReferenceCycle {
             return Err(Error::InfeasibleCycle {
                 cycle: "carnot",
                 ratio,
-                reason: format!("V_max / V_min must be at least (T_h/T_c)^(3/2) = {}", (hot / cold).powf(1.5)),
+                reason: format!(
+                    "V_max / V_min must be at least (T_h/T_c)^(3/2) = {}",
+                    (hot / cold).powf(1.5)
+                ),
             });
         }
         Ok(ReferenceCycle {
             kind: CycleKind::Carnot,
             ratio,
             strokes: vec![
-                Stroke { process: Process::ColdIsothermalCompression, volume: cold_end },
-                Stroke { process: Process::AdiabaticCompression, volume: engine.min_volume() },
-                Stroke { process: Process::HotIsothermalExpansion, volume: hot_end },
-                Stroke { process: Process::AdiabaticExpansion, volume: engine.max_volume() },
+                Stroke {
+                    process: Process::ColdIsothermalCompression,
+                    volume: cold_end,
+                },
+                Stroke {
+                    process: Process::AdiabaticCompression,
+                    volume: engine.min_volume(),
+                },
+                Stroke {
+                    process: Process::HotIsothermalExpansion,
+                    volume: hot_end,
+                },
+                Stroke {
+                    process: Process::AdiabaticExpansion,
+                    volume: engine.max_volume(),
+                },
             ],
         })
     }
@@ -176,10 +193,22 @@ impl ReferenceCycle {
             kind: CycleKind::Stirling,
             ratio,
             strokes: vec![
-                Stroke { process: Process::ColdIsothermalCompression, volume: small },
-                Stroke { process: Process::IsochoricHeating, volume: small },
-                Stroke { process: Process::HotIsothermalExpansion, volume: engine.max_volume() },
-                Stroke { process: Process::IsochoricCooling, volume: engine.max_volume() },
+                Stroke {
+                    process: Process::ColdIsothermalCompression,
+                    volume: small,
+                },
+                Stroke {
+                    process: Process::IsochoricHeating,
+                    volume: small,
+                },
+                Stroke {
+                    process: Process::HotIsothermalExpansion,
+                    volume: engine.max_volume(),
+                },
+                Stroke {
+                    process: Process::IsochoricCooling,
+                    volume: engine.max_volume(),
+                },
             ],
         })
     }
@@ -204,10 +233,22 @@ impl ReferenceCycle {
             kind: CycleKind::Otto,
             ratio,
             strokes: vec![
-                Stroke { process: Process::AdiabaticCompression, volume: small },
-                Stroke { process: Process::IsochoricHeating, volume: small },
-                Stroke { process: Process::AdiabaticExpansion, volume: engine.max_volume() },
-                Stroke { process: Process::IsochoricCooling, volume: engine.max_volume() },
+                Stroke {
+                    process: Process::AdiabaticCompression,
+                    volume: small,
+                },
+                Stroke {
+                    process: Process::IsochoricHeating,
+                    volume: small,
+                },
+                Stroke {
+                    process: Process::AdiabaticExpansion,
+                    volume: engine.max_volume(),
+                },
+                Stroke {
+                    process: Process::IsochoricCooling,
+                    volume: engine.max_volume(),
+                },
             ],
         })
     }
@@ -217,7 +258,9 @@ impl ReferenceCycle {
     pub fn figure_4_2(engine: &Engine, kind: CycleKind) -> Result<Self> {
         match kind {
             CycleKind::Carnot => ReferenceCycle::carnot(engine),
-            CycleKind::Stirling => ReferenceCycle::stirling(engine, engine.max_volume() / engine.min_volume()),
+            CycleKind::Stirling => {
+                ReferenceCycle::stirling(engine, engine.max_volume() / engine.min_volume())
+            }
             CycleKind::Otto => ReferenceCycle::otto(engine, 2.0),
         }
     }
@@ -239,7 +282,9 @@ impl ReferenceCycle {
         let (cold, hot) = (engine.cold_temp(), engine.hot_temp());
         match self.kind {
             CycleKind::Carnot => carnot_heat_in(engine),
-            CycleKind::Stirling => engine.heat_capacity() * (hot - cold) + engine.nr() * hot * self.ratio.ln(),
+            CycleKind::Stirling => {
+                engine.heat_capacity() * (hot - cold) + engine.nr() * hot * self.ratio.ln()
+            }
             CycleKind::Otto => engine.heat_capacity() * (hot - cold * self.ratio.powf(2.0 / 3.0)),
         }
     }
@@ -253,11 +298,18 @@ impl ReferenceCycle {
         for _ in 0..n_cycles {
             for stroke in &self.strokes {
                 let change = stroke.volume - state.volume;
-                let n_steps = if change == 0.0 { 1 } else { ((change.abs() / max_step - 1e-9).ceil() as usize).max(1) };
+                let n_steps = if change == 0.0 {
+                    1
+                } else {
+                    ((change.abs() / max_step - 1e-9).ceil() as usize).max(1)
+                };
                 let start = state.volume;
                 for k in 1..=n_steps {
-                    let target =
-                        if k == n_steps { stroke.volume } else { start + change * k as f64 / n_steps as f64 };
+                    let target = if k == n_steps {
+                        stroke.volume
+                    } else {
+                        start + change * k as f64 / n_steps as f64
+                    };
                     let record = engine.apply(state, stroke.process, target);
                     state = record.after;
                     ledger.push(record);
@@ -280,10 +332,22 @@ impl GridCycle {
     #[must_use]
     pub fn actions(&self) -> Vec<Process> {
         let mut actions = Vec::new();
-        actions.extend(std::iter::repeat_n(Process::ColdIsothermalCompression, self.cold_end - self.start));
-        actions.extend(std::iter::repeat_n(Process::AdiabaticCompression, self.hot_start - self.cold_end));
-        actions.extend(std::iter::repeat_n(Process::HotIsothermalExpansion, self.hot_start - self.hot_end));
-        actions.extend(std::iter::repeat_n(Process::AdiabaticExpansion, self.hot_end - self.start));
+        actions.extend(std::iter::repeat_n(
+            Process::ColdIsothermalCompression,
+            self.cold_end - self.start,
+        ));
+        actions.extend(std::iter::repeat_n(
+            Process::AdiabaticCompression,
+            self.hot_start - self.cold_end,
+        ));
+        actions.extend(std::iter::repeat_n(
+            Process::HotIsothermalExpansion,
+            self.hot_start - self.hot_end,
+        ));
+        actions.extend(std::iter::repeat_n(
+            Process::AdiabaticExpansion,
+            self.hot_end - self.start,
+        ));
         actions
     }
 
@@ -306,21 +370,43 @@ impl GridCycle {
 /// Q_in = C_v (T_h - T_3) + N R T_h ln(V_d/V_c),
 /// W = N R T_h ln(V_d/V_c) - N R T_c ln(V_a/V_b) - C_v (T_3 - T_c) + C_v (T_h - T_5).
 #[must_use]
-pub fn grid_cycle(engine: &Engine, start: usize, cold_end: usize, hot_start: usize, hot_end: usize) -> Option<GridCycle> {
+pub fn grid_cycle(
+    engine: &Engine,
+    start: usize,
+    cold_end: usize,
+    hot_start: usize,
+    hot_end: usize,
+) -> Option<GridCycle> {
     if !(start < cold_end && cold_end < hot_start && hot_end < hot_start && hot_end >= start) {
         return None;
     }
     let v = |i: usize| engine.grid_volume(i);
-    let (cold, hot, nr, cv) = (engine.cold_temp(), engine.hot_temp(), engine.nr(), engine.heat_capacity());
+    let (cold, hot, nr, cv) = (
+        engine.cold_temp(),
+        engine.hot_temp(),
+        engine.nr(),
+        engine.heat_capacity(),
+    );
     let t3 = cold * (v(cold_end) / v(hot_start)).powf(2.0 / 3.0);
     let t5 = hot * (v(hot_end) / v(start)).powf(2.0 / 3.0);
-    if t3 > hot + crate::physics::TEMPERATURE_TOLERANCE || t5 < cold - crate::physics::TEMPERATURE_TOLERANCE {
+    if t3 > hot + crate::physics::TEMPERATURE_TOLERANCE
+        || t5 < cold - crate::physics::TEMPERATURE_TOLERANCE
+    {
         return None;
     }
     let hot_work = nr * hot * (v(hot_end) / v(hot_start)).ln();
     let heat_in = cv * (hot - t3) + hot_work;
-    let work = hot_work - nr * cold * (v(start) / v(cold_end)).ln() - cv * (t3 - cold) + cv * (hot - t5);
-    Some(GridCycle { start, cold_end, hot_start, hot_end, work, heat_in, efficiency: work / heat_in })
+    let work =
+        hot_work - nr * cold * (v(start) / v(cold_end)).ln() - cv * (t3 - cold) + cv * (hot - t5);
+    Some(GridCycle {
+        start,
+        cold_end,
+        hot_start,
+        hot_end,
+        work,
+        heat_in,
+        efficiency: work / heat_in,
+    })
 }
 
 /// The most efficient four-stroke cycle (isotherm, adiabat, isotherm, adiabat) on the dV grid,
@@ -338,15 +424,16 @@ pub fn best_grid_cycle(engine: &Engine, start: GridStart) -> Option<GridCycle> {
         for b in a + 1..=n {
             for c in b + 1..=n {
                 // T_3 grows with c: once too hot, every larger c is too.
-                let t3 = engine.cold_temp() * (engine.grid_volume(b) / engine.grid_volume(c)).powf(2.0 / 3.0);
+                let t3 = engine.cold_temp()
+                    * (engine.grid_volume(b) / engine.grid_volume(c)).powf(2.0 / 3.0);
                 if t3 > engine.hot_temp() + crate::physics::TEMPERATURE_TOLERANCE {
                     break;
                 }
                 for d in a..c {
-                    if let Some(cycle) = grid_cycle(engine, a, b, c, d) {
-                        if best.is_none_or(|bst| cycle.efficiency > bst.efficiency) {
-                            best = Some(cycle);
-                        }
+                    if let Some(cycle) = grid_cycle(engine, a, b, c, d)
+                        && best.is_none_or(|bst| cycle.efficiency > bst.efficiency)
+                    {
+                        best = Some(cycle);
                     }
                 }
             }
@@ -368,18 +455,32 @@ pub fn discretised_carnot(engine: &Engine) -> Result<GridCycle> {
     let n3 = floor(hot_end_volume - engine.min_volume());
     let (cold_end, hot_start) = (n1, n1 + n2);
     let ratio = engine.max_volume() / engine.min_volume();
-    let infeasible = |reason: String| Error::InfeasibleCycle { cycle: "discretised carnot", ratio, reason };
+    let infeasible = |reason: String| Error::InfeasibleCycle {
+        cycle: "discretised carnot",
+        ratio,
+        reason,
+    };
     if n1 == 0 || n2 == 0 || n3 == 0 || n3 > hot_start {
-        return Err(infeasible(format!("dV = {dv} m^3 is too coarse for the Carnot strokes")));
+        return Err(infeasible(format!(
+            "dV = {dv} m^3 is too coarse for the Carnot strokes"
+        )));
     }
-    grid_cycle(engine, 0, cold_end, hot_start, hot_start - n3)
-        .ok_or_else(|| infeasible(format!("the truncated strokes leave [T_c, T_h] at dV = {dv} m^3")))
+    grid_cycle(engine, 0, cold_end, hot_start, hot_start - n3).ok_or_else(|| {
+        infeasible(format!(
+            "the truncated strokes leave [T_c, T_h] at dV = {dv} m^3"
+        ))
+    })
 }
 
 /// Runs `actions` on the engine from `state` on the dV grid, returning the ledger (a reference
 /// trajectory without the `Env` wrapper; the environments use the same grid rule).
 #[must_use]
-pub fn run_on_grid(engine: &Engine, start_index: usize, state: ThermoState, actions: &[Process]) -> ThermoLedger {
+pub fn run_on_grid(
+    engine: &Engine,
+    start_index: usize,
+    state: ThermoState,
+    actions: &[Process],
+) -> ThermoLedger {
     let mut ledger = ThermoLedger::with_capacity(actions.len());
     let (mut index, mut state) = (start_index, state);
     for &process in actions {

@@ -264,7 +264,13 @@ impl HeatEngine {
                 vec![engine.max_volume(), engine.hot_temp()],
             )?,
         };
-        let core = Core::new(engine, config.episode_steps, config.observation, obs_space, 8)?;
+        let core = Core::new(
+            engine,
+            config.episode_steps,
+            config.observation,
+            obs_space,
+            8,
+        )?;
         Ok(HeatEngine { core })
     }
 
@@ -289,7 +295,10 @@ impl HeatEngine {
     /// The score so far: max_K η_K, or -1 before any heat was drawn (floored at -1).
     #[must_use]
     pub fn score(&self) -> f64 {
-        self.core.ledger.best_efficiency().map_or(-1.0, |(eta, _)| eta.max(-1.0))
+        self.core
+            .ledger
+            .best_efficiency()
+            .map_or(-1.0, |(eta, _)| eta.max(-1.0))
     }
 
     fn write_obs(&self, obs: &mut [f32]) {
@@ -314,24 +323,39 @@ impl Env for HeatEngine {
 
     fn step_into(&mut self, action: &Action, obs: &mut [f32]) -> gomdp_core::Result<StepResult> {
         let index = self.core.act_space.check_discrete(action)?;
-        let process = Process::from_index(index).ok_or_else(|| {
-            gomdp_core::Error::ActionOutOfSpace { action: format!("{action:?}"), space: self.core.act_space.to_string() }
-        })?;
+        let process =
+            Process::from_index(index).ok_or_else(|| gomdp_core::Error::ActionOutOfSpace {
+                action: format!("{action:?}"),
+                space: self.core.act_space.to_string(),
+            })?;
         let (record, volume_index) = self.core.propose(process);
         self.core.commit(record, volume_index);
         self.write_obs(obs);
         if self.core.steps < self.core.episode_steps {
-            return Ok(StepResult { reward: 0.0, terminated: false, truncated: false, info: Info::new() });
+            return Ok(StepResult {
+                reward: 0.0,
+                terminated: false,
+                truncated: false,
+                info: Info::new(),
+            });
         }
         let score = self.score();
         let ledger = &self.core.ledger;
         let info = Info::new()
             .with("efficiency", InfoValue::Float(score))
-            .with("efficiency_step", InfoValue::Int(ledger.best_efficiency().map_or(0, |(_, k)| k as i64)))
+            .with(
+                "efficiency_step",
+                InfoValue::Int(ledger.best_efficiency().map_or(0, |(_, k)| k as i64)),
+            )
             .with("work", InfoValue::Float(ledger.total_work()))
             .with("heat_in", InfoValue::Float(ledger.total_heat_in()))
             .with("outcome", InfoValue::Text(outcome(score).to_owned()));
-        Ok(StepResult { reward: score, terminated: true, truncated: false, info })
+        Ok(StepResult {
+            reward: score,
+            terminated: true,
+            truncated: false,
+            info,
+        })
     }
 }
 
@@ -340,20 +364,37 @@ impl HeatEngineMdp {
     pub fn new(config: &HeatEngineMdpConfig) -> Result<Self> {
         let engine = config.engine.check()?;
         if !(config.work_budget.is_finite() && config.work_budget >= 0.0) {
-            return Err(Error::InvalidConfig { name: "work_budget", value: config.work_budget });
+            return Err(Error::InvalidConfig {
+                name: "work_budget",
+                value: config.work_budget,
+            });
         }
         if !(config.heat_budget.is_finite() && config.heat_budget > 0.0) {
-            return Err(Error::InvalidConfig { name: "heat_budget", value: config.heat_budget });
+            return Err(Error::InvalidConfig {
+                name: "heat_budget",
+                value: config.heat_budget,
+            });
         }
         let work_max = config.work_budget + carnot_bound(&engine) * config.heat_budget;
         let obs_space = match config.observation {
             ObservationScale::Normalized => Space::uniform_box(4, -1.0, 1.0)?,
             ObservationScale::Raw => Space::boxed(
                 vec![engine.min_volume(), engine.cold_temp(), 0.0, 0.0],
-                vec![engine.max_volume(), engine.hot_temp(), work_max, config.heat_budget],
+                vec![
+                    engine.max_volume(),
+                    engine.hot_temp(),
+                    work_max,
+                    config.heat_budget,
+                ],
             )?,
         };
-        let core = Core::new(engine, config.episode_steps, config.observation, obs_space, 9)?;
+        let core = Core::new(
+            engine,
+            config.episode_steps,
+            config.observation,
+            obs_space,
+            9,
+        )?;
         Ok(HeatEngineMdp {
             core,
             work_budget_0: config.work_budget,
@@ -403,7 +444,8 @@ impl HeatEngineMdp {
         self.core.write_state(obs);
         match self.core.observation {
             ObservationScale::Normalized => {
-                let work_max = self.work_budget_0 + carnot_bound(&self.core.engine) * self.heat_budget_0;
+                let work_max =
+                    self.work_budget_0 + carnot_bound(&self.core.engine) * self.heat_budget_0;
                 obs[2] = (2.0 * (self.work_budget / work_max).min(1.0) - 1.0) as f32;
                 obs[3] = (2.0 * self.heat_budget / self.heat_budget_0 - 1.0) as f32;
             }
@@ -484,9 +526,19 @@ impl Env for HeatEngineMdp {
         }
         self.write_obs(obs);
         if !ended_by_agent && self.core.steps < self.core.episode_steps {
-            return Ok(StepResult { reward: 0.0, terminated: false, truncated: false, info: Info::new() });
+            return Ok(StepResult {
+                reward: 0.0,
+                terminated: false,
+                truncated: false,
+                info: Info::new(),
+            });
         }
-        Ok(StepResult { reward: self.net_work(), terminated: true, truncated: false, info: self.end_info() })
+        Ok(StepResult {
+            reward: self.net_work(),
+            terminated: true,
+            truncated: false,
+            info: self.end_info(),
+        })
     }
 }
 
@@ -499,7 +551,10 @@ impl Core {
         n_actions: u64,
     ) -> Result<Self> {
         if episode_steps == 0 {
-            return Err(Error::InvalidConfig { name: "episode_steps", value: 0.0 });
+            return Err(Error::InvalidConfig {
+                name: "episode_steps",
+                value: 0.0,
+            });
         }
         let state = engine.initial_state();
         Ok(Core {
@@ -531,8 +586,14 @@ impl Core {
         } else {
             self.volume_index
         };
-        let record = self.engine.apply(self.state, process, self.engine.grid_volume(volume_index));
-        let volume_index = if record.rejection.is_some() { self.volume_index } else { volume_index };
+        let record = self
+            .engine
+            .apply(self.state, process, self.engine.grid_volume(volume_index));
+        let volume_index = if record.rejection.is_some() {
+            self.volume_index
+        } else {
+            volume_index
+        };
         (record, volume_index)
     }
 
@@ -547,8 +608,12 @@ impl Core {
         let e = &self.engine;
         match self.observation {
             ObservationScale::Normalized => {
-                obs[0] = (2.0 * (self.state.volume - e.min_volume()) / (e.max_volume() - e.min_volume()) - 1.0) as f32;
-                obs[1] = (2.0 * (self.state.temperature - e.cold_temp()) / (e.hot_temp() - e.cold_temp()) - 1.0) as f32;
+                obs[0] = (2.0 * (self.state.volume - e.min_volume())
+                    / (e.max_volume() - e.min_volume())
+                    - 1.0) as f32;
+                obs[1] = (2.0 * (self.state.temperature - e.cold_temp())
+                    / (e.hot_temp() - e.cold_temp())
+                    - 1.0) as f32;
             }
             ObservationScale::Raw => {
                 obs[0] = self.state.volume as f32;
@@ -583,10 +648,20 @@ pub fn register(reg: &mut Registry) {
     });
 }
 
-const ENGINE_OPTIONS: [&str; 7] =
-    ["dv", "episode_steps", "observation", "hot_temp", "cold_temp", "min_volume", "max_volume"];
+const ENGINE_OPTIONS: [&str; 7] = [
+    "dv",
+    "episode_steps",
+    "observation",
+    "hot_temp",
+    "cold_temp",
+    "min_volume",
+    "max_volume",
+];
 
-fn engine_from_options(id: &str, opts: &EnvOptions) -> gomdp_core::Result<(EngineConfig, u64, ObservationScale)> {
+fn engine_from_options(
+    id: &str,
+    opts: &EnvOptions,
+) -> gomdp_core::Result<(EngineConfig, u64, ObservationScale)> {
     let base = EngineConfig::thesis(THESIS_VOLUME_STEP);
     let engine = EngineConfig {
         hot_temp: opts.f64_or(id, "hot_temp", base.hot_temp)?,
@@ -597,15 +672,24 @@ fn engine_from_options(id: &str, opts: &EnvOptions) -> gomdp_core::Result<(Engin
         volume_step: opts.f64_or(id, "dv", base.volume_step)?,
     };
     let steps = opts.u64_or(id, "episode_steps", THESIS_EPISODE_STEPS)?;
-    let scale = ObservationScale::parse(&opts.str_or(id, "observation", "normalized")?)
-        .map_err(|e| gomdp_core::Error::InvalidOption { env: id.to_owned(), message: e.to_string() })?;
+    let scale =
+        ObservationScale::parse(&opts.str_or(id, "observation", "normalized")?).map_err(|e| {
+            gomdp_core::Error::InvalidOption {
+                env: id.to_owned(),
+                message: e.to_string(),
+            }
+        })?;
     Ok((engine, steps, scale))
 }
 
 fn make_pomdp(opts: &EnvOptions) -> gomdp_core::Result<Box<dyn Env>> {
     opts.reject_unknown(HEAT_ENGINE_ID, &ENGINE_OPTIONS)?;
     let (engine, episode_steps, observation) = engine_from_options(HEAT_ENGINE_ID, opts)?;
-    Ok(Box::new(HeatEngine::new(&HeatEngineConfig { engine, episode_steps, observation })?))
+    Ok(Box::new(HeatEngine::new(&HeatEngineConfig {
+        engine,
+        episode_steps,
+        observation,
+    })?))
 }
 
 fn make_mdp(opts: &EnvOptions) -> gomdp_core::Result<Box<dyn Env>> {

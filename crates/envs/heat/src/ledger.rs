@@ -23,7 +23,10 @@ impl ThermoLedger {
     /// An empty ledger with room for `n` steps.
     #[must_use]
     pub fn with_capacity(n: usize) -> Self {
-        ThermoLedger { steps: Vec::with_capacity(n), ..ThermoLedger::default() }
+        ThermoLedger {
+            steps: Vec::with_capacity(n),
+            ..ThermoLedger::default()
+        }
     }
 
     /// Forgets every step, keeping the allocation.

@@ -34,17 +34,18 @@ mod ledger;
 mod physics;
 
 pub use cycles::{
-    CycleKind, GridCycle, GridStart, ReferenceCycle, Stroke, best_grid_cycle, carnot_efficiency, carnot_heat_in,
-    discretised_carnot, grid_cycle, mdp_stirling_work, mdp_work_ceiling, otto_efficiency, otto_max_ratio,
-    run_on_grid, stirling_efficiency,
+    CycleKind, GridCycle, GridStart, ReferenceCycle, Stroke, best_grid_cycle, carnot_efficiency,
+    carnot_heat_in, discretised_carnot, grid_cycle, mdp_stirling_work, mdp_work_ceiling,
+    otto_efficiency, otto_max_ratio, run_on_grid, stirling_efficiency,
 };
 pub use env::{
-    HEAT_ENGINE_ID, HEAT_ENGINE_MDP_ID, HeatEngine, HeatEngineConfig, HeatEngineMdp, HeatEngineMdpConfig,
-    ObservationScale, THESIS_EPISODE_STEPS, THESIS_HEAT_BUDGET, THESIS_VOLUME_STEP, THESIS_WORK_BUDGET, register,
+    HEAT_ENGINE_ID, HEAT_ENGINE_MDP_ID, HeatEngine, HeatEngineConfig, HeatEngineMdp,
+    HeatEngineMdpConfig, ObservationScale, THESIS_EPISODE_STEPS, THESIS_HEAT_BUDGET,
+    THESIS_VOLUME_STEP, THESIS_WORK_BUDGET, register,
 };
 pub use error::{Error, Result};
 pub use ledger::ThermoLedger;
 pub use physics::{
-    Engine, EngineConfig, GAS_CONSTANT, Process, Rejection, StepRecord, TEMPERATURE_TOLERANCE, THESIS_MOLES,
-    ThermoState,
+    Engine, EngineConfig, GAS_CONSTANT, Process, Rejection, StepRecord, TEMPERATURE_TOLERANCE,
+    THESIS_MOLES, ThermoState,
 };

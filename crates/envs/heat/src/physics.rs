@@ -139,7 +139,11 @@ impl EngineConfig {
     /// Validates the parameters and derives the gas constants and the volume grid.
     pub fn check(&self) -> Result<Engine> {
         let positive = |name: &'static str, value: f64| {
-            if value.is_finite() && value > 0.0 { Ok(()) } else { Err(Error::InvalidConfig { name, value }) }
+            if value.is_finite() && value > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::InvalidConfig { name, value })
+            }
         };
         positive("cold_temp", self.cold_temp)?;
         positive("hot_temp", self.hot_temp)?;
@@ -148,22 +152,39 @@ impl EngineConfig {
         positive("moles", self.moles)?;
         positive("volume_step", self.volume_step)?;
         if self.hot_temp <= self.cold_temp {
-            return Err(Error::InvalidConfig { name: "hot_temp", value: self.hot_temp });
+            return Err(Error::InvalidConfig {
+                name: "hot_temp",
+                value: self.hot_temp,
+            });
         }
         if self.max_volume <= self.min_volume {
-            return Err(Error::InvalidConfig { name: "max_volume", value: self.max_volume });
+            return Err(Error::InvalidConfig {
+                name: "max_volume",
+                value: self.max_volume,
+            });
         }
         let range = self.max_volume - self.min_volume;
         if self.volume_step > range * (1.0 + 1e-12) {
-            return Err(Error::InvalidConfig { name: "volume_step", value: self.volume_step });
+            return Err(Error::InvalidConfig {
+                name: "volume_step",
+                value: self.volume_step,
+            });
         }
         let steps = range / self.volume_step;
         if steps > 1e6 {
-            return Err(Error::InvalidConfig { name: "volume_step", value: self.volume_step });
+            return Err(Error::InvalidConfig {
+                name: "volume_step",
+                value: self.volume_step,
+            });
         }
         let n_volume_steps = ((steps - 1e-9).ceil() as usize).max(1);
         let nr = self.moles * GAS_CONSTANT;
-        Ok(Engine { config: self.clone(), nr, heat_capacity: 1.5 * nr, n_volume_steps })
+        Ok(Engine {
+            config: self.clone(),
+            nr,
+            heat_capacity: 1.5 * nr,
+            n_volume_steps,
+        })
     }
 }
 
@@ -229,14 +250,18 @@ impl Engine {
         if index >= self.n_volume_steps {
             self.config.min_volume
         } else {
-            (self.config.max_volume - index as f64 * self.config.volume_step).max(self.config.min_volume)
+            (self.config.max_volume - index as f64 * self.config.volume_step)
+                .max(self.config.min_volume)
         }
     }
 
     /// The starting state (V_max, T_c), thesis §4.3 ("s_0 = (V_max, T_c)").
     #[must_use]
     pub fn initial_state(&self) -> ThermoState {
-        ThermoState { volume: self.config.max_volume, temperature: self.config.cold_temp }
+        ThermoState {
+            volume: self.config.max_volume,
+            temperature: self.config.cold_temp,
+        }
     }
 
     /// Internal energy U = C_v T in kJ (monatomic ideal gas).
@@ -270,12 +295,12 @@ impl Engine {
         let v_i = state.volume;
         let t_i = state.temperature;
         let v_f = match process {
-            Process::AdiabaticCompression | Process::HotIsothermalCompression | Process::ColdIsothermalCompression => {
-                target.min(v_i)
-            }
-            Process::AdiabaticExpansion | Process::HotIsothermalExpansion | Process::ColdIsothermalExpansion => {
-                target.max(v_i)
-            }
+            Process::AdiabaticCompression
+            | Process::HotIsothermalCompression
+            | Process::ColdIsothermalCompression => target.min(v_i),
+            Process::AdiabaticExpansion
+            | Process::HotIsothermalExpansion
+            | Process::ColdIsothermalExpansion => target.max(v_i),
             Process::IsochoricHeating | Process::IsochoricCooling => v_i,
         };
         let mut record = StepRecord {
@@ -301,7 +326,10 @@ impl Engine {
                     record.rejection = Some(Rejection::TemperatureBound);
                     return record;
                 }
-                record.after = ThermoState { volume: v_f, temperature: t_f };
+                record.after = ThermoState {
+                    volume: v_f,
+                    temperature: t_f,
+                };
                 record.work = -self.heat_capacity * (t_f - t_i);
             }
             Process::HotIsothermalCompression
@@ -317,14 +345,24 @@ impl Engine {
                 let isochoric_heat = self.heat_capacity * (bath - t_i);
                 let isothermal = self.nr * bath * (v_f / v_i).ln();
                 record.isochoric_temperature = bath;
-                record.after = ThermoState { volume: v_f, temperature: bath };
+                record.after = ThermoState {
+                    volume: v_f,
+                    temperature: bath,
+                };
                 record.work = isothermal;
                 record.heat = isothermal + isochoric_heat;
             }
             Process::IsochoricHeating | Process::IsochoricCooling => {
-                let bath = if process == Process::IsochoricHeating { t_hot } else { t_cold };
+                let bath = if process == Process::IsochoricHeating {
+                    t_hot
+                } else {
+                    t_cold
+                };
                 record.isochoric_temperature = bath;
-                record.after = ThermoState { volume: v_i, temperature: bath };
+                record.after = ThermoState {
+                    volume: v_i,
+                    temperature: bath,
+                };
                 record.heat = self.heat_capacity * (bath - t_i);
             }
         }
@@ -396,7 +434,9 @@ impl Process {
     pub fn is_compression(self) -> bool {
         matches!(
             self,
-            Process::AdiabaticCompression | Process::HotIsothermalCompression | Process::ColdIsothermalCompression
+            Process::AdiabaticCompression
+                | Process::HotIsothermalCompression
+                | Process::ColdIsothermalCompression
         )
     }
 
@@ -405,7 +445,9 @@ impl Process {
     pub fn is_expansion(self) -> bool {
         matches!(
             self,
-            Process::AdiabaticExpansion | Process::HotIsothermalExpansion | Process::ColdIsothermalExpansion
+            Process::AdiabaticExpansion
+                | Process::HotIsothermalExpansion
+                | Process::ColdIsothermalExpansion
         )
     }
 }
@@ -417,8 +459,10 @@ impl StepRecord {
     pub fn path(&self, engine: &Engine, n: usize) -> Vec<(f64, f64)> {
         let n = n.max(2);
         let mut points = vec![(self.before.volume, engine.pressure(self.before))];
-        let start =
-            ThermoState { volume: self.before.volume, temperature: self.isochoric_temperature };
+        let start = ThermoState {
+            volume: self.before.volume,
+            temperature: self.isochoric_temperature,
+        };
         if start.temperature != self.before.temperature {
             points.push((start.volume, engine.pressure(start)));
         }
@@ -432,7 +476,13 @@ impl StepRecord {
                 } else {
                     start.temperature * (start.volume / volume).powf(2.0 / 3.0)
                 };
-                points.push((volume, engine.pressure(ThermoState { volume, temperature })));
+                points.push((
+                    volume,
+                    engine.pressure(ThermoState {
+                        volume,
+                        temperature,
+                    }),
+                ));
             }
         }
         points
@@ -450,7 +500,11 @@ mod tests {
     /// First law for one step: ΔU = ΔQ - ΔW with U = C_v T.
     fn assert_first_law(engine: &Engine, r: &StepRecord) {
         let du = engine.internal_energy(r.after) - engine.internal_energy(r.before);
-        assert!((du - (r.heat - r.work)).abs() < 1e-15, "{r:?}: dU {du} vs Q - W {}", r.heat - r.work);
+        assert!(
+            (du - (r.heat - r.work)).abs() < 1e-15,
+            "{r:?}: dU {du} vs Q - W {}",
+            r.heat - r.work
+        );
     }
 
     #[test]
@@ -468,49 +522,140 @@ mod tests {
     fn table_4_1_rows() {
         let e = engine(2e-4);
         let (nr, cv) = (e.nr(), e.heat_capacity());
-        let s = ThermoState { volume: 6e-4, temperature: 400.0 };
-        let check_from = |s: ThermoState, p: Process, v: f64, w: f64, q: f64, q_in: f64, t_f: f64| {
-            let r = e.apply(s, p, v);
-            assert!((r.work - w).abs() < 1e-15, "{p:?} work {} vs {w}", r.work);
-            assert!((r.heat - q).abs() < 1e-15, "{p:?} heat {} vs {q}", r.heat);
-            assert!((r.heat_in - q_in).abs() < 1e-15, "{p:?} heat_in {} vs {q_in}", r.heat_in);
-            assert!((r.after.temperature - t_f).abs() < 1e-12);
-            assert_first_law(&e, &r);
+        let s = ThermoState {
+            volume: 6e-4,
+            temperature: 400.0,
         };
-        let check = |p: Process, v: f64, w: f64, q: f64, q_in: f64, t_f: f64| check_from(s, p, v, w, q, q_in, t_f);
-        let cool = ThermoState { volume: 6e-4, temperature: 330.0 };
+        let check_from =
+            |s: ThermoState, p: Process, v: f64, w: f64, q: f64, q_in: f64, t_f: f64| {
+                let r = e.apply(s, p, v);
+                assert!((r.work - w).abs() < 1e-15, "{p:?} work {} vs {w}", r.work);
+                assert!((r.heat - q).abs() < 1e-15, "{p:?} heat {} vs {q}", r.heat);
+                assert!(
+                    (r.heat_in - q_in).abs() < 1e-15,
+                    "{p:?} heat_in {} vs {q_in}",
+                    r.heat_in
+                );
+                assert!((r.after.temperature - t_f).abs() < 1e-12);
+                assert_first_law(&e, &r);
+            };
+        let check = |p: Process, v: f64, w: f64, q: f64, q_in: f64, t_f: f64| {
+            check_from(s, p, v, w, q, q_in, t_f)
+        };
+        let cool = ThermoState {
+            volume: 6e-4,
+            temperature: 330.0,
+        };
         let t_ad = 330.0 * (6.0f64 / 4.0).powf(2.0 / 3.0);
         let w_ad = -1.5 * nr * 330.0 * ((6.0f64 / 4.0).powf(2.0 / 3.0) - 1.0);
-        check_from(cool, Process::AdiabaticCompression, 4e-4, w_ad, 0.0, 0.0, t_ad);
-        let warm = ThermoState { volume: 6e-4, temperature: 450.0 };
+        check_from(
+            cool,
+            Process::AdiabaticCompression,
+            4e-4,
+            w_ad,
+            0.0,
+            0.0,
+            t_ad,
+        );
+        let warm = ThermoState {
+            volume: 6e-4,
+            temperature: 450.0,
+        };
         let t_ex = 450.0 * (6.0f64 / 8.0).powf(2.0 / 3.0);
         let w_ex = -1.5 * nr * 450.0 * ((6.0f64 / 8.0).powf(2.0 / 3.0) - 1.0);
-        check_from(warm, Process::AdiabaticExpansion, 8e-4, w_ex, 0.0, 0.0, t_ex);
+        check_from(
+            warm,
+            Process::AdiabaticExpansion,
+            8e-4,
+            w_ex,
+            0.0,
+            0.0,
+            t_ex,
+        );
         let hot_expand = nr * 500.0 * (8.0f64 / 6.0).ln();
-        check(Process::HotIsothermalExpansion, 8e-4, hot_expand, hot_expand + cv * 100.0, hot_expand + cv * 100.0, 500.0);
+        check(
+            Process::HotIsothermalExpansion,
+            8e-4,
+            hot_expand,
+            hot_expand + cv * 100.0,
+            hot_expand + cv * 100.0,
+            500.0,
+        );
         let hot_compress = nr * 500.0 * (4.0f64 / 6.0).ln();
         let q = hot_compress + cv * 100.0;
-        check(Process::HotIsothermalCompression, 4e-4, hot_compress, q, q.max(0.0), 500.0);
+        check(
+            Process::HotIsothermalCompression,
+            4e-4,
+            hot_compress,
+            q,
+            q.max(0.0),
+            500.0,
+        );
         let cold_compress = nr * 300.0 * (4.0f64 / 6.0).ln();
-        check(Process::ColdIsothermalCompression, 4e-4, cold_compress, cold_compress - cv * 100.0, 0.0, 300.0);
+        check(
+            Process::ColdIsothermalCompression,
+            4e-4,
+            cold_compress,
+            cold_compress - cv * 100.0,
+            0.0,
+            300.0,
+        );
         let cold_expand = nr * 300.0 * (8.0f64 / 6.0).ln();
-        check(Process::ColdIsothermalExpansion, 8e-4, cold_expand, cold_expand - cv * 100.0, 0.0, 300.0);
-        check(Process::IsochoricHeating, 1.0, 0.0, cv * 100.0, cv * 100.0, 500.0);
+        check(
+            Process::ColdIsothermalExpansion,
+            8e-4,
+            cold_expand,
+            cold_expand - cv * 100.0,
+            0.0,
+            300.0,
+        );
+        check(
+            Process::IsochoricHeating,
+            1.0,
+            0.0,
+            cv * 100.0,
+            cv * 100.0,
+            500.0,
+        );
         check(Process::IsochoricCooling, 1.0, 0.0, -cv * 100.0, 0.0, 300.0);
     }
 
     #[test]
     fn adiabats_leaving_the_bath_range_are_rejected() {
         let e = engine(2e-4);
-        let cold = ThermoState { volume: 1e-3, temperature: 300.0 };
-        let hot = ThermoState { volume: 2e-4, temperature: 500.0 };
+        let cold = ThermoState {
+            volume: 1e-3,
+            temperature: 300.0,
+        };
+        let hot = ThermoState {
+            volume: 2e-4,
+            temperature: 500.0,
+        };
         // Expanding at T_c would cool below T_c; compressing at T_h would heat above T_h.
         let r = e.apply(cold, Process::AdiabaticExpansion, 1.2e-3);
-        assert_eq!((r.after, r.rejection), (cold, None), "clamped at V_max: a no-op");
-        let r = e.apply(ThermoState { volume: 8e-4, temperature: 300.0 }, Process::AdiabaticExpansion, 1e-3);
+        assert_eq!(
+            (r.after, r.rejection),
+            (cold, None),
+            "clamped at V_max: a no-op"
+        );
+        let r = e.apply(
+            ThermoState {
+                volume: 8e-4,
+                temperature: 300.0,
+            },
+            Process::AdiabaticExpansion,
+            1e-3,
+        );
         assert_eq!(r.rejection, Some(Rejection::TemperatureBound));
         assert_eq!(r.after, r.before);
-        let r = e.apply(ThermoState { volume: 4e-4, temperature: 500.0 }, Process::AdiabaticCompression, 2e-4);
+        let r = e.apply(
+            ThermoState {
+                volume: 4e-4,
+                temperature: 500.0,
+            },
+            Process::AdiabaticCompression,
+            2e-4,
+        );
         assert_eq!(r.rejection, Some(Rejection::TemperatureBound));
         assert_eq!((r.work, r.heat), (0.0, 0.0));
         let r = e.apply(hot, Process::AdiabaticCompression, 0.0);
@@ -521,7 +666,10 @@ mod tests {
     fn pressure_follows_the_ideal_gas_law() {
         let e = engine(2e-4);
         // P V = N R T: 1/22.4 mol at 300 K in 1 L is 111.35 kPa.
-        let p = e.pressure(ThermoState { volume: 1e-3, temperature: 300.0 });
+        let p = e.pressure(ThermoState {
+            volume: 1e-3,
+            temperature: 300.0,
+        });
         assert!((p - 3.711812465e-4 * 300.0 / 1e-3).abs() < 1e-6);
         assert!((p - 111.354).abs() < 1e-3);
     }
@@ -529,11 +677,41 @@ mod tests {
     #[test]
     fn invalid_configs_are_errors() {
         for (cfg, name) in [
-            (EngineConfig { volume_step: 0.0, ..EngineConfig::thesis(2e-5) }, "volume_step"),
-            (EngineConfig { volume_step: f64::NAN, ..EngineConfig::thesis(2e-5) }, "volume_step"),
-            (EngineConfig { volume_step: 1e-2, ..EngineConfig::thesis(2e-5) }, "volume_step"),
-            (EngineConfig { hot_temp: 250.0, ..EngineConfig::thesis(2e-5) }, "hot_temp"),
-            (EngineConfig { max_volume: 1e-4, ..EngineConfig::thesis(2e-5) }, "max_volume"),
+            (
+                EngineConfig {
+                    volume_step: 0.0,
+                    ..EngineConfig::thesis(2e-5)
+                },
+                "volume_step",
+            ),
+            (
+                EngineConfig {
+                    volume_step: f64::NAN,
+                    ..EngineConfig::thesis(2e-5)
+                },
+                "volume_step",
+            ),
+            (
+                EngineConfig {
+                    volume_step: 1e-2,
+                    ..EngineConfig::thesis(2e-5)
+                },
+                "volume_step",
+            ),
+            (
+                EngineConfig {
+                    hot_temp: 250.0,
+                    ..EngineConfig::thesis(2e-5)
+                },
+                "hot_temp",
+            ),
+            (
+                EngineConfig {
+                    max_volume: 1e-4,
+                    ..EngineConfig::thesis(2e-5)
+                },
+                "max_volume",
+            ),
         ] {
             match cfg.check() {
                 Err(Error::InvalidConfig { name: got, .. }) => assert_eq!(got, name),

@@ -2,10 +2,10 @@
 
 use gomdp_core::{Action, Env, EnvOptions, Registry};
 use gomdp_heat::{
-    CycleKind, Engine, EngineConfig, GridStart, HeatEngine, HeatEngineConfig, HeatEngineMdp, HeatEngineMdpConfig,
-    ObservationScale, Process, ReferenceCycle, Rejection, StepRecord, THESIS_HEAT_BUDGET, ThermoLedger,
-    best_grid_cycle, carnot_heat_in, discretised_carnot, mdp_stirling_work, mdp_work_ceiling, otto_max_ratio,
-    run_on_grid, stirling_efficiency,
+    CycleKind, Engine, EngineConfig, GridStart, HeatEngine, HeatEngineConfig, HeatEngineMdp,
+    HeatEngineMdpConfig, ObservationScale, Process, ReferenceCycle, Rejection, StepRecord,
+    THESIS_HEAT_BUDGET, ThermoLedger, best_grid_cycle, carnot_heat_in, discretised_carnot,
+    mdp_stirling_work, mdp_work_ceiling, otto_max_ratio, run_on_grid, stirling_efficiency,
 };
 use proptest::prelude::*;
 
@@ -38,10 +38,16 @@ fn check_cycle(kind: CycleKind, ratio: Option<f64>, dv: f64, expect: f64) {
         _ => ReferenceCycle::figure_4_2(&e, kind).unwrap(),
     };
     let closed = cycle.closed_form_efficiency(&e);
-    assert!((closed - expect).abs() < 5e-7, "{kind:?}: closed form {closed} vs thesis {expect}");
+    assert!(
+        (closed - expect).abs() < 5e-7,
+        "{kind:?}: closed form {closed} vs thesis {expect}"
+    );
     let one = cycle.simulate(&e, 1, dv);
     let eta = one.efficiency().unwrap();
-    assert!((eta - closed).abs() < 1e-9, "{kind:?} dV {dv}: simulated {eta} vs closed form {closed}");
+    assert!(
+        (eta - closed).abs() < 1e-9,
+        "{kind:?} dV {dv}: simulated {eta} vs closed form {closed}"
+    );
     assert!((one.total_heat_in() - cycle.closed_form_heat_in(&e)).abs() < 1e-12);
     // The cycle closes: back at (V_max, T_c).
     let end = one.steps().last().unwrap().after;
@@ -53,7 +59,10 @@ fn check_cycle(kind: CycleKind, ratio: Option<f64>, dv: f64, expect: f64) {
     let curve = many.efficiency_curve();
     for k in 1..=7 {
         let eta_k = curve[k * per_cycle - 1].unwrap();
-        assert!((eta_k - closed).abs() < 1e-9, "{kind:?}: η after {k} cycles is {eta_k}");
+        assert!(
+            (eta_k - closed).abs() < 1e-9,
+            "{kind:?}: η after {k} cycles is {eta_k}"
+        );
     }
     assert_first_law_everywhere(&e, &many);
 }
@@ -80,7 +89,13 @@ fn otto_is_feasible_only_up_to_its_limit() {
     let limit = otto_max_ratio(300.0, 500.0);
     assert!((limit - 2.151657).abs() < 1e-6);
     for r in [4.0, 5.0, 2.2] {
-        assert!(matches!(ReferenceCycle::otto(&e, r), Err(gomdp_heat::Error::InfeasibleCycle { .. })), "r = {r}");
+        assert!(
+            matches!(
+                ReferenceCycle::otto(&e, r),
+                Err(gomdp_heat::Error::InfeasibleCycle { .. })
+            ),
+            "r = {r}"
+        );
     }
     // At the limit the cycle is feasible, η -> η_C = 0.4 and W -> 0.
     let at_limit = ReferenceCycle::otto(&e, limit).unwrap();
@@ -91,32 +106,56 @@ fn otto_is_feasible_only_up_to_its_limit() {
     let best = ReferenceCycle::otto(&e, (500.0f64 / 300.0).powf(0.75)).unwrap();
     let ledger = best.simulate(&e, 1, 2e-5);
     assert!((ledger.efficiency().unwrap() - 0.225403).abs() < 5e-7);
-    assert!((ledger.total_work() - e.heat_capacity() * (500f64.sqrt() - 300f64.sqrt()).powi(2)).abs() < 1e-12);
+    assert!(
+        (ledger.total_work() - e.heat_capacity() * (500f64.sqrt() - 300f64.sqrt()).powi(2)).abs()
+            < 1e-12
+    );
     // The environment rejects the infeasible adiabat (Otto r = 4 from V_max would reach 756 K).
     let mut env = HeatEngine::new(&HeatEngineConfig::thesis(2e-4)).unwrap();
     env.reset(None).unwrap();
     for _ in 0..2 {
-        env.step(&Action::Discrete(Process::AdiabaticCompression.index())).unwrap();
+        env.step(&Action::Discrete(Process::AdiabaticCompression.index()))
+            .unwrap();
     }
     let before = env.state();
-    env.step(&Action::Discrete(Process::AdiabaticCompression.index())).unwrap();
+    env.step(&Action::Discrete(Process::AdiabaticCompression.index()))
+        .unwrap();
     assert_eq!(env.state(), before);
-    assert_eq!(env.ledger().steps().last().unwrap().rejection, Some(Rejection::TemperatureBound));
+    assert_eq!(
+        env.ledger().steps().last().unwrap().rejection,
+        Some(Rejection::TemperatureBound)
+    );
 }
 
 fn check_grid_optimum(dv: f64, expect: f64) {
     let e = engine(dv);
     let best = best_grid_cycle(&e, GridStart::Anywhere).unwrap();
-    assert!((best.efficiency - expect).abs() < 5e-7, "dV {dv}: grid optimum {} vs {expect}", best.efficiency);
+    assert!(
+        (best.efficiency - expect).abs() < 5e-7,
+        "dV {dv}: grid optimum {} vs {expect}",
+        best.efficiency
+    );
     // Second method: run the cycle's actions through the physics twice; the second repetition
     // starts hot and includes the isochoric cooling the grid forces.
     let start = e.grid_volume(best.start);
     let two = [best.actions(), best.actions()].concat();
-    let ledger = run_on_grid(&e, best.start, gomdp_heat::ThermoState { volume: start, temperature: 300.0 }, &two);
+    let ledger = run_on_grid(
+        &e,
+        best.start,
+        gomdp_heat::ThermoState {
+            volume: start,
+            temperature: 300.0,
+        },
+        &two,
+    );
     assert!(ledger.steps().iter().all(|s| s.rejection.is_none()));
     let per_cycle = best.actions().len();
     let eta = ledger.efficiency_curve()[per_cycle - 1].unwrap();
-    assert!((eta - best.efficiency).abs() < 1e-12, "simulated {eta} vs formula {}", best.efficiency);
+    assert!(
+        (eta - best.efficiency).abs() < 1e-12,
+        "simulated {eta} vs formula {}",
+        best.efficiency
+    );
     assert!((ledger.efficiency().unwrap() - best.efficiency).abs() < 1e-12);
     assert_first_law_everywhere(&e, &ledger);
 }
@@ -137,7 +176,11 @@ fn grid_optimum_matches_the_spec() {
     assert_eq!(litres, vec![0.8, 0.4, 0.2, 0.4]);
     // From V_max (no transient) the best is lower.
     let from_start = best_grid_cycle(&engine(2e-5), GridStart::MaxVolume).unwrap();
-    assert!((from_start.efficiency - 0.399636).abs() < 5e-7, "{}", from_start.efficiency);
+    assert!(
+        (from_start.efficiency - 0.399636).abs() < 5e-7,
+        "{}",
+        from_start.efficiency
+    );
 }
 
 #[test]
@@ -145,7 +188,11 @@ fn discretised_carnot_matches_the_authors_code() {
     for (dv, expect) in [(2e-4, 0.347827), (1e-4, 0.381999), (2e-5, 0.398519)] {
         let e = engine(dv);
         let cycle = discretised_carnot(&e).unwrap();
-        assert!((cycle.efficiency - expect).abs() < 5e-7, "dV {dv}: {} vs {expect}", cycle.efficiency);
+        assert!(
+            (cycle.efficiency - expect).abs() < 5e-7,
+            "dV {dv}: {} vs {expect}",
+            cycle.efficiency
+        );
         // Through the environment: every cycle has the same η.
         let mut env = HeatEngine::new(&HeatEngineConfig::thesis(dv)).unwrap();
         env.reset(None).unwrap();
@@ -161,7 +208,12 @@ fn discretised_carnot_matches_the_authors_code() {
     }
     let strokes = discretised_carnot(&engine(2e-4)).unwrap();
     assert_eq!(
-        (strokes.cold_end, strokes.hot_start - strokes.cold_end, strokes.hot_start - strokes.hot_end, strokes.hot_end),
+        (
+            strokes.cold_end,
+            strokes.hot_start - strokes.cold_end,
+            strokes.hot_start - strokes.hot_end,
+            strokes.hot_end
+        ),
         (2, 1, 1, 2)
     );
 }
@@ -177,7 +229,8 @@ fn pomdp_engine_scores_the_best_efficiency() {
     let mut total = 0.0;
     let mut steps = 0;
     for process in actions.iter().cycle() {
-        let (obs, reward, terminated, truncated, info) = env.step(&Action::Discrete(process.index())).unwrap();
+        let (obs, reward, terminated, truncated, info) =
+            env.step(&Action::Discrete(process.index())).unwrap();
         assert!(env.observation_space().contains_flat(&obs));
         assert!(!truncated);
         total += reward;
@@ -189,7 +242,11 @@ fn pomdp_engine_scores_the_best_efficiency() {
         assert_eq!(reward, 0.0);
     }
     assert_eq!(steps, 200);
-    assert!((total - best.efficiency).abs() < 1e-12, "score {total} vs cycle {}", best.efficiency);
+    assert!(
+        (total - best.efficiency).abs() < 1e-12,
+        "score {total} vs cycle {}",
+        best.efficiency
+    );
     assert!((env.score() - 0.399636).abs() < 5e-7);
 }
 
@@ -237,11 +294,20 @@ fn mdp_engine_budgets_and_numbers() {
         left -= dq;
         k += 1;
     }
-    let expect = w1 - nr * 300.0 * 5f64.ln() + nr * 500.0 * (e.grid_volume(n - k) / e.min_volume()).ln();
-    assert!((reward - expect).abs() < 1e-12, "ΔW {reward} vs closed form {expect}");
+    let expect =
+        w1 - nr * 300.0 * 5f64.ln() + nr * 500.0 * (e.grid_volume(n - k) / e.min_volume()).ln();
+    assert!(
+        (reward - expect).abs() < 1e-12,
+        "ΔW {reward} vs closed form {expect}"
+    );
     assert!(reward < mdp_stirling_work(&e, THESIS_HEAT_BUDGET));
     assert_eq!(info.get_f64("work"), Some(reward));
-    let rejected = env.ledger().steps().iter().filter(|s| s.rejection == Some(Rejection::HeatBudget)).count();
+    let rejected = env
+        .ledger()
+        .steps()
+        .iter()
+        .filter(|s| s.rejection == Some(Rejection::HeatBudget))
+        .count();
     assert_eq!(rejected, n - k);
     assert_first_law_everywhere(&e, env.ledger());
 }
@@ -253,8 +319,14 @@ fn mdp_engine_rejects_work_it_cannot_pay() {
     let mut env = HeatEngineMdp::new(&config).unwrap();
     env.reset(None).unwrap();
     // Isothermal compression at T_c from 1 L to 0.8 L costs N R T_c ln(1.25) = 0.0248 kJ > 0.01.
-    env.step(&Action::Discrete(Process::ColdIsothermalCompression.index())).unwrap();
-    assert_eq!(env.ledger().steps()[0].rejection, Some(Rejection::WorkBudget));
+    env.step(&Action::Discrete(
+        Process::ColdIsothermalCompression.index(),
+    ))
+    .unwrap();
+    assert_eq!(
+        env.ledger().steps()[0].rejection,
+        Some(Rejection::WorkBudget)
+    );
     assert_eq!(env.state(), env.engine().initial_state());
     assert_eq!(env.budgets(), (0.01, THESIS_HEAT_BUDGET));
     // The discretised Carnot cycle at coarse dV: η per cycle, ΔW at the horizon.
@@ -269,7 +341,10 @@ fn mdp_engine_rejects_work_it_cannot_pay() {
     }
     let (_, reward, terminated, ..) = env.step(&Action::Discrete(8)).unwrap();
     assert!(terminated);
-    assert!((reward - full_cycles as f64 * cycle.work).abs() < 1e-12, "{reward}");
+    assert!(
+        (reward - full_cycles as f64 * cycle.work).abs() < 1e-12,
+        "{reward}"
+    );
     assert!(reward <= mdp_work_ceiling(env.engine(), THESIS_HEAT_BUDGET));
     // A sixth cycle does not fit: its hot isotherm is refused for lack of heat.
     let mut env = HeatEngineMdp::new(&HeatEngineMdpConfig::thesis(2e-4)).unwrap();
@@ -277,7 +352,12 @@ fn mdp_engine_rejects_work_it_cannot_pay() {
     for process in cycle.trajectory(full_cycles + 1) {
         env.step(&Action::Discrete(process.index())).unwrap();
     }
-    assert!(env.ledger().steps().iter().any(|s| s.rejection == Some(Rejection::HeatBudget)));
+    assert!(
+        env.ledger()
+            .steps()
+            .iter()
+            .any(|s| s.rejection == Some(Rejection::HeatBudget))
+    );
 }
 
 fn all_configs() -> Vec<(&'static str, EnvOptions)> {
@@ -285,7 +365,10 @@ fn all_configs() -> Vec<(&'static str, EnvOptions)> {
     for id in [gomdp_heat::HEAT_ENGINE_ID, gomdp_heat::HEAT_ENGINE_MDP_ID] {
         for dv in [2e-5, 2e-4] {
             for scale in ["normalized", "raw"] {
-                out.push((id, EnvOptions::new().with("dv", dv).with("observation", scale)));
+                out.push((
+                    id,
+                    EnvOptions::new().with("dv", dv).with("observation", scale),
+                ));
             }
         }
     }
@@ -317,11 +400,15 @@ fn check_env_on_every_registered_id() {
                 rng ^= rng << 17;
                 // Rarely pick the MDP's ending no-op so episodes run long.
                 let mut a = (rng % n_actions as u64) as usize;
-                if a == 8 && rng % 97 != 0 {
+                if a == 8 && !rng.is_multiple_of(97) {
                     a = 0;
                 }
-                let (obs, reward, terminated, truncated, _) = env.step(&Action::Discrete(a)).unwrap();
-                assert!(env.observation_space().contains_flat(&obs), "{id} {opts:?}: {obs:?}");
+                let (obs, reward, terminated, truncated, _) =
+                    env.step(&Action::Discrete(a)).unwrap();
+                assert!(
+                    env.observation_space().contains_flat(&obs),
+                    "{id} {opts:?}: {obs:?}"
+                );
                 assert!(!(terminated && truncated));
                 trace.push(obs);
                 rewards.push(reward);
@@ -329,7 +416,10 @@ fn check_env_on_every_registered_id() {
                     break;
                 }
             }
-            assert!(env.step(&Action::Discrete(0)).is_err(), "step after the end must error");
+            assert!(
+                env.step(&Action::Discrete(0)).is_err(),
+                "step after the end must error"
+            );
             (trace, rewards)
         };
         assert_eq!(run(5), run(5));
@@ -347,7 +437,11 @@ fn check_env_on_every_registered_id() {
         EnvOptions::new().with("observation", "kelvin"),
         EnvOptions::new().with("episode_steps", 0),
     ] {
-        let err = reg.make(gomdp_heat::HEAT_ENGINE_ID, &opts).err().unwrap().to_string();
+        let err = reg
+            .make(gomdp_heat::HEAT_ENGINE_ID, &opts)
+            .err()
+            .unwrap()
+            .to_string();
         assert!(!err.is_empty());
     }
 }
@@ -428,7 +522,10 @@ fn stirling_is_exact_for_any_step() {
         .concat();
         let ledger = run_on_grid(&e, 0, e.initial_state(), &[cycle.clone(), cycle].concat());
         let eta = ledger.efficiency().unwrap();
-        assert!((eta - stirling_efficiency(300.0, 500.0, 5.0)).abs() < 1e-12, "dV {dv}: {eta}");
+        assert!(
+            (eta - stirling_efficiency(300.0, 500.0, 5.0)).abs() < 1e-12,
+            "dV {dv}: {eta}"
+        );
     }
 }
 
@@ -437,12 +534,18 @@ fn stirling_is_exact_for_any_step() {
 fn tidy_every_file_has_a_module_doc() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     for dir in ["src", "tests", "benches"] {
-        let Ok(entries) = std::fs::read_dir(root.join(dir)) else { continue };
+        let Ok(entries) = std::fs::read_dir(root.join(dir)) else {
+            continue;
+        };
         for entry in entries {
             let path = entry.unwrap().path();
             if path.extension().is_some_and(|x| x == "rs") {
                 let text = std::fs::read_to_string(&path).unwrap();
-                assert!(text.starts_with("//!"), "{} lacks a //! doc", path.display());
+                assert!(
+                    text.starts_with("//!"),
+                    "{} lacks a //! doc",
+                    path.display()
+                );
             }
         }
     }
