@@ -301,6 +301,10 @@ impl PartitionSearch<'_> {
         if parts_left == 0 || self.components(remaining) > parts_left || self.failed.contains(&(remaining, parts_left)) {
             return Ok(None);
         }
+        // One part left: the rest must itself be a passing connected part.
+        if parts_left == 1 {
+            return Ok(if self.components(remaining) == 1 && self.passes(remaining)? { Some(vec![remaining]) } else { None });
+        }
         let root = remaining.trailing_zeros() as usize;
         let mut candidates = Vec::new();
         let adjacency = self.adjacency;
@@ -311,10 +315,12 @@ impl PartitionSearch<'_> {
         // Larger parts first: fewer parts remain to be found.
         candidates.sort_by_key(|s| std::cmp::Reverse(s.count_ones()));
         for set in candidates {
-            if !self.passes(set)? {
+            let rest = remaining & !set;
+            // Cheap necessary condition before the expensive checks.
+            if self.components(rest) > parts_left - 1 || !self.passes(set)? {
                 continue;
             }
-            if let Some(mut rest) = self.find(remaining & !set, parts_left - 1)? {
+            if let Some(mut rest) = self.find(rest, parts_left - 1)? {
                 rest.push(set);
                 return Ok(Some(rest));
             }

@@ -50,11 +50,37 @@ fn table_of_section_6_larger_grids() {
     check_k(&grid(4, 4, &[], Planar), 2, 1);
     check_k(&grid(3, 5, &[], Planar), 2, 1);
     check_k(&grid(4, 4, &[], Periodic), 2, 2);
-    if std::env::var("GOMDP_SLOW_TESTS").is_ok_and(|v| v == "1") {
-        check_k(&grid(5, 5, &[(2, 2)], Planar), 2, 2);
-        check_k(&grid(5, 5, &[], Periodic), 3, 2);
-        check_k(&grid(5, 5, &[(1, 2), (3, 2)], Planar), 2, 2);
-        check_k(&grid(7, 5, &[(2, 2), (4, 2)], Planar), 2, 2);
+}
+
+fn slow() -> bool {
+    std::env::var("GOMDP_SLOW_TESTS").is_ok_and(|v| v == "1")
+}
+
+#[test]
+fn slow_ring_5x5() {
+    if slow() {
+        check_k(&grid(5, 5, &[(2, 2)], Boundary::Planar), 2, 2);
+    }
+}
+
+#[test]
+fn slow_torus_5x5() {
+    if slow() {
+        check_k(&grid(5, 5, &[], Boundary::Periodic), 3, 2);
+    }
+}
+
+#[test]
+fn slow_two_holes_5x5() {
+    if slow() {
+        check_k(&grid(5, 5, &[(1, 2), (3, 2)], Boundary::Planar), 2, 2);
+    }
+}
+
+#[test]
+fn slow_two_holes_7x5() {
+    if slow() {
+        check_k(&grid(7, 5, &[(2, 2), (4, 2)], Boundary::Planar), 2, 2);
     }
 }
 
