@@ -1,6 +1,7 @@
 //! `gomdp heat`: the model heat engine of thesis chapter 4 — reference cycles and evolutionary
 //! learning.
 
+use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::Context;
@@ -109,50 +110,56 @@ fn run_cycle_command(args: &CycleArgs) -> anyhow::Result<()> {
         CycleName::Stirling => CycleKind::Stirling,
         CycleName::Otto => CycleKind::Otto,
     };
+    let mut out = std::io::stdout().lock();
     let run = run_cycle(kind, args.ratio, args.dv, args.cycles)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let (pv, eta) = write_cycle_outputs(&args.out, &run)?;
-    println!(
+    writeln!(
+        out,
         "{} cycle, compression ratio {:.4}, {} steps per cycle (dV <= {:e} m^3), {} cycles",
         kind.name(),
         run.ratio,
         run.steps_per_cycle,
         args.dv,
         args.cycles
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "efficiency eta = {:.9}  (closed form {:.9})",
         run.efficiency, run.closed_form
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "per cycle: W = {:.6} kJ, Q_in = {:.6} kJ",
         run.ledger.total_work() / args.cycles.max(1) as f64,
         run.ledger.total_heat_in() / args.cycles.max(1) as f64
-    );
+    )?;
     if kind == CycleKind::Carnot {
         let engine = EngineConfig::thesis(args.dv).check()?;
         match discretised_carnot(&engine) {
-            Ok(c) => println!(
+            Ok(c) => writeln!(
+                out,
                 "discretised Carnot on the fixed dV grid (truncated strokes): eta = {:.6}",
                 c.efficiency
-            ),
-            Err(e) => println!("discretised Carnot on the fixed dV grid: {e}"),
+            )?,
+            Err(e) => writeln!(out, "discretised Carnot on the fixed dV grid: {e}")?,
         }
         if engine.n_volume_steps() <= 200
             && let Some(best) = best_grid_cycle(&engine, GridStart::Anywhere)
         {
-            println!(
+            writeln!(
+                out,
                 "best four-stroke cycle of the dV grid: eta = {:.6} (V = {:.3} -> {:.3} -> {:.3} -> {:.3} L)",
                 best.efficiency,
                 engine.grid_volume(best.start) * 1e3,
                 engine.grid_volume(best.cold_end) * 1e3,
                 engine.grid_volume(best.hot_start) * 1e3,
                 engine.grid_volume(best.hot_end) * 1e3
-            );
+            )?;
         }
     }
-    println!("wrote {} and {}", pv.display(), eta.display());
+    writeln!(out, "wrote {} and {}", pv.display(), eta.display())?;
     Ok(())
 }
 
@@ -177,37 +184,43 @@ fn run_evolve(args: &EvolveArgs) -> anyhow::Result<()> {
         bar.inc(1);
     })?;
     bar.finish_and_clear();
+    let mut out = std::io::stdout().lock();
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let files = write_evolution_outputs(&args.out, &run)?;
     match engine {
         EngineKind::Pomdp => {
-            println!(
+            writeln!(
+                out,
                 "best efficiency eta = {:.6} after {} generations (seed {})",
                 run.efficiency, args.generations, args.seed
-            );
-            println!(
+            )?;
+            writeln!(
+                out,
                 "grid optimum (best four-stroke cycle at dV = {:e} m^3): {:.6}",
                 args.dv, run.grid_optimum
-            );
+            )?;
             match run.generation_within_tolerance {
-                Some(g) => println!(
+                Some(g) => writeln!(
+                    out,
                     "within {GRID_OPTIMUM_TOLERANCE} of the grid optimum from generation {g}"
-                ),
-                None => {
-                    println!("did not come within {GRID_OPTIMUM_TOLERANCE} of the grid optimum")
-                }
+                )?,
+                None => writeln!(
+                    out,
+                    "did not come within {GRID_OPTIMUM_TOLERANCE} of the grid optimum"
+                )?,
             }
         }
         EngineKind::Mdp => {
-            println!(
+            writeln!(
+                out,
                 "best net work dW = {:.6} kJ from dQ = {:.6} kJ, efficiency eta = {:.6} after {} generations (seed {})",
                 run.net_work, run.heat_in, run.efficiency, args.generations, args.seed
-            );
+            )?;
         }
     }
     for f in files {
-        println!("wrote {}", f.display());
+        writeln!(out, "wrote {}", f.display())?;
     }
     Ok(())
 }
