@@ -43,6 +43,9 @@ pub enum Error {
     /// The model heat engine failed.
     #[error(transparent)]
     Heat(#[from] gomdp_heat::Error),
+    /// Nautical navigation failed.
+    #[error(transparent)]
+    Nav(#[from] gomdp_nav::Error),
     /// The ChemGymRL benches failed.
     #[error(transparent)]
     Chem(#[from] gomdp_chem::Error),

@@ -9,6 +9,7 @@ pub mod analysis;
 pub mod chem;
 mod error;
 pub mod heat;
+pub mod nav;
 pub mod plot;
 mod registry;
 mod report;
