@@ -31,6 +31,9 @@ pub enum ChemCommand {
     ///
     /// Prints one `wavelength_nm absorbance` line per point of the 200-point axis, or plots it.
     Spectrum(SpectrumArgs),
+    /// Extraction and distillation benches and the lab workflows (issue 7).
+    #[command(flatten)]
+    Lab(super::chem_lab::LabCommand),
 }
 
 /// Which policy drives `gomdp chem run`.
@@ -134,6 +137,7 @@ pub struct SpectrumArgs {
 /// Runs a `gomdp chem` subcommand.
 pub fn run(cmd: ChemCommand) -> anyhow::Result<()> {
     match cmd {
+        ChemCommand::Lab(cmd) => super::chem_lab::run(cmd),
         ChemCommand::Run(args) => run_episodes(&args),
         ChemCommand::Replay(args) => run_replay(&args),
         ChemCommand::Materials(args) => list_materials(&args),

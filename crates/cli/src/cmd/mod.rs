@@ -2,6 +2,7 @@
 
 mod analyze;
 mod chem;
+mod chem_lab;
 mod envs;
 mod heat;
 mod nav;
