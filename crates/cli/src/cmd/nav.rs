@@ -108,10 +108,11 @@ pub struct SweepArgs {
     /// Island-density class to run.
     #[arg(long, value_enum, value_name = "DENSITY", default_value_t = DensityArg::All)]
     density: DensityArg,
-    /// Run at thesis scale: 100 / 150 / 250 charts x 10 starts, w_max and growth over 0, 0.1, ..., 1.
+    /// Run at thesis scale: 100 / 150 / 250 charts x 10 starts.
     ///
-    /// Without it: 8 charts per class x 4 starts, w_max and growth over 0, 0.2, ..., 1 (about a
-    /// minute on 2 cores). The thesis scale takes roughly 40 minutes on 2 cores.
+    /// Thesis scale: w_max over 0, 0.1, ..., 1 and growth over 0, 0.2, ..., 1 (330 000 episodes,
+    /// estimated 45-50 minutes on 2 cores). Without it: 8 charts per class x 4 starts, w_max and
+    /// growth over 0, 0.2, ..., 1 (3456 episodes, about 30 s on 2 cores).
     #[arg(long, alias = "full")]
     thesis_scale: bool,
     /// Run seed: charts, targets and starts derive from it.

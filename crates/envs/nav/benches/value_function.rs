@@ -2,15 +2,21 @@
 //! one policy decision of the controlled-sensing navigator.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gomdp_nav::{DiscRule, Interpolation, NavConfig, Navigator, NavigatorConfig, Scenario};
+use gomdp_nav::{CurrentModel, DiscRule, Interpolation, NavConfig, Navigator, NavigatorConfig, Scenario, ValueFunction};
 
 fn value_function(c: &mut Criterion) {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("thread pool");
     let config = NavConfig::thesis();
     let scenario = Scenario::sample(&config, 2525, 18).expect("scenario");
     let (chart, target) = (scenario.chart().clone(), *scenario.target());
-    c.bench_function("value_function/grid-152x152/actions-96/islands-18/threads-1", |b| {
+    c.bench_function("scenario/hazard-raster+value-function/grid-152x152/actions-96/islands-18/threads-1", |b| {
         b.iter(|| pool.install(|| Scenario::new(&config, chart.clone(), target).expect("solve")));
+    });
+    let (grid, hazard) = (*scenario.grid(), scenario.hazard().to_vec());
+    c.bench_function("value_function/successors+alg-8.6/grid-152x152/actions-96/islands-18/threads-1", |b| {
+        b.iter(|| {
+            pool.install(|| ValueFunction::solve(&config, &chart, &target, &grid, &hazard, CurrentModel::Still).expect("solve"))
+        });
     });
     let nav = Navigator::new(
         &scenario,
@@ -25,6 +31,7 @@ fn value_function(c: &mut Criterion) {
         let mut q = vec![0.0; config.n_moves()];
         b.iter(|| nav.q_values(&belief, &mut q));
     });
+    c.bench_function("navigator/best_move-pruned/rule-1x6/both-discs", |b| b.iter(|| nav.best_move(&belief)));
 }
 
 criterion_group! {

@@ -70,8 +70,9 @@ fn steps(n: usize) -> Vec<f64> {
 }
 
 impl SweepConfig {
-    /// Thesis scale (§5.4): 100 / 150 / 250 charts x 10 starts, w_max and growth each over
-    /// 0, 0.1, ..., 1.
+    /// Thesis scale (§5.4): 100 / 150 / 250 charts x 10 starts, w_max over 0, 0.1, ..., 1 and
+    /// growth over 0, 0.2, ..., 1 (the thesis gives the ranges, not the grids; this grid keeps
+    /// the 330 000 episodes within an hour on 2 cores).
     #[must_use]
     pub fn thesis(seed: u64) -> Self {
         SweepConfig {
@@ -80,7 +81,7 @@ impl SweepConfig {
             densities: densities(100, 150, 250),
             starts_per_chart: 10,
             w_max: steps(11),
-            growth: steps(11),
+            growth: steps(6),
             rule: DiscRule::standard(),
             interpolation: Interpolation::Bilinear,
             seed,
