@@ -109,7 +109,7 @@ fn generate(args: &[String]) -> Result<(), BoxError> {
 }
 
 fn solve(args: &[String]) -> Result<(), BoxError> {
-    let path = PathBuf::from(args.get(0).ok_or("solve needs a model file")?);
+    let path = PathBuf::from(args.first().ok_or("solve needs a model file")?);
     let epsilon: f64 = parsed(args, "--epsilon", Some(0.01))?;
     let out_dir: PathBuf = parsed(args, "--out-dir", Some(path.with_extension("gomdp")))?;
     let repeats: usize = parsed(args, "--repeats", Some(3))?;
@@ -141,23 +141,31 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
     // The comparison run: pymdptoolbox's stopping rule at the same epsilon.
     let span_config = SweepConfig { stopping: StoppingRule::Span { epsilon }, max_iterations: 100_000 };
     let mut span_s = f64::INFINITY;
+    let mut span_cpu_s = f64::INFINITY;
     let mut span = model.value_iteration(&span_config)?; // untimed warm-up: first-touch page faults
     for _ in 0..repeats.max(1) {
-        let start = Instant::now();
+        let (start, cpu_start) = (Instant::now(), process_cpu_seconds());
         span = model.value_iteration(&span_config)?;
         span_s = span_s.min(start.elapsed().as_secs_f64());
+        span_cpu_s = span_cpu_s.min(process_cpu_seconds() - cpu_start);
     }
-    println!("gomdp VI, span rule eps={epsilon}: {} sweeps, {span_s:.3} s best of {repeats} ({:.1} ms/sweep)", span.iterations, 1e3 * span_s / span.iterations as f64);
+    println!(
+        "gomdp VI, span rule eps={epsilon}: {} sweeps, {span_s:.3} s best of {repeats} ({:.1} ms/sweep; CPU {span_cpu_s:.3} s, all threads)",
+        span.iterations,
+        1e3 * span_s / span.iterations as f64
+    );
 
     // The same run on one thread: the per-core comparison with the single-threaded toolboxes.
     let single = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
     let mut span_1thread_s = f64::INFINITY;
+    let mut span_1thread_cpu_s = f64::INFINITY;
     for _ in 0..repeats.max(1) {
-        let start = Instant::now();
+        let (start, cpu_start) = (Instant::now(), process_cpu_seconds());
         single.install(|| model.value_iteration(&span_config))?;
         span_1thread_s = span_1thread_s.min(start.elapsed().as_secs_f64());
+        span_1thread_cpu_s = span_1thread_cpu_s.min(process_cpu_seconds() - cpu_start);
     }
-    println!("gomdp VI, span rule, 1 thread: {span_1thread_s:.3} s best of {repeats}");
+    println!("gomdp VI, span rule, 1 thread: {span_1thread_s:.3} s best of {repeats} (CPU {span_1thread_cpu_s:.3} s)");
 
     // The best single sweep beside the bandwidth bound.
     let mut values = span.values.clone();
@@ -217,7 +225,7 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
         "bandwidth_bytes_per_s": bandwidth, "bytes_per_sweep": bytes, "bandwidth_bound_s": bound_s,
         "sweep_best_s": best_sweep, "sweep_median_s": median_sweep,
         "sweep_f32_best_s": times32[0], "bytes_per_sweep_f32": bytes32,
-        "span": {"iterations": span.iterations, "seconds": span_s, "seconds_1_thread": span_1thread_s, "converged": span.converged, "max_error_vs_star": span_err,
+        "span": {"iterations": span.iterations, "seconds": span_s, "seconds_1_thread": span_1thread_s, "cpu_seconds": span_cpu_s, "cpu_seconds_1_thread": span_1thread_cpu_s, "converged": span.converged, "max_error_vs_star": span_err,
                   "midpoint_error_vs_star": span_mid_err, "policy_disagreements_vs_star": disagree},
         "star": {"iterations": tight.iterations, "seconds": star_s, "bound": star_bound},
     });
@@ -257,6 +265,17 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
     std::fs::write(out_dir.join("summary.json"), serde_json::to_string_pretty(&summary)?)?;
     println!("wrote {}", out_dir.display());
     Ok(())
+}
+
+/// User + system CPU seconds of this process so far, from `/proc/self/stat` (Linux; 10 ms
+/// ticks), NaN elsewhere. Under contention from other work CPU time moves less than wall time.
+fn process_cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else { return f64::NAN };
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let Some(rest) = stat.rsplit_once(')').map(|(_, rest)| rest) else { return f64::NAN };
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    (ticks(11) + ticks(12)) / 100.0
 }
 
 fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {

@@ -113,9 +113,9 @@ fn time_indexed_q_learning_converges_on_the_figure_2_1_grid() {
     let learned = q_learning_finite_horizon(&mdp, &config).expect("runs");
     let values = learned.values();
     assert_eq!(values.len(), 5);
-    for t in 0..=4 {
-        let err = max_abs_diff(values[t].values(), exact.values[t].values());
-        assert!(err <= 0.05, "t = {t}: learned {:?}, exact {:?}", values[t], exact.values[t]);
+    for (t, (learned_t, exact_t)) in values.iter().zip(&exact.values).enumerate() {
+        let err = max_abs_diff(learned_t.values(), exact_t.values());
+        assert!(err <= 0.05, "t = {t}: learned {learned_t:?}, exact {exact_t:?}");
     }
     // Greedy decision rules reach the goal by T whenever that is possible.
     let attained = evaluate_finite_horizon_policy(&mdp, &learned.policy()).expect("evaluates");

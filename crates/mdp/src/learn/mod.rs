@@ -138,10 +138,10 @@ impl LearningRate {
         if !(alpha > 0.0 && alpha.is_finite()) {
             return Err(Error::InvalidConfig(format!("learning rate alpha {alpha} must be positive and finite")));
         }
-        if let LearningRate::Polynomial { exponent, .. } = *self {
-            if !(exponent > 0.5 && exponent <= 1.0) {
-                return Err(Error::InvalidConfig(format!("learning-rate exponent {exponent} outside (0.5, 1]")));
-            }
+        if let LearningRate::Polynomial { exponent, .. } = *self
+            && !(exponent > 0.5 && exponent <= 1.0)
+        {
+            return Err(Error::InvalidConfig(format!("learning-rate exponent {exponent} outside (0.5, 1]")));
         }
         Ok(())
     }

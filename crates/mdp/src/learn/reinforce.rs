@@ -206,7 +206,7 @@ pub fn reinforce(mdp: &DiscountedMdp, config: &ReinforceConfig) -> Result<Reinfo
     let mut env_steps = 0;
     let n = config.episodes_per_iteration;
     // Per episode: (state, action, γ^t) of each step, and the discounted return.
-    let mut episodes: Vec<(Vec<(usize, usize, f64)>, f64)> = Vec::with_capacity(n);
+    let mut episodes: Vec<(Vec<WeightedStep>, f64)> = Vec::with_capacity(n);
     let mut gradient = vec![0.0; n_states * n_actions];
     for iteration in 0..config.iterations {
         episodes.clear();
@@ -287,6 +287,9 @@ pub fn reinforce_finite_horizon(mdp: &FiniteHorizonMdp, config: &ReinforceConfig
     }
     Ok(FiniteHorizonReinforce { policy, curve, env_steps })
 }
+
+/// One step of a discounted episode: state, action and the weight γ^t of eq. (2.34).
+type WeightedStep = (usize, usize, f64);
 
 /// The baseline of episode `idx` among `returns`.
 fn baseline(kind: Baseline, returns: &[f64], idx: usize) -> f64 {
