@@ -309,3 +309,53 @@ fn body(config: &SweepConfig, cells: &[CellSummary], n: usize, elapsed: f64, csv
     let _ = writeln!(s, "Crash rates at growth 0 rise with island density as in the thesis; the thesis's fall of success with density is at most weak here, because open water carries the strongest current (|W| = w_max (1 - |w|/c)) so low-density charts time out more. See docs/nav.md for every choice made where the thesis is silent.");
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gomdp_nav::{DiscRule, Interpolation, NavConfig};
+
+    #[test]
+    fn chart_and_heatmap_figures_are_written() {
+        let dir = std::env::temp_dir().join(format!("gomdp-nav-figures-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut nav = NavConfig::thesis();
+        nav.grid = 60;
+        let scn = Scenario::sample(&nav, 1, 6).unwrap();
+        let start = sweep_starts(&scn, 1, 1).unwrap()[0];
+        let navigator = Navigator::new(&scn, NavigatorConfig { growth: 0.4, w_max: 0.3, rule: DiscRule::standard(), interpolation: Interpolation::Bilinear });
+        let voyage = sail(&Sea::new(&scn, 0.3), &navigator, start);
+        let path = dir.join("trajectory.png");
+        plot_chart(&path, &scn, None, Some(&voyage), Some(0.3), "test").unwrap();
+        assert!(std::fs::metadata(&path).unwrap().len() > 1000);
+        let mut config = SweepConfig::quick(0);
+        config.nav = nav;
+        let mut cells = Vec::new();
+        for d in &config.densities {
+            for &w_max in &config.w_max {
+                for &growth in &config.growth {
+                    cells.push(CellSummary { density: d.name.clone(), w_max, growth, episodes: 1, success: w_max, crash: growth, timeout: 0.0, measurement_cost: 0.0 });
+                }
+            }
+        }
+        let figures = plot_heatmaps(&dir, &config, &cells).unwrap();
+        assert_eq!(figures.len(), 6);
+        assert!(figures.iter().all(|f| std::fs::metadata(f).unwrap().len() > 1000));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// The whole quick-scale section (about 10 s in release; gated because tests run at opt-level 1).
+    #[test]
+    fn quick_reproduce_writes_its_section() {
+        if std::env::var("GOMDP_SLOW_TESTS").as_deref() != Ok("1") {
+            return;
+        }
+        let dir = std::env::temp_dir().join(format!("gomdp-nav-reproduce-{}", std::process::id()));
+        let ctx = ReproduceContext { out_dir: dir.clone(), scale: Scale::Quick, seed: 0, progress: &|_, _, _| {} };
+        let section = reproduce(&ctx).unwrap();
+        assert_eq!(section.tables.len(), 6);
+        assert!(section.figures.len() >= 8);
+        assert!(dir.join("nav/summary.csv").exists());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
