@@ -7,6 +7,7 @@
 
 pub mod analysis;
 pub mod chem;
+pub mod chem_lab;
 mod error;
 pub mod heat;
 pub mod nav;
