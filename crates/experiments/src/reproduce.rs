@@ -25,6 +25,7 @@ pub fn experiments() -> Vec<Experiment> {
         Experiment { name: "solve", description: "chapter 2: exact MDP and POMDP solvers, the value-iteration bound", run: crate::solve::reproduce },
         Experiment { name: "analysis", description: "chapter 3: topology, path classes, sample-complexity bounds", run: crate::analysis::reproduce },
         Experiment { name: "heat", description: "chapter 4: the model heat engine, reference cycles, evolution", run: crate::heat::reproduce },
+        Experiment { name: "nav", description: "chapter 5: nautical navigation with controlled sensing", run: crate::nav::reproduce },
         Experiment { name: "chem", description: "chapter 6: the ChemGymRL reaction bench", run: crate::chem::reproduce },
         Experiment { name: "chem-lab", description: "chapter 6: extraction, distillation and the lab workflows", run: crate::chem_lab::reproduce },
     ]
