@@ -59,26 +59,37 @@ pub(crate) fn find_witness(w: &[f64], others: &[&[f64]]) -> Result<Witness> {
     let max_pivots = 50 * (n_rows + n_vars) + 1000;
     let mut pivots = 0;
     loop {
-        let obj = &tab[n_rows * width..(n_rows + 1) * width];
-        let Some(enter) = (0..n_vars + n_rows).find(|&j| obj[j] < -PIVOT_EPS) else {
-            break;
-        };
-        let mut leave: Option<(usize, f64)> = None;
-        for i in 0..n_rows {
-            let a = tab[i * width + enter];
-            if a > PIVOT_EPS {
-                let ratio = tab[i * width + rhs_col] / a;
-                let better = match leave {
-                    None => true,
-                    Some((l, best)) => ratio < best - PIVOT_EPS || (ratio <= best + PIVOT_EPS && basis[i] < basis[l]),
-                };
-                if better {
-                    leave = Some((i, ratio));
+        // Bland's rule: the lowest-index improving column that has a ratio test. The program is
+        // bounded (δ ≤ max |u − w|), so an improving column without a positive entry is rounding
+        // noise and is skipped rather than reported as unboundedness.
+        let mut step = None;
+        for enter in 0..n_vars + n_rows {
+            if tab[n_rows * width + enter] >= -PIVOT_EPS {
+                continue;
+            }
+            let mut leave: Option<(usize, f64)> = None;
+            for i in 0..n_rows {
+                let a = tab[i * width + enter];
+                if a > PIVOT_EPS {
+                    let ratio = tab[i * width + rhs_col] / a;
+                    let better = match leave {
+                        None => true,
+                        Some((l, best)) => {
+                            ratio < best - PIVOT_EPS || (ratio <= best + PIVOT_EPS && basis[i] < basis[l])
+                        }
+                    };
+                    if better {
+                        leave = Some((i, ratio));
+                    }
                 }
             }
+            if let Some((leave, _)) = leave {
+                step = Some((enter, leave));
+                break;
+            }
         }
-        let Some((leave, _)) = leave else {
-            return Err(Error::PomdpSolver("witness linear program is unbounded".into()));
+        let Some((enter, leave)) = step else {
+            break;
         };
         pivot(&mut tab, width, n_rows + 1, leave, enter);
         basis[leave] = enter;
