@@ -8,7 +8,7 @@ use clap::{Args, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use gomdp_experiments::nav::{plot_chart, plot_heatmaps};
-use gomdp_nav::sweep::{SweepConfig, run_sweep, summarize, summary_csv, sweep_starts, write_atomic};
+use gomdp_nav::sweep::{ShardSelection, SweepConfig, read_finished, run_shards, summarize, summary_csv, sweep_starts, write_atomic};
 use gomdp_nav::{CurrentModel, DiscRule, Interpolation, NavConfig, Navigator, NavigatorConfig, Scenario, Sea, ValueFunction, sail};
 
 /// Subcommands of `gomdp nav`.
@@ -126,6 +126,16 @@ pub struct SweepArgs {
     /// The configuration in DIR/config.json must match the flags.
     #[arg(long)]
     resume: bool,
+    /// Split the sweep over K independent workers (machines or processes sharing DIR).
+    ///
+    /// This worker runs the charts whose shard number is I modulo K (`--shard-index I`); the
+    /// tables and heatmaps are written once every chart of the sweep is in DIR/shards, so the
+    /// last worker to finish (or a later `--resume`) writes them.
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    shard_count: usize,
+    /// Which of the K workers this is, 0 <= I < K.
+    #[arg(long, value_name = "I", default_value_t = 0)]
+    shard_index: usize,
 }
 
 /// Runs a `gomdp nav` subcommand.
@@ -203,14 +213,36 @@ fn run_sweep_cmd(args: SweepArgs) -> anyhow::Result<()> {
         DensityArg::Medium => config.only_density("medium")?,
         DensityArg::High => config.only_density("high")?,
     };
-    let bar = ProgressBar::new(config.n_shards() as u64);
+    let selection = ShardSelection::new(args.shard_index, args.shard_count)?;
+    let n_selected = (0..config.n_shards()).filter(|&s| selection.contains(s)).count();
+    let bar = ProgressBar::new(n_selected as u64);
     bar.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} charts, eta {eta}")
             .context("progress bar template")?
             .progress_chars("=> "),
     );
-    let records = run_sweep(&config, &args.out, args.resume, &|done, _| bar.set_position(done as u64))?;
+    let clock = std::time::Instant::now();
+    let ran = run_shards(&config, &args.out, args.resume, selection, &|done, _| bar.set_position(done as u64))?;
     bar.finish();
+    let elapsed = clock.elapsed().as_secs_f64();
+    let per_chart = config.starts_per_chart * config.w_max.len() * config.growth.len();
+    println!(
+        "ran {ran} of the {n_selected} charts of shard {}/{} in {elapsed:.1} s ({:.2} s per chart, {} episodes each; load average {})",
+        selection.index,
+        selection.count,
+        elapsed / ran.max(1) as f64,
+        per_chart,
+        load_average()
+    );
+    let (records, finished) = read_finished(&config, &args.out)?;
+    if finished < config.n_shards() {
+        println!(
+            "{finished} of {} charts are finished in {}; the tables are written when all are (run the other shards, or --resume)",
+            config.n_shards(),
+            args.out.display()
+        );
+        return Ok(());
+    }
     let cells = summarize(&config, &records);
     let csv = args.out.join("summary.csv");
     write_atomic(&csv, summary_csv(&cells).as_bytes())?;
@@ -234,4 +266,12 @@ fn run_sweep_cmd(args: SweepArgs) -> anyhow::Result<()> {
         println!("wrote {}", f.display());
     }
     Ok(())
+}
+
+/// The 1, 5 and 15 minute load averages, or "unknown" where /proc/loadavg cannot be read.
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|| "unknown".into())
 }

@@ -128,13 +128,16 @@ pub struct Navigator<'a> {
     scenario: &'a Scenario,
     config: NavigatorConfig,
     nodes: Vec<[f64; 2]>,
+    /// max V over the grid, bounding each quadrature sample for pruning.
+    v_max: f64,
 }
 
 impl<'a> Navigator<'a> {
     /// The policy on `scenario`.
     #[must_use]
     pub fn new(scenario: &'a Scenario, config: NavigatorConfig) -> Self {
-        Navigator { scenario, config, nodes: config.rule.nodes() }
+        let v_max = scenario.value().values().iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Navigator { scenario, config, nodes: config.rule.nodes(), v_max }
     }
 
     /// The parameters.
@@ -223,7 +226,7 @@ impl<'a> Navigator<'a> {
         }
         let mut order: Vec<usize> = (0..point.len()).collect();
         order.sort_by(|&x, &y| point[y].total_cmp(&point[x]).then(x.cmp(&y)));
-        let v_max = self.scenario.value().values().iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let v_max = self.v_max;
         let first_still = (0..point.len()).find(|&a| cfg.speed(a) == 0.0);
         let mut best = (usize::MAX, f64::NEG_INFINITY);
         for a in order {

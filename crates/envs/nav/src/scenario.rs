@@ -83,6 +83,10 @@ pub struct Scenario {
     grid: Grid,
     hazard: Vec<bool>,
     value: ValueFunction,
+    /// M and r_f of every movement action, [`NavConfig::movement`] and
+    /// [`NavConfig::fuel_reward`] tabulated once: the policy reads them for every quadrature
+    /// sample (a heading's sine and cosine were 13 % of a sweep's time).
+    moves: Vec<([f64; 2], f64)>,
 }
 
 /// Attempts at drawing a water point before giving up.
@@ -95,7 +99,7 @@ impl Scenario {
         let grid = Grid::new(config.grid, chart.size());
         let hazard = hazard_raster(&chart, &grid);
         let value = ValueFunction::solve(config, &chart, &target, &grid, &hazard, CurrentModel::Still)?;
-        Ok(Scenario { config: config.clone(), chart, target, grid, hazard, value })
+        Ok(Scenario { moves: move_table(config), config: config.clone(), chart, target, grid, hazard, value })
     }
 
     /// The chart of (`seed`, `n_islands`) with a target drawn uniformly in water from the stream
@@ -114,7 +118,7 @@ impl Scenario {
             // A target in a small lagoon is redrawn: at least 5 % of the sea must reach it.
             let water = hazard.iter().filter(|h| !**h).count();
             if reachable * 20 >= water {
-                return Ok(Scenario { config: config.clone(), chart, target, grid, hazard, value });
+                return Ok(Scenario { moves: move_table(config), config: config.clone(), chart, target, grid, hazard, value });
             }
         }
         Err(err("no target reachable from 5 % of the sea in 20 draws"))
@@ -196,9 +200,8 @@ impl Scenario {
     #[inline]
     #[must_use]
     pub fn action_value(&self, p: [f64; 2], w: [f64; 2], a: usize, interp: Interpolation) -> f64 {
-        let m = self.config.movement(a);
+        let (m, fuel) = self.moves[a];
         let v = [m[0] + w[0], m[1] + w[1]];
-        let fuel = self.config.fuel_reward(a);
         if !self.path_is_clear(p, v) {
             return fuel + self.config.crash_reward;
         }
@@ -228,6 +231,11 @@ impl Scenario {
     pub fn in_target(&self, p: [f64; 2]) -> bool {
         self.target.contains(p[0], p[1], self.chart.size())
     }
+}
+
+/// M and r_f of every movement action of `config`.
+fn move_table(config: &NavConfig) -> Vec<([f64; 2], f64)> {
+    (0..config.n_moves()).map(|a| (config.movement(a), config.fuel_reward(a))).collect()
 }
 
 /// See [`Scenario::path_is_clear`]: walks every cell the segment p + t v, t in [0, 1], passes

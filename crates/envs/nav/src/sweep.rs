@@ -278,6 +278,46 @@ pub fn run_shard(config: &SweepConfig, shard: usize) -> Result<Vec<EpisodeRecord
     Ok(records)
 }
 
+/// A subset of a sweep's shards for one worker: the shards s with s mod `count` = `index`.
+///
+/// Shards are ordered low, medium, high density, so every selection of a large sweep samples
+/// all three classes; `count` workers with indices 0..count together run the whole sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ShardSelection {
+    /// This worker's residue, 0 <= index < count.
+    pub index: usize,
+    /// Number of workers.
+    pub count: usize,
+}
+
+impl ShardSelection {
+    /// Every shard.
+    #[must_use]
+    pub fn all() -> Self {
+        ShardSelection { index: 0, count: 1 }
+    }
+
+    /// The selection `index` of `count`, checked.
+    pub fn new(index: usize, count: usize) -> Result<Self> {
+        if count == 0 || index >= count {
+            return Err(Error::Config(format!("shard index {index} is not in 0..{count}")));
+        }
+        Ok(ShardSelection { index, count })
+    }
+
+    /// Whether `shard` belongs to the selection.
+    #[must_use]
+    pub fn contains(&self, shard: usize) -> bool {
+        shard % self.count == self.index
+    }
+
+    /// Whether this is every shard.
+    #[must_use]
+    pub fn is_all(&self) -> bool {
+        self.count == 1
+    }
+}
+
 /// Runs every shard of `config` not yet on disk under `dir/shards/` (all of them unless
 /// `resume`), writing each shard's records atomically when it finishes, then returns all records
 /// in shard order. `progress(done, total)` is called after each shard.
@@ -290,12 +330,34 @@ pub fn run_sweep(
     resume: bool,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<EpisodeRecord>> {
+    run_shards(config, dir, resume, ShardSelection::all(), progress)?;
+    let shards_dir = dir.join("shards");
+    let mut all = Vec::with_capacity(config.n_episodes());
+    for shard in 0..config.n_shards() {
+        all.extend(read_shard(&shards_dir.join(config.shard_file(shard)?))?);
+    }
+    Ok(all)
+}
+
+/// Runs the shards of `selection` (see [`run_sweep`] for `resume` and `progress`, here counting
+/// the selection's shards only) and returns how many of them were run rather than read back.
+///
+/// A partial selection never mixes configurations: if `dir/config.json` holds another config it
+/// is refused even without `resume`, because the other workers' record files would be stale.
+pub fn run_shards(
+    config: &SweepConfig,
+    dir: &Path,
+    resume: bool,
+    selection: ShardSelection,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<usize> {
     config.check()?;
+    ShardSelection::new(selection.index, selection.count)?;
     let shards_dir = dir.join("shards");
     std::fs::create_dir_all(&shards_dir).map_err(|e| Error::Io { path: shards_dir.clone(), source: e })?;
     let config_path = dir.join("config.json");
     let json = serde_json::to_string_pretty(config).map_err(|e| record_error(&config_path, e))?;
-    if resume && config_path.exists() {
+    if (resume || !selection.is_all()) && config_path.exists() {
         let old = std::fs::read_to_string(&config_path).map_err(|e| Error::Io { path: config_path.clone(), source: e })?;
         let old: SweepConfig = serde_json::from_str(&old).map_err(|e| record_error(&config_path, e))?;
         if &old != config {
@@ -306,9 +368,10 @@ pub fn run_sweep(
         }
     }
     write_atomic(&config_path, json.as_bytes())?;
-    let total = config.n_shards();
+    let selected: Vec<usize> = (0..config.n_shards()).filter(|&s| selection.contains(s)).collect();
+    let total = selected.len();
     let mut pending = Vec::new();
-    for shard in 0..total {
+    for &shard in &selected {
         let path = shards_dir.join(config.shard_file(shard)?);
         if !(resume && read_shard(&path).is_ok()) {
             pending.push(shard);
@@ -329,11 +392,27 @@ pub fn run_sweep(
         progress(d, total);
         Ok(())
     })?;
-    let mut all = Vec::with_capacity(config.n_episodes());
-    for shard in 0..total {
-        all.extend(read_shard(&shards_dir.join(config.shard_file(shard)?))?);
+    Ok(pending.len())
+}
+
+/// The records of every complete shard file of `config` under `dir/shards/`, in shard order, and
+/// how many shards they came from (all of them once every worker has finished).
+pub fn read_finished(config: &SweepConfig, dir: &Path) -> Result<(Vec<EpisodeRecord>, usize)> {
+    let shards_dir = dir.join("shards");
+    let per_shard = config.starts_per_chart * config.w_max.len() * config.growth.len();
+    let (mut all, mut n) = (Vec::new(), 0);
+    for shard in 0..config.n_shards() {
+        let path = shards_dir.join(config.shard_file(shard)?);
+        if path.exists() {
+            let records = read_shard(&path)?;
+            if records.len() != per_shard {
+                return Err(Error::Record { path, message: format!("{} records, expected {per_shard}", records.len()) });
+            }
+            all.extend(records);
+            n += 1;
+        }
     }
-    Ok(all)
+    Ok((all, n))
 }
 
 /// The records of one shard file.
@@ -426,4 +505,69 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 fn record_error(path: &Path, e: serde_json::Error) -> Error {
     Error::Record { path: path.to_path_buf(), message: e.to_string() }
+}
+
+/// The difference of an outcome rate between two density classes, with charts as the
+/// independent units: episodes on one chart share its islands, target and currents, so they are
+/// not independent draws, but charts are.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct RateDifference {
+    /// Mean over the first class's charts of each chart's rate.
+    pub first: f64,
+    /// The same for the second class.
+    pub second: f64,
+    /// first - second.
+    pub difference: f64,
+    /// Standard error of the difference (Welch: sqrt(s1^2 / n1 + s2^2 / n2)).
+    pub std_err: f64,
+    /// Charts in each class.
+    pub charts: (usize, usize),
+}
+
+impl RateDifference {
+    /// The normal-approximation confidence interval difference +- z std_err (z = 1.96: 95 %).
+    #[must_use]
+    pub fn interval(&self, z: f64) -> (f64, f64) {
+        (self.difference - z * self.std_err, self.difference + z * self.std_err)
+    }
+
+    /// difference / std_err: the Welch statistic (above 1.645: one-sided significant at 5 %).
+    #[must_use]
+    pub fn z_score(&self) -> f64 {
+        if self.std_err > 0.0 { self.difference / self.std_err } else { f64::NAN }
+    }
+}
+
+/// Each chart's rate of `outcome` over its records of density `density` that pass `select`, in
+/// chart order (charts without such records are left out).
+#[must_use]
+pub fn chart_rates(records: &[EpisodeRecord], density: &str, outcome: NavOutcome, select: &dyn Fn(&EpisodeRecord) -> bool) -> Vec<f64> {
+    let mut per_chart: std::collections::BTreeMap<usize, (usize, usize)> = std::collections::BTreeMap::new();
+    for r in records.iter().filter(|r| r.density == density && select(r)) {
+        let e = per_chart.entry(r.chart).or_default();
+        e.0 += usize::from(r.outcome == outcome);
+        e.1 += 1;
+    }
+    per_chart.values().map(|&(k, n)| k as f64 / n as f64).collect()
+}
+
+/// The chart-level difference of the `outcome` rate between densities `first` and `second` over
+/// the records passing `select` (see [`RateDifference`]).
+#[must_use]
+pub fn compare_densities(
+    records: &[EpisodeRecord],
+    first: &str,
+    second: &str,
+    outcome: NavOutcome,
+    select: &dyn Fn(&EpisodeRecord) -> bool,
+) -> RateDifference {
+    let stats = |v: &[f64]| {
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n.max(1.0);
+        let var = if v.len() > 1 { v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
+        (mean, var / n.max(1.0))
+    };
+    let (a, b) = (chart_rates(records, first, outcome, select), chart_rates(records, second, outcome, select));
+    let ((ma, va), (mb, vb)) = (stats(&a), stats(&b));
+    RateDifference { first: ma, second: mb, difference: ma - mb, std_err: (va + vb).sqrt(), charts: (a.len(), b.len()) }
 }

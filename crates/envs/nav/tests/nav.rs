@@ -1,7 +1,7 @@
 //! The checks of issue 4, item 7: physics and policy properties with fixed seeds.
 
 use gomdp_core::{Action, Env, EnvOptions, Outcome, Registry};
-use gomdp_nav::sweep::{SweepConfig, run_shard, run_sweep, summarize, summary_csv};
+use gomdp_nav::sweep::{ShardSelection, SweepConfig, read_finished, run_shard, run_shards, run_sweep, summarize, summary_csv};
 use gomdp_nav::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -296,14 +296,23 @@ fn quick_sweep_shows_the_section_5_5_trends_and_resumes_exactly() {
     for shard in [0, 5, 11] {
         std::fs::remove_file(shards.join(cfg.shard_file(shard).unwrap())).unwrap();
     }
+    // Worker 1 of 2 (odd shards) fills in 5 and 11; the finished records are the other ten.
+    let odd = ShardSelection::new(1, 2).unwrap();
+    assert_eq!(run_shards(&cfg, &dir, true, odd, &|_, total| assert_eq!(total, 6)).unwrap(), 2);
+    let (partial, finished) = read_finished(&cfg, &dir).unwrap();
+    assert_eq!(finished, 11);
+    assert_eq!(partial, records[27..].to_vec());
     let count = std::sync::atomic::AtomicUsize::new(0);
     let resumed = run_sweep(&cfg, &dir, true, &|done, _| {
         count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        assert!(done >= 9);
+        assert!(done >= 11);
     })
     .unwrap();
     assert_eq!(resumed, records);
-    assert_eq!(count.into_inner(), 4);
+    assert_eq!(count.into_inner(), 2);
+    // A worker never writes into a directory holding another configuration, even without resume.
+    assert!(run_shards(&SweepConfig::quick(1), &dir, false, odd, &|_, _| {}).is_err());
+    assert!(ShardSelection::new(2, 2).is_err());
     // A shard is a pure function of (config, index).
     assert_eq!(run_shard(&cfg, 5).unwrap(), records[5 * 27..6 * 27].to_vec());
     // Resuming with another configuration is refused.
