@@ -11,6 +11,7 @@ use differential_equations::solution::Solution;
 use differential_equations::traits::State;
 
 use crate::error::{Error, Result};
+use crate::rk45::Rk45;
 
 /// An autonomous system dy/dt = f(y) (thesis eq. 8.8: the rates do not depend on t).
 pub trait OdeSystem {
@@ -83,6 +84,42 @@ impl Default for DormandPrince {
     }
 }
 
+/// Which implementation of Dormand-Prince 5(4) integrates a reaction step.
+///
+/// Both run scipy's RK45 rules (same initial step, error norm, controller and tolerances), so
+/// their trajectories agree to rounding; the tests assert it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum IntegratorKind {
+    /// The hand-written, allocation-free [`Rk45`] (the default; about twice as fast).
+    #[default]
+    Rk45,
+    /// The `differential-equations` crate's `dopri5` through [`DormandPrince`]: the reference.
+    OdeCrate,
+}
+
+impl IntegratorKind {
+    /// Both kinds, fast path first.
+    pub const ALL: [IntegratorKind; 2] = [IntegratorKind::Rk45, IntegratorKind::OdeCrate];
+
+    /// The integrator of this kind with `tolerances` (checked) and the default step limit.
+    pub fn build(self, tolerances: Tolerances) -> Result<std::sync::Arc<dyn Integrator>> {
+        let tolerances = tolerances.check()?;
+        Ok(match self {
+            IntegratorKind::Rk45 => std::sync::Arc::new(Rk45 { tolerances, ..Rk45::default() }),
+            IntegratorKind::OdeCrate => std::sync::Arc::new(DormandPrince { tolerances, ..DormandPrince::default() }),
+        })
+    }
+
+    /// Short name: `rk45` or `ode-crate`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            IntegratorKind::Rk45 => "rk45",
+            IntegratorKind::OdeCrate => "ode-crate",
+        }
+    }
+}
+
 struct Adapter<'a>(&'a dyn OdeSystem);
 
 impl ODE<f64, Vec<f64>> for Adapter<'_> {
@@ -96,18 +133,20 @@ fn rms(values: impl Iterator<Item = f64>, n: usize) -> f64 {
 }
 
 /// scipy's `select_initial_step` for an explicit method whose error estimator has order 4.
-fn scipy_initial_step(system: &dyn OdeSystem, y0: &[f64], duration: f64, tol: Tolerances) -> f64 {
+///
+/// Writes f(y0) into `f0` (length of `y0`) and returns the step and the number of right-hand
+/// side evaluations (2).
+pub(crate) fn scipy_initial_step(system: &dyn OdeSystem, y0: &[f64], duration: f64, tol: Tolerances, f0: &mut [f64]) -> (f64, usize) {
     let n = y0.len();
-    let mut buffer = [0.0f64; 4 * PADDED];
+    let mut buffer = [0.0f64; 3 * PADDED];
     let mut heap = Vec::new();
     let work: &mut [f64] = if n <= PADDED {
-        &mut buffer[..4 * n]
+        &mut buffer[..3 * n]
     } else {
-        heap.resize(4 * n, 0.0);
+        heap.resize(3 * n, 0.0);
         &mut heap
     };
-    let (f0, rest) = work.split_at_mut(n);
-    let (scale, rest) = rest.split_at_mut(n);
+    let (scale, rest) = work.split_at_mut(n);
     let (y1, f1) = rest.split_at_mut(n);
     system.rhs(y0, f0);
     for (s, y) in scale.iter_mut().zip(y0) {
@@ -123,7 +162,7 @@ fn scipy_initial_step(system: &dyn OdeSystem, y0: &[f64], duration: f64, tol: To
     system.rhs(y1, f1);
     let d2 = rms(f1.iter().zip(f0.iter()).zip(scale.iter()).map(|((a, b), s)| (a - b) / s), n) / h0;
     let h1 = if d1 <= 1e-15 && d2 <= 1e-15 { (h0 * 1e-3).max(1e-6) } else { (0.01 / d1.max(d2)).powf(1.0 / 5.0) };
-    (100.0 * h0).min(h1).min(duration)
+    ((100.0 * h0).min(h1).min(duration), 2)
 }
 
 /// Keeps only the state at the end of the interval (the original takes `.y[:, -1]`).
@@ -197,8 +236,9 @@ impl Integrator for DormandPrince {
             return Ok(IntegrationStats::default());
         }
         let tol = self.tolerances.check()?;
-        let h0 = scipy_initial_step(system, y, duration, tol);
         let n = y.len();
+        let mut f0 = vec![0.0; n];
+        let (h0, _) = scipy_initial_step(system, y, duration, tol, &mut f0);
         if n <= PADDED {
             // Small systems run on a stack array (no allocation per stage). The zero padding
             // adds nothing to the error sum, and tolerances scaled by sqrt(n / 16) keep the RMS

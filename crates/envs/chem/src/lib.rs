@@ -52,6 +52,7 @@ mod material;
 mod reaction;
 mod reaction_bench;
 mod register;
+mod rk45;
 mod spectrometer;
 mod vessel;
 
@@ -64,7 +65,8 @@ pub use manager::{LAB_ENV_IDS, LabManager, ManagerAction, ManagerConfig, SLOT_FE
 pub use distill::{AdaptiveEuler, DISTILL_HEAT, DistillBench, DistillConfig, wurtz_distill_heuristic};
 pub use extract::{ExtractBench, ExtractConfig, ExtractKind, EXTRACT_AMOUNTS, water_oil_heuristic, wurtz_extract_heuristic};
 pub use heuristics::{ReactionPolicy, fict_heuristic, wurtz_heuristic};
-pub use integrator::{DormandPrince, IntegrationStats, Integrator, OdeSystem, Tolerances};
+pub use integrator::{DormandPrince, IntegrationStats, Integrator, IntegratorKind, OdeSystem, Tolerances};
+pub use rk45::Rk45;
 pub use legacy_rng::LegacyRng;
 pub use material::{Densities, Formula, Material, Peak, Phase, SPECTRUM_MAX_NM, SPECTRUM_MIN_NM, SPECTRUM_POINTS};
 pub use reaction::{GAS_CONSTANT, Imbalance, Kinetics, Reaction, ReactionSet, Reactor};

@@ -7,7 +7,7 @@ use gomdp_core::{Action, Env, Info, InfoValue, Space, StepResult};
 
 use crate::catalog::{Catalog, DataSet};
 use crate::error::{Error, Result};
-use crate::integrator::{DormandPrince, Tolerances};
+use crate::integrator::{IntegratorKind, Tolerances};
 use crate::legacy_rng::LegacyRng;
 use crate::material::SPECTRUM_POINTS;
 use crate::reaction::Reactor;
@@ -100,13 +100,16 @@ pub struct ReactionBenchConfig {
     pub tolerances: Tolerances,
     /// Restrict the targets to this one (the original's `targets=[...]` argument).
     pub target: Option<String>,
+    /// Which Dormand-Prince 5(4) implementation runs the reaction step (hand-written by
+    /// default; the ODE crate's is the reference).
+    pub integrator: IntegratorKind,
 }
 
 impl ReactionBenchConfig {
     /// The original's settings for `data_set`.
     #[must_use]
     pub fn new(data_set: DataSet) -> ReactionBenchConfig {
-        ReactionBenchConfig { data_set, tolerances: Tolerances::default(), target: None }
+        ReactionBenchConfig { data_set, tolerances: Tolerances::default(), target: None, integrator: IntegratorKind::default() }
     }
 }
 
@@ -220,7 +223,7 @@ impl ReactionBench {
         for target in &layout.targets {
             catalog.material(target)?;
         }
-        let integrator = DormandPrince { tolerances: config.tolerances.check()?, ..DormandPrince::default() };
+        let integrator = config.integrator.build(config.tolerances)?;
         let quirks = VesselQuirks { pour_reverts_to_class: config.data_set == DataSet::ChemGymRL };
         let make = |label: &str, name: &str, mol: f64| -> Result<Vessel> {
             let mut v = Vessel::new(label, 1.0);
@@ -236,7 +239,7 @@ impl ReactionBench {
         let n_obs = 3 + SPECTRUM_POINTS + layout.targets.len();
         let n_act = 1 + layout.reagents.len();
         Ok(ReactionBench {
-            reactor: Reactor::new(set, Arc::new(integrator)),
+            reactor: Reactor::new(set, integrator),
             vessels: template.clone(),
             template,
             target: 0,

@@ -19,7 +19,7 @@ fn config(id: &str, options: &EnvOptions) -> gomdp_core::Result<ReactionBenchCon
         None => None,
         Some(_) => Some(options.str_or(id, "target", "")?),
     };
-    Ok(ReactionBenchConfig { data_set, tolerances, target })
+    Ok(ReactionBenchConfig { tolerances, target, ..ReactionBenchConfig::new(data_set) })
 }
 
 fn bench(id: &str, kind: ReactionBenchKind, options: &EnvOptions) -> gomdp_core::Result<ReactionBench> {
