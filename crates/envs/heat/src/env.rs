@@ -274,6 +274,9 @@ impl HeatEngine {
         Ok(HeatEngine { core })
     }
 
+    // `engine`, `state` and `ledger` repeat on `HeatEngineMdp` on purpose: both are public types,
+    // and one-line delegations to `Core` read better than a macro that hides which methods exist.
+
     /// The physics.
     #[must_use]
     pub fn engine(&self) -> &Engine {
@@ -331,13 +334,8 @@ impl Env for HeatEngine {
         let (record, volume_index) = self.core.propose(process);
         self.core.commit(record, volume_index);
         self.write_obs(obs);
-        if self.core.steps < self.core.episode_steps {
-            return Ok(StepResult {
-                reward: 0.0,
-                terminated: false,
-                truncated: false,
-                info: Info::new(),
-            });
+        if !self.core.horizon_reached() {
+            return Ok(running_step());
         }
         let score = self.score();
         let ledger = &self.core.ledger;
@@ -350,12 +348,7 @@ impl Env for HeatEngine {
             .with("work", InfoValue::Float(ledger.total_work()))
             .with("heat_in", InfoValue::Float(ledger.total_heat_in()))
             .with("outcome", InfoValue::Text(outcome(score).to_owned()));
-        Ok(StepResult {
-            reward: score,
-            terminated: true,
-            truncated: false,
-            info,
-        })
+        Ok(final_step(score, info))
     }
 }
 
@@ -525,20 +518,10 @@ impl Env for HeatEngineMdp {
             }
         }
         self.write_obs(obs);
-        if !ended_by_agent && self.core.steps < self.core.episode_steps {
-            return Ok(StepResult {
-                reward: 0.0,
-                terminated: false,
-                truncated: false,
-                info: Info::new(),
-            });
+        if !ended_by_agent && !self.core.horizon_reached() {
+            return Ok(running_step());
         }
-        Ok(StepResult {
-            reward: self.net_work(),
-            terminated: true,
-            truncated: false,
-            info: self.end_info(),
-        })
+        Ok(final_step(self.net_work(), self.end_info()))
     }
 }
 
@@ -604,6 +587,11 @@ impl Core {
         self.ledger.push(record);
     }
 
+    /// Whether the K = `episode_steps` steps of the episode are taken.
+    fn horizon_reached(&self) -> bool {
+        self.steps >= self.episode_steps
+    }
+
     fn write_state(&self, obs: &mut [f32]) {
         let e = &self.engine;
         match self.observation {
@@ -626,6 +614,27 @@ impl Core {
 /// η_C = 1 - T_c/T_h, thesis eq. (4.3).
 fn carnot_bound(engine: &Engine) -> f64 {
     1.0 - engine.cold_temp() / engine.hot_temp()
+}
+
+/// A step before the episode's end: both engines pay their reward only at the end.
+fn running_step() -> StepResult {
+    StepResult {
+        reward: 0.0,
+        terminated: false,
+        truncated: false,
+        info: Info::new(),
+    }
+}
+
+/// The last step of an episode: a termination (the horizon K is part of the problem, so there is
+/// nothing to bootstrap) paying the episode's `reward`.
+fn final_step(reward: f64, info: Info) -> StepResult {
+    StepResult {
+        reward,
+        terminated: true,
+        truncated: false,
+        info,
+    }
 }
 
 fn outcome(score: f64) -> &'static str {

@@ -102,28 +102,25 @@ impl ThermoLedger {
     /// η_K for K = 1..=len, `None` where no heat had been drawn yet.
     #[must_use]
     pub fn efficiency_curve(&self) -> Vec<Option<f64>> {
-        let (mut work, mut heat_in) = (0.0, 0.0);
-        self.steps
-            .iter()
-            .map(|s| {
-                work += s.work;
-                heat_in += s.heat_in;
-                (heat_in > 0.0).then(|| work / heat_in)
-            })
+        self.running_totals()
+            .map(|(work, heat_in)| (heat_in > 0.0).then(|| work / heat_in))
             .collect()
     }
 
     /// Cumulative (Σ ΔQ_in, Σ ΔW) in kJ after each step, for ΔW-against-ΔQ plots (figure 4.3 c-d).
     #[must_use]
     pub fn work_against_heat(&self) -> Vec<(f64, f64)> {
-        let (mut work, mut heat_in) = (0.0, 0.0);
-        self.steps
-            .iter()
-            .map(|s| {
-                work += s.work;
-                heat_in += s.heat_in;
-                (heat_in, work)
-            })
+        self.running_totals()
+            .map(|(work, heat_in)| (heat_in, work))
             .collect()
+    }
+
+    /// (Σ ΔW, Σ ΔQ_in) in kJ after each step K = 1..=len, summed in step order as in `push`.
+    fn running_totals(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.steps.iter().scan((0.0, 0.0), |(work, heat_in), s| {
+            *work += s.work;
+            *heat_in += s.heat_in;
+            Some((*work, *heat_in))
+        })
     }
 }

@@ -30,6 +30,18 @@ fn assert_first_law_everywhere(engine: &Engine, ledger: &ThermoLedger) {
     }
 }
 
+/// A Stirling cycle over the engine's whole volume range from (V_max, T_c): isothermal
+/// compression at T_c to V_min, isochoric heating to T_h, isothermal expansion back to V_max.
+fn full_range_stirling(engine: &Engine) -> Vec<Process> {
+    let n = engine.n_volume_steps();
+    [
+        vec![Process::ColdIsothermalCompression; n],
+        vec![Process::IsochoricHeating],
+        vec![Process::HotIsothermalExpansion; n],
+    ]
+    .concat()
+}
+
 fn check_cycle(kind: CycleKind, ratio: Option<f64>, dv: f64, expect: f64) {
     let e = engine(dv);
     let cycle = match (kind, ratio) {
@@ -266,12 +278,7 @@ fn mdp_engine_budgets_and_numbers() {
     let mut env = HeatEngineMdp::new(&HeatEngineMdpConfig::thesis(2e-5)).unwrap();
     env.reset(None).unwrap();
     let n = e.n_volume_steps();
-    let stirling: Vec<Process> = [
-        vec![Process::ColdIsothermalCompression; n],
-        vec![Process::IsochoricHeating],
-        vec![Process::HotIsothermalExpansion; n],
-    ]
-    .concat();
+    let stirling = full_range_stirling(&e);
     for process in stirling.iter().chain(stirling.iter()) {
         let (_, reward, terminated, _, _) = env.step(&Action::Discrete(process.index())).unwrap();
         assert!(!terminated && reward == 0.0);
@@ -513,13 +520,7 @@ fn stirling_is_exact_for_any_step() {
     // Isothermal work telescopes, so the discretised Stirling cycle is exact on any grid.
     for dv in [2e-4, 1e-4, 3e-5, 2e-5] {
         let e = engine(dv);
-        let n = e.n_volume_steps();
-        let cycle: Vec<Process> = [
-            vec![Process::ColdIsothermalCompression; n],
-            vec![Process::IsochoricHeating],
-            vec![Process::HotIsothermalExpansion; n],
-        ]
-        .concat();
+        let cycle = full_range_stirling(&e);
         let ledger = run_on_grid(&e, 0, e.initial_state(), &[cycle.clone(), cycle].concat());
         let eta = ledger.efficiency().unwrap();
         assert!(
