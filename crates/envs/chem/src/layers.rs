@@ -72,6 +72,8 @@ pub struct LayerState {
     image: Option<Vec<f32>>,
     /// Layer index of each pixel (air = number of layers − 1).
     indices: Vec<usize>,
+    /// Reused work arrays.
+    scratch: Scratch,
 }
 
 impl LayerState {
@@ -91,6 +93,7 @@ impl LayerState {
             n_solvents: 0,
             image: None,
             indices: Vec::new(),
+            scratch: Scratch::default(),
         }
     }
 
@@ -178,51 +181,61 @@ impl LayerState {
         let e3 = f32r(1e-3);
         let scaling = f32r(1e-2);
         let t_scale = 25.0;
+        let MixScratch { layer_idx, v, dens, lpol, rows, s_amt, s, order, diff, sf, time, dt, g, weights, st, st0, v_layer } = &mut self.scratch.mix;
 
         // Layer materials: solvents, then misc (undissolved non-solvents), then air.
-        let solvent_names: Vec<String> = vessel.solvents().to_vec();
-        let n_solv = solvent_names.len();
-        let solvent_mol: f64 = solvent_names.iter().map(|s| vessel.mol(s)).sum();
+        let portions = vessel.portions();
+        let n_solv = vessel.solvents().len();
+        let solvent_mol: f64 = vessel.solvents().iter().map(|s| vessel.mol(s)).sum();
         let no_solvent = solvent_mol <= 1e-12;
-        let mut layer_idx: Vec<usize> = solvent_names.iter().filter_map(|s| vessel.portions().iter().position(|p| p.material.name == *s)).collect();
-        for (i, p) in vessel.portions().iter().enumerate() {
+        layer_idx.clear();
+        layer_idx.extend(vessel.solvents().iter().filter_map(|s| portions.iter().position(|p| p.material.name == *s)));
+        for (i, p) in portions.iter().enumerate() {
             if !p.material.solvent && (no_solvent || !p.material.solute) {
                 layer_idx.push(i);
             }
         }
-        let portions = vessel.portions();
-        let mut v: Vec<f64> = layer_idx.iter().map(|&i| portions[i].litres()).collect();
+        v.clear();
+        v.extend(layer_idx.iter().map(|&i| portions[i].litres()));
         let filled: f64 = v.iter().sum();
         v.push(vessel.volume - filled);
-        let v: Vec<f64> = v.into_iter().map(f32r).collect();
-        let mut dens: Vec<f64> = layer_idx.iter().map(|&i| f32r(portions[i].material.current_density() * 1000.0)).collect();
+        v.iter_mut().for_each(|x| *x = f32r(*x));
+        dens.clear();
+        dens.extend(layer_idx.iter().map(|&i| f32r(portions[i].material.current_density() * 1000.0)));
         dens.push(f32r(AIR_DENSITY));
-        let mut colors: Vec<f32> = layer_idx.iter().map(|&i| portions[i].material.color as f32).collect();
-        colors.push(AIR_COLOR);
-        let materials: Vec<String> = layer_idx.iter().map(|&i| portions[i].material.name.clone()).collect();
-        let lpol: Vec<f64> = layer_idx[..n_solv.min(layer_idx.len())].iter().map(|&i| f32r(portions[i].material.polarity)).collect();
+        self.colors.clear();
+        self.colors.extend(layer_idx.iter().map(|&i| portions[i].material.color as f32));
+        self.colors.push(AIR_COLOR);
+        if self.materials.len() != layer_idx.len() || self.materials.iter().zip(layer_idx.iter()).any(|(m, &i)| *m != portions[i].material.name) {
+            self.materials.clear();
+            self.materials.extend(layer_idx.iter().map(|&i| portions[i].material.name.clone()));
+        }
+        lpol.clear();
+        lpol.extend(layer_idx[..n_solv.min(layer_idx.len())].iter().map(|&i| f32r(portions[i].material.polarity)));
         let n_solv = lpol.len();
-        // Solutes, in the solute table's order.
-        let rows: Vec<(usize, f64, f64)> = vessel
-            .solute_table()
-            .iter()
-            .enumerate()
-            .filter_map(|(r, (name, _))| vessel.portion(name).map(|p| (r, f32r(p.material.polarity), f32r(p.material.litres(1.0)))))
-            .collect();
-        let mut s_amt: Vec<Vec<f64>> = rows.iter().map(|&(r, _, _)| vessel.solute_table()[r].1.iter().take(n_solv).map(|x| f32r(*x)).collect()).collect();
-        for row in &mut s_amt {
-            row.resize(n_solv, 0.0);
+        // Solutes, in the solute table's order; their partition is `s_amt` (row-major, n_solv).
+        rows.clear();
+        s_amt.clear();
+        for (r, (name, cells)) in vessel.solute_table().iter().enumerate() {
+            if let Some(p) = vessel.portion(name) {
+                rows.push((r, f32r(p.material.polarity), f32r(p.material.litres(1.0))));
+                s_amt.extend(cells.iter().take(n_solv).map(|x| f32r(*x)));
+                s_amt.resize(rows.len() * n_solv, 0.0);
+            }
         }
         let n_layers = v.len();
 
-        let mut s: Vec<f64> = self.variances.clone();
-        let x: Vec<f64> = self.positions.clone();
+        s.clear();
+        s.extend_from_slice(&self.variances);
+        let x = &self.positions;
         let vtot = f32r(v.iter().sum());
-        // Densest first.
-        let mut order: Vec<usize> = (0..n_layers).collect();
+        // Densest first (a stable ascending sort, reversed, as the original's argsort()[::-1]).
+        order.clear();
+        order.extend(0..n_layers);
         order.sort_by(|a, b| dens[*a].total_cmp(&dens[*b]));
         order.reverse();
-        let diff: Vec<f64> = (0..n_layers).map(|j| f32r((0..n_layers).map(|i| dens[i] - dens[j]).sum::<f64>().abs().max(e3))).collect();
+        diff.clear();
+        diff.extend((0..n_layers).map(|j| f32r((0..n_layers).map(|i| dens[i] - dens[j]).sum::<f64>().abs().max(e3))));
         let max_var = vtot / MAXVAR;
         let mut solute_mixing: f64 = 0.0;
         for i in 0..n_solv {
@@ -248,30 +261,32 @@ impl LayerState {
             }
         }
         if s.len() != n_layers {
-            let mut rebuilt: Vec<f64> = v.iter().map(|vi| vi / MINVAR).collect();
-            rebuilt[..n_solv].copy_from_slice(&s[..n_solv]);
-            s = rebuilt;
+            // Rebuild: settled variances, the solvent entries kept.
+            s.resize(n_layers.max(n_solv), 0.0);
+            for j in n_solv..n_layers {
+                s[j] = v[j] / MINVAR;
+            }
+            s.truncate(n_layers);
         }
-        let sf: Vec<f64> = v.iter().map(|vi| vi / MINVAR).collect();
+        sf.clear();
+        sf.extend(v.iter().map(|vi| vi / MINVAR));
         let si = vtot / MAXVAR;
-        let mut time: Vec<f64> = (0..n_layers)
-            .map(|j| {
-                let sj = s[j].max(sf[j] + tol).min(si - tol);
-                let ratio = ((si - sf[j]) / (sj - sf[j])).max(1.0);
-                (ratio.ln() / 2.0).sqrt() * vtot
-            })
-            .collect();
+        time.clear();
+        time.extend((0..n_layers).map(|j| {
+            let sj = s[j].max(sf[j] + tol).min(si - tol);
+            let ratio = ((si - sf[j]) / (sj - sf[j])).max(1.0);
+            (ratio.ln() / 2.0).sqrt() * vtot
+        }));
         let last = n_layers - 1;
         let (t_air, diff_air) = (time[last], diff[last]);
         for j in n_solv..n_layers {
             time[j] = t_air / diff_air * diff[j];
         }
-        let dt: Vec<f64> = (0..n_layers)
-            .map(|j| {
-                let ratio = (v[j] / vtot).clamp(0.0, 1.0 - e3);
-                mixing * diff[j] / (1.0 - ratio).powi(2) * scaling
-            })
-            .collect();
+        dt.clear();
+        dt.extend((0..n_layers).map(|j| {
+            let ratio = (v[j] / vtot).clamp(0.0, 1.0 - e3);
+            mixing * diff[j] / (1.0 - ratio).powi(2) * scaling
+        }));
         if mixing < -1e-4 {
             let dt_min = dt.iter().copied().fold(f64::INFINITY, f64::min);
             for j in 0..n_layers {
@@ -282,13 +297,11 @@ impl LayerState {
                 }
             }
         }
-        let g: Vec<f64> = (0..n_layers)
-            .map(|j| {
-                let tj = (time[j] + dt[j]).max(0.0);
-                (-2.0 * (tj / vtot).powi(2)).exp()
-            })
-            .collect();
-        let c_new: Vec<f64> = (0..n_layers).map(|j| sf[j] + (si - sf[j]) * g[j]).collect();
+        g.clear();
+        g.extend((0..n_layers).map(|j| {
+            let tj = (time[j] + dt[j]).max(0.0);
+            (-2.0 * (tj / vtot).powi(2)).exp()
+        }));
 
         // Solutes (eq. 8.12).
         let a = &v[..n_solv];
@@ -307,20 +320,23 @@ impl LayerState {
             let alpha = (t_scale * (tmix - tau)).exp();
             let beta = (t_scale * (tmix - (tau - mixing))).exp();
             for (k, &(_, spol, _)) in rows.iter().enumerate() {
-                let row = &mut s_amt[k];
+                let row = &mut s_amt[k * n_solv..(k + 1) * n_solv];
                 let ssum: f64 = row.iter().sum();
                 if ssum < 1e-6 {
                     continue;
                 }
                 let ldif: f64 = lpol.iter().map(|l| (spol - l).abs()).sum();
                 let ldif0: f64 = lpol.iter().zip(a).map(|(l, aj)| aj * (spol - l).abs()).sum();
-                let weights: Vec<f64> = if ldif > 0.0 {
-                    lpol.iter().map(|l| (1.0 - (spol - l).abs() / ldif) / (1.0 - ldif0 / (a_sum * ldif))).collect()
+                weights.clear();
+                if ldif > 0.0 {
+                    weights.extend(lpol.iter().map(|l| (1.0 - (spol - l).abs() / ldif) / (1.0 - ldif0 / (a_sum * ldif))));
                 } else {
-                    vec![1.0; n_solv]
-                };
-                let st: Vec<f64> = (0..n_solv).map(|j| ssum * a[j] / a_sum * (alpha + (1.0 - alpha) * weights[j])).collect();
-                let st0: Vec<f64> = (0..n_solv).map(|j| ssum * a[j] / a_sum * (beta + (1.0 - beta) * weights[j])).collect();
+                    weights.resize(n_solv, 1.0);
+                }
+                st.clear();
+                st.extend((0..n_solv).map(|j| ssum * a[j] / a_sum * (alpha + (1.0 - alpha) * weights[j])));
+                st0.clear();
+                st0.extend((0..n_solv).map(|j| ssum * a[j] / a_sum * (beta + (1.0 - beta) * weights[j])));
                 if (tau - mixing - tmix).abs() > 1e-9 {
                     let dot: f64 = st0.iter().zip(row.iter()).map(|(p, q)| p * q).sum();
                     let n1: f64 = row.iter().map(|q| q * q).sum();
@@ -344,38 +360,43 @@ impl LayerState {
         self.solute_variance = f32r((-tau).exp() / (2.0 * std::f64::consts::PI).sqrt());
 
         // Layer volumes including dissolved solutes, then positions stacked by density.
-        let mut v_layer = v.clone();
+        v_layer.clear();
+        v_layer.extend_from_slice(v);
         for (k, &(_, _, vsol)) in rows.iter().enumerate() {
             for j in 0..n_solv {
-                let vol = s_amt[k][j] * vsol;
+                let vol = s_amt[k * n_solv + j] * vsol;
                 v_layer[j] += vol;
                 v_layer[last] -= vol;
             }
         }
-        let v_layer: Vec<f64> = v_layer.into_iter().map(f32r).collect();
-        let mut means = vec![0.0; n_layers];
+        v_layer.iter_mut().for_each(|x| *x = f32r(*x));
+        // The settled centres ("means") go into `positions` first, then move towards the middle.
+        self.positions.clear();
+        self.positions.resize(n_layers, 0.0);
         let mut cum = 0.0f64;
-        for &i in &order {
-            means[i] = f32r(cum + v_layer[i] / 2.0);
+        for &i in order.iter() {
+            self.positions[i] = f32r(cum + v_layer[i] / 2.0);
             cum = f32r(cum + v_layer[i]);
         }
-        self.positions = (0..n_layers).map(|j| f32r(means[j] + (cum / 2.0 - means[j]) * g[j])).collect();
-        self.draw_variances = (0..n_layers)
-            .map(|j| {
-                let sf2 = v_layer[j] / MINVAR;
-                f32r(sf2 + (si - sf2) * g[j])
-            })
-            .collect();
-        self.variances = c_new.into_iter().map(f32r).collect();
-        self.layer_volumes = v_layer;
-        self.prev_volumes = v;
-        self.colors = colors;
-        self.materials = materials;
+        for (pos, gj) in self.positions.iter_mut().zip(g.iter()) {
+            *pos = f32r(*pos + (cum / 2.0 - *pos) * gj);
+        }
+        self.draw_variances.clear();
+        self.draw_variances.extend((0..n_layers).map(|j| {
+            let sf2 = v_layer[j] / MINVAR;
+            f32r(sf2 + (si - sf2) * g[j])
+        }));
+        self.variances.clear();
+        self.variances.extend((0..n_layers).map(|j| f32r(sf[j] + (si - sf[j]) * g[j])));
+        self.layer_volumes.clear();
+        self.layer_volumes.extend_from_slice(v_layer);
+        self.prev_volumes.clear();
+        self.prev_volumes.extend_from_slice(v);
         self.n_solvents = n_solv;
         // Write the new partition back.
         let table = vessel.solute_table_mut();
         for (k, &(r, _, _)) in rows.iter().enumerate() {
-            for (dst, src) in table[r].1.iter_mut().zip(&s_amt[k]) {
+            for (dst, src) in table[r].1.iter_mut().zip(&s_amt[k * n_solv..(k + 1) * n_solv]) {
                 *dst = *src;
             }
         }
@@ -384,9 +405,179 @@ impl LayerState {
 
     /// Draws the 100-pixel layer image from the last mix (the original's `map_to_state`, spec
     /// §5b): pixel budgets n = ⌊100·A/ΣA + 0.95⌋, then bottom to top each pixel samples a layer in
-    /// proportion to its clipped Gaussian (one `rand()` per pixel until the top layer fills the
-    /// rest).
+    /// proportion to its clipped Gaussian P_j = A_j/σ_j·exp(−½((x − B_j)/σ_j)²) (one `rand()`
+    /// per pixel until the top layer fills the rest).
+    ///
+    /// Same images, indices and draws as [`LayerState::refresh_image_reference`] (tested on
+    /// random states), with an `exp` only where a decision needs a value: the exponent
+    /// e = −½((x − B)/σ)² decides without one whether the Gaussian is clipped (e < ln MINP below
+    /// the centre), underflows to exactly 0 (e < −746) or forces the lowest layer (e < ln 1e−12);
+    /// with a single layer of non-zero P the pick is that layer (or layer 0 when r < 1e−6, as
+    /// the original's tolerance gives), and only the test ΣP ≥ 1e−6, decided by
+    /// ln(A/σ) + e, might need the value. Decisions within 1e−9 of a threshold fall back to
+    /// `exp`.
     pub fn refresh_image(&mut self, rng: &mut LegacyRng) {
+        let n_layers = self.layer_volumes.len();
+        let mut image = self.image.take().unwrap_or_default();
+        image.clear();
+        self.indices.clear();
+        if n_layers == 0 {
+            image.resize(LAYER_PIXELS, AIR_COLOR);
+            self.indices.resize(LAYER_PIXELS, 0);
+            self.image = Some(image);
+            return;
+        }
+        let a = &self.layer_volumes;
+        let b = &self.positions;
+        let scratch = &mut self.scratch.image;
+        scratch.reset(n_layers);
+        let ImageScratch { c, width, b1, n, p, ln_ac, raw, state } = scratch;
+        for j in 0..n_layers {
+            c[j] = self.draw_variances[j].max(1e-10);
+            width[j] = c[j] * 3.5 / 2.0;
+            b1[j] = b[j];
+            ln_ac[j] = (a[j] / c[j]).ln();
+        }
+        let total = f32r(a.iter().sum());
+        let mut j_max = (0..n_layers).fold(0, |m, j| if b[j] > b[m] { j } else { m }) as isize;
+        if (0..n_layers).filter(|&j| (b[j_max as usize] - b[j]).abs() < 1e-4).count() > 1 {
+            j_max = -10;
+        }
+        let sum_a = if total == 0.0 { 1.0 } else { total };
+        for j in 0..n_layers {
+            n[j] = (a[j] / sum_a * LAYER_PIXELS as f64 + f32r(0.95)).trunc() as i64;
+        }
+        let count: i64 = n[..n_layers - 1].iter().sum::<i64>() - LAYER_PIXELS as i64;
+        if count > 0 {
+            take_excess(n, count);
+        } else {
+            n[n_layers - 1] = -count;
+        }
+        let ln_minp = MINP.ln();
+        let ln_tiny = 1e-12f64.ln();
+        let ln_psum = 1e-6f64.ln();
+        const MARGIN: f64 = 1e-9;
+        for l in 0..LAYER_PIXELS {
+            let xl = f64::from(layer_x(l) * total as f32);
+            for j in 0..n_layers {
+                if n[j] == 0 {
+                    b1[j] += 1e9;
+                }
+            }
+            let j_min = argmin((0..n_layers).map(|j| b1[j] - width[j]));
+            let lowest = argmin(b1.iter().copied());
+            if lowest as isize == j_max && n[lowest] > 0 {
+                image.resize(LAYER_PIXELS, self.colors[lowest]);
+                self.indices.resize(LAYER_PIXELS, lowest);
+                self.image = Some(image);
+                return;
+            }
+            let r = rng.rand();
+            // Classify every layer by its exponent: zero, or a value (computed lazily).
+            let mut candidates = 0usize;
+            let mut last = 0usize;
+            for j in 0..n_layers {
+                state[j] = Pixel::Zero;
+                if n[j] == 0 {
+                    continue;
+                }
+                let e = -0.5 * ((xl - b[j]) / c[j]).powi(2);
+                raw[j] = e;
+                if e < -746.0 || (xl <= b[j] && e < ln_minp - MARGIN) {
+                    continue;
+                }
+                state[j] = if xl <= b[j] && e < ln_minp + MARGIN { Pixel::Exact } else { Pixel::Lazy };
+                candidates += 1;
+                last = j;
+            }
+            // The forced placement of the lowest-reaching layer above its centre.
+            let mut place_jmin = false;
+            if n[j_min] > 0 && xl > b[j_min] {
+                let e = raw[j_min];
+                let below_minp = if state[j_min] == Pixel::Zero {
+                    true
+                } else if e < ln_minp - MARGIN {
+                    true
+                } else if e > ln_minp + MARGIN {
+                    false
+                } else {
+                    e.exp() < MINP
+                };
+                if below_minp {
+                    let tiny = if state[j_min] == Pixel::Zero || e < ln_tiny - MARGIN {
+                        true
+                    } else if e > ln_tiny + MARGIN {
+                        false
+                    } else {
+                        e.exp() < 1e-12
+                    };
+                    if tiny {
+                        place_jmin = true;
+                    } else {
+                        state[j_min] = Pixel::Raised;
+                    }
+                }
+            }
+            let chosen = if place_jmin || candidates == 0 {
+                j_min
+            } else if candidates == 1 {
+                let k = last;
+                let big_enough = match state[k] {
+                    Pixel::Raised => a[k] / c[k] * MINP >= 1e-6,
+                    Pixel::Exact => a[k] / c[k] * clip(raw[k].exp(), xl, b[k]) >= 1e-6,
+                    Pixel::Zero | Pixel::Lazy => {
+                        let lp = ln_ac[k] + raw[k];
+                        if lp > ln_psum + MARGIN {
+                            true
+                        } else if lp < ln_psum - MARGIN {
+                            false
+                        } else {
+                            a[k] / c[k] * clip(raw[k].exp(), xl, b[k]) >= 1e-6
+                        }
+                    }
+                };
+                if !big_enough {
+                    j_min
+                } else if k > 0 && r < 1e-6 {
+                    0
+                } else {
+                    k
+                }
+            } else {
+                for j in 0..n_layers {
+                    p[j] = match state[j] {
+                        Pixel::Zero => 0.0,
+                        Pixel::Raised => a[j] / c[j] * MINP,
+                        Pixel::Exact | Pixel::Lazy => a[j] / c[j] * clip(raw[j].exp(), xl, b[j]),
+                    };
+                }
+                let psum: f64 = p.iter().sum();
+                if psum < 1e-6 {
+                    j_min
+                } else {
+                    let mut acc = 0.0;
+                    let mut pick = n_layers - 1;
+                    for (j, pj) in p.iter().enumerate() {
+                        acc += pj;
+                        if r - acc / psum < 1e-6 {
+                            pick = j;
+                            break;
+                        }
+                    }
+                    pick
+                }
+            };
+            image.push(self.colors[chosen]);
+            self.indices.push(chosen);
+            n[chosen] -= 1;
+        }
+        self.image = Some(image);
+    }
+
+    /// The plain `map_to_state` (one `exp` per layer per pixel, the original's loop as written):
+    /// the reference [`LayerState::refresh_image`] is tested against, image for image and draw
+    /// for draw.
+    pub fn refresh_image_reference(&mut self, rng: &mut LegacyRng) {
         let a = &self.layer_volumes;
         let n_layers = a.len();
         if n_layers == 0 {
@@ -490,6 +681,86 @@ fn take_excess(n: &mut [i64], count: i64) {
 /// x position of pixel `l` before scaling by the volume: linspace(0, 1, 100) − 0.019 in f32.
 fn layer_x(l: usize) -> f32 {
     (l as f64 / (LAYER_PIXELS - 1) as f64) as f32 - 1.9e-2f32
+}
+
+/// The clipped Gaussian: `raw` where it exceeds MINP or the pixel lies above the centre, else 0.
+fn clip(raw: f64, x: f64, centre: f64) -> f64 {
+    if raw > MINP || x > centre { raw } else { 0.0 }
+}
+
+/// How a layer enters one pixel's draw (fast image kernel).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+enum Pixel {
+    /// P = 0 exactly (exhausted, clipped or underflowed).
+    #[default]
+    Zero,
+    /// P from its exponent, computed only if needed.
+    Lazy,
+    /// Close to the clipping threshold: P computed with the reference's test.
+    Exact,
+    /// Raised to A/σ·MINP (the lowest-reaching layer above its centre).
+    Raised,
+}
+
+/// Per-layer work arrays of the image kernel, kept between calls to avoid allocation.
+#[derive(Debug, Clone, Default)]
+struct ImageScratch {
+    c: Vec<f64>,
+    width: Vec<f64>,
+    b1: Vec<f64>,
+    n: Vec<i64>,
+    p: Vec<f64>,
+    ln_ac: Vec<f64>,
+    raw: Vec<f64>,
+    state: Vec<Pixel>,
+}
+
+impl ImageScratch {
+    fn reset(&mut self, n_layers: usize) {
+        for v in [&mut self.c, &mut self.width, &mut self.b1, &mut self.p, &mut self.ln_ac, &mut self.raw] {
+            v.clear();
+            v.resize(n_layers, 0.0);
+        }
+        self.n.clear();
+        self.n.resize(n_layers, 0);
+        self.state.clear();
+        self.state.resize(n_layers, Pixel::Zero);
+    }
+}
+
+/// Work arrays of `mix`, kept between calls to avoid allocation.
+#[derive(Debug, Clone, Default)]
+struct MixScratch {
+    layer_idx: Vec<usize>,
+    v: Vec<f64>,
+    dens: Vec<f64>,
+    lpol: Vec<f64>,
+    rows: Vec<(usize, f64, f64)>,
+    s_amt: Vec<f64>,
+    s: Vec<f64>,
+    order: Vec<usize>,
+    diff: Vec<f64>,
+    sf: Vec<f64>,
+    time: Vec<f64>,
+    dt: Vec<f64>,
+    g: Vec<f64>,
+    weights: Vec<f64>,
+    st: Vec<f64>,
+    st0: Vec<f64>,
+    v_layer: Vec<f64>,
+}
+
+/// Work arrays of the layer kernels; carry no state, so they never make two layer states differ.
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    mix: MixScratch,
+    image: ImageScratch,
+}
+
+impl PartialEq for Scratch {
+    fn eq(&self, _: &Scratch) -> bool {
+        true
+    }
 }
 
 fn argmin(values: impl Iterator<Item = f64>) -> usize {
@@ -645,6 +916,80 @@ mod tests {
             take_excess(&mut fast, count);
             assert_eq!(fast, slow(n.clone(), count), "{n:?} {count}");
         }
+    }
+
+    /// A random layer state in one of three regimes: settled (stacked centres, variance v/3.5),
+    /// mixed (centres at V/2, variance V/3) or anywhere (random centres, log-uniform variances).
+    fn random_state(rng: &mut impl rand::RngExt) -> LayerState {
+        let n_layers = rng.random_range(1..=6usize);
+        let mut a: Vec<f64> = (0..n_layers)
+            .map(|_| match rng.random_range(0..6) {
+                0 => 0.0,
+                1 => 10f64.powf(rng.random_range(-14.0..-3.0)),
+                2 => rng.random_range(0.0..1e3),
+                _ => rng.random_range(0.0..0.6),
+            })
+            .map(f32r)
+            .collect();
+        if rng.random_bool(0.1) {
+            a.iter_mut().for_each(|x| *x = 0.0);
+        }
+        let total: f64 = a.iter().sum();
+        let regime = rng.random_range(0..3);
+        let g: f64 = rng.random_range(0.0..1.0);
+        let mut positions = vec![0.0; n_layers];
+        let mut variances = vec![0.0; n_layers];
+        let mut cum = 0.0;
+        for j in 0..n_layers {
+            let settled = (cum + a[j] / 2.0, a[j] / 3.5);
+            let mixed = (total / 2.0, total / 3.0);
+            cum += a[j];
+            let (x, v) = match regime {
+                0 => settled,
+                1 => (settled.0 + (mixed.0 - settled.0) * g, settled.1 + (mixed.1 - settled.1) * g),
+                _ => (rng.random_range(-0.1..1.1) * total, 10f64.powf(rng.random_range(-11.0..0.5))),
+            };
+            positions[j] = f32r(x);
+            variances[j] = f32r(v);
+        }
+        if rng.random_bool(0.1) && n_layers > 1 {
+            positions[1] = positions[0];
+        }
+        let mut state = LayerState::new(1.0);
+        state.layer_volumes = a;
+        state.positions = positions;
+        state.draw_variances = variances;
+        state.colors = (0..n_layers).map(|_| rng.random_range(0.0..1.0f32)).collect();
+        state
+    }
+
+    #[test]
+    fn fast_image_equals_the_reference_draw_for_draw_on_random_states() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2024);
+        let mut placed_multi = 0usize;
+        for case in 0..20_000u64 {
+            let state = random_state(&mut rng);
+            let (mut fast, mut slow) = (state.clone(), state);
+            let (mut r_fast, mut r_slow) = (LegacyRng::new(case), LegacyRng::new(case));
+            // Start mid-stream in some cases.
+            for _ in 0..case % 7 {
+                r_fast.next_u32();
+                r_slow.next_u32();
+            }
+            fast.refresh_image(&mut r_fast);
+            slow.refresh_image_reference(&mut r_slow);
+            assert_eq!(fast.indices, slow.indices, "case {case}: {slow:?}");
+            assert_eq!(fast.image, slow.image, "case {case}");
+            assert_eq!(r_fast.next_u32(), r_slow.next_u32(), "case {case}: different number of draws");
+            placed_multi += usize::from(slow.indices.iter().any(|&k| k != slow.indices[0]));
+            // Redrawing into the kept buffers gives the same again.
+            fast.refresh_image(&mut r_fast);
+            slow.refresh_image_reference(&mut r_slow);
+            assert_eq!(fast.indices, slow.indices, "case {case}, second image");
+        }
+        // The random states exercise images with several layers, not just single-layer fills.
+        assert!(placed_multi > 5_000, "{placed_multi}");
     }
 
     #[test]

@@ -11,6 +11,9 @@ const M: usize = 397;
 const MATRIX_A: u32 = 0x9908_b0df;
 const UPPER: u32 = 0x8000_0000;
 const LOWER: u32 = 0x7fff_ffff;
+/// Words twisted at a time: a seeded reset that draws one target pays for a few dozen words,
+/// an image that draws hundreds pays the per-chunk bookkeeping once per chunk.
+const CHUNK: usize = 32;
 
 /// MT19937 seeded with `init_genrand(seed)`, as `numpy.random.seed(seed)` does for an integer.
 #[derive(Debug, Clone)]
@@ -68,22 +71,33 @@ impl LegacyRng {
         self.state[i] = v;
     }
 
-    /// The next 32-bit output.
-    pub fn next_u32(&mut self) -> u32 {
+    /// Twists the next chunk of the current block (in order, so every word reads exactly the
+    /// words the reference's full twist would); the first block initialises the words it reads.
+    #[cold]
+    fn refill(&mut self) {
         if self.idx >= N {
             // Start a new block: twist it lazily as well.
             self.idx = 0;
             self.twisted = 0;
             self.first_block = false;
         }
-        while self.twisted <= self.idx {
-            let i = self.twisted;
-            if self.first_block {
-                // Twisting word i reads words i+1 and i+397 of the initial generation.
-                self.init_upto((i + M + 1).max(i + 2));
-            }
+        let start = self.twisted;
+        let end = (start + CHUNK).min(N);
+        if self.first_block {
+            // Twisting word i reads words i+1 and i+397 of the initial generation.
+            self.init_upto(end - 1 + M + 1);
+        }
+        for i in start..end {
             self.twist_one(i);
-            self.twisted += 1;
+        }
+        self.twisted = end;
+    }
+
+    /// The next 32-bit output.
+    #[inline]
+    pub fn next_u32(&mut self) -> u32 {
+        if self.idx >= self.twisted {
+            self.refill();
         }
         let mut y = self.state[self.idx];
         self.idx += 1;
@@ -110,6 +124,7 @@ impl LegacyRng {
     }
 
     /// `np.random.rand()`: a 53-bit float in [0, 1).
+    #[inline]
     pub fn rand(&mut self) -> f64 {
         let a = self.next_u32() >> 5;
         let b = self.next_u32() >> 6;
