@@ -13,7 +13,11 @@ Issue 2, item 6. For each size the script, in one run:
 4. compares the policies with gomdp's and with the reference V*'s, and the values with V*,
    because the span rule stops with values far from V* (an almost constant offset) while the
    greedy policy is already epsilon-optimal;
-5. prints the time ratios.
+5. prints the time ratios;
+6. beside the headline (gomdp VI against the toolboxes' ValueIteration) adds extra rows: gomdp's
+   certified f32 value iteration, modified policy iteration and Gauss-Seidel value iteration, and
+   mdptoolbox-hiive's own PolicyIterationModified and ValueIterationGS, all with the same span
+   rule and epsilon, their policies compared with gomdp VI's and V*'s.
 
 Set-up: see bench/README.md (one venv with numpy, scipy, pymdptoolbox, mdptoolbox-hiive).
 """
@@ -49,6 +53,10 @@ def parse_args():
     p.add_argument("--skip-sup-norm", action="store_true", help="skip gomdp's sup-norm (thesis eq. 2.20) run")
     p.add_argument("--repeats", type=int, default=3, help="timed runs per tool, the best is kept (default: %(default)s)")
     p.add_argument("--json", default=None, help="also write all results to this JSON file")
+    p.add_argument("--gs-max-pairs", type=int, default=4000,
+                   help="run Gauss-Seidel (gomdp's, and hiive's ValueIterationGS: a Python loop over states and actions "
+                        "on dense matrices) only up to this many state-action pairs (default: %(default)s)")
+    p.add_argument("--skip-layouts", action="store_true", help="skip vi_bench's per-layout sweep timings")
     return p.parse_args()
 
 
@@ -99,18 +107,20 @@ def fast_bound_iter(self, epsilon):
 
 
 def run_toolbox(name, cls, transitions, rewards, discount, epsilon, patch_bound, repeats, **kwargs):
-    original = cls._boundIter
-    if patch_bound:
+    original = getattr(cls, "_boundIter", None)
+    if patch_bound and original is not None:
         cls._boundIter = fast_bound_iter
     try:
         t0 = time.perf_counter()
         vi = cls(transitions, rewards, discount, epsilon=epsilon, **kwargs)
         setup = time.perf_counter() - t0
     finally:
-        cls._boundIter = original
+        if original is not None:
+            cls._boundIter = original
+    v0 = np.array(vi.V, dtype=np.float64).copy()  # zeros for VI and GS, min(R)/(1-gamma) for MPI
     run, cpu = math.inf, math.inf
     for _ in range(repeats):
-        vi.V, vi.iter = np.zeros(vi.S), 0  # run() starts from the current V and iteration count
+        vi.V, vi.iter = v0.copy(), 0  # run() starts from the current V and iteration count
         t0, c0 = time.perf_counter(), time.process_time()
         vi.run()
         run, cpu = min(run, time.perf_counter() - t0), min(cpu, time.process_time() - c0)
@@ -171,6 +181,10 @@ def main():
                  "--repeats", str(args.repeats)]
         if args.skip_sup_norm:
             solve.append("--skip-sup-norm")
+        if args.skip_layouts:
+            solve.append("--skip-layouts")
+        if n * m > args.gs_max_pairs:
+            solve.append("--skip-gs")
         if n * m > 1_000_000:
             solve.append("--skip-reference")  # the per-action copy would double the memory
         subprocess.run(solve, check=True)
@@ -195,6 +209,14 @@ def main():
             assert check["max_iter"] == hiive["max_iter"], (check["max_iter"], hiive["max_iter"])
             print(f"fast _boundIter agrees with the original: max_iter {hiive['max_iter']} "
                   f"(original set-up {hiive['setup_s']:.2f} s, fast {check['setup_s']:.2f} s)")
+        extra = [run_toolbox("hiive MPI", hiive_mdp.PolicyIterationModified, transitions, rewards, discount,
+                             args.epsilon, False, args.repeats, skip_check=True)]
+        if n * m <= args.gs_max_pairs:
+            # hiive's ValueIterationGS fails on scipy sparse rows (float() of a 1-element array): dense P.
+            dense = tuple(t.toarray() for t in transitions)
+            extra.append(run_toolbox("hiive GS", hiive_mdp.ValueIterationGS, dense, rewards, discount,
+                                     args.epsilon, patch, 1, skip_check=True))
+            del dense
         if n <= args.pymdptoolbox_max_states:
             rows.append(run_toolbox("pymdptoolbox", pymdp_mdp.ValueIteration, transitions, rewards, discount,
                                     args.epsilon, patch, args.repeats))
@@ -224,6 +246,40 @@ def main():
             result["tools"].append({k: v for k, v in row.items() if k not in ("policy", "values")}
                                    | {"ratio_vs_gomdp": run_ratio, "policy_disagreements_vs_gomdp": diff_gomdp,
                                       "policy_disagreements_vs_star": diff_star, "max_error_vs_star": err})
+        # Extra rows: gomdp's other solvers and hiive's, same rule; 'x gomdp' is against gomdp VI.
+        print(f"\nextra rows (same span rule, epsilon {args.epsilon}; 'x gomdp' against gomdp VI's {g_run:.4f} s; "
+              f"gomdp iters: full sweeps, +f32 or +evaluation sweeps)")
+        print(f"{'tool':<20} {'run s':>9} {'iters':>10} {'x gomdp':>8} {'pol!=gomdp':>10} {'pol!=V*':>8} {'max Q*-gap':>10}")
+        result["extra"] = []
+        labels = {"compact": "gomdp f32 VI", "compact_f32_gather": "gomdp f32 VI+gather", "mpi": "gomdp MPI", "gs": "gomdp GS"}
+        for key, label in labels.items():
+            if key not in gomdp.get("solvers", {}):
+                continue
+            g = gomdp["solvers"][key]
+            iters = f"{g['iterations']}" + (f"+{g['evaluation_sweeps']}e" if g["evaluation_sweeps"] else "") + \
+                (f" ({g['compact_sweeps']} f32)" if g["compact_sweeps"] else "")
+            print(f"{label:<20} {g['seconds']:>9.4f} {iters:>10} {ratio(g['seconds'], g_run):>8.2f} "
+                  f"{g['policy_disagreements_vs_vi']:>10} {g['policy_disagreements_vs_star']:>8} {g['max_q_gap_vs_star']:>10.2e}")
+            result["extra"].append({"tool": label} | g)
+        for row in extra:
+            diff_gomdp = int(np.sum(row["policy"] != gomdp_policy))
+            diff_star = int(np.sum(row["policy"] != star_policy))
+            print(f"{row['tool']:<20} {row['run_s']:>9.4f} {row['iterations']:>10} {ratio(row['run_s'], g_run):>8.2f} "
+                  f"{diff_gomdp:>10} {diff_star:>8} {'':>10}")
+            result["extra"].append({k: v for k, v in row.items() if k not in ("policy", "values")}
+                                   | {"ratio_vs_gomdp": ratio(row["run_s"], g_run), "policy_disagreements_vs_gomdp": diff_gomdp,
+                                      "policy_disagreements_vs_star": diff_star})
+        for key, label in [("compact_f32_gather", "gomdp f32 VI+gather"), ("compact", "gomdp f32 VI"), ("mpi", "gomdp MPI")]:
+            if key in gomdp.get("solvers", {}):
+                print(f"hiive VI / {label}: {ratio(hiive['run_s'], gomdp['solvers'][key]['seconds']):.2f}")
+        hiive_mpi = extra[0]
+        if "mpi" in gomdp.get("solvers", {}):
+            print(f"hiive MPI / gomdp MPI: {ratio(hiive_mpi['run_s'], gomdp['solvers']['mpi']['seconds']):.2f}")
+        print(f"hiive VI / gomdp VI (the headline): {ratio(hiive['run_s'], g_run):.2f}")
+        for layout in gomdp.get("layouts", []):
+            print(f"  sweep layout {layout['layout']:<7} {layout['precision']:<15} {1e3 * layout['sweep_best_s']:>8.2f} ms "
+                  f"{layout['bytes_per_sweep'] / 1e6:>8.1f} MB  sweep/bound "
+                  f"{layout['sweep_best_s'] * gomdp['bandwidth_bytes_per_s'] / layout['bytes_per_sweep']:.2f}")
         sweep, bound = gomdp["sweep_best_s"], gomdp["bandwidth_bound_s"]
         print(f"gomdp sweep: {1e3 * sweep:.2f} ms best; {gomdp['bytes_per_sweep'] / 1e6:.1f} MB touched; "
               f"bandwidth {gomdp['bandwidth_bytes_per_s'] / 1e9:.2f} GB/s (streaming read, same run) -> "
@@ -233,7 +289,7 @@ def main():
             print(f"gomdp thesis rule (eq. 2.20, sup-norm <= {args.epsilon}): {s['iterations']} sweeps, {s['seconds']:.2f} s, "
                   f"bound {s['bound']:.3f}, error vs V* {s['max_error_vs_star']:.3f}")
         all_results.append(result)
-        del transitions, stacked, rows, hiive
+        del transitions, stacked, rows, hiive, extra
 
     if args.json:
         Path(args.json).write_text(json.dumps(all_results, indent=2))

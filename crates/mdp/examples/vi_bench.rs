@@ -30,7 +30,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use gomdp_mdp::sweep::{PackedMdp, RandomMdpConfig, StoppingRule, SweepConfig};
+use gomdp_mdp::sweep::{CompactModel, GatherPrecision, PackedMdp, Probability, RandomMdpConfig, RowLayout, StoppingRule, SweepConfig, SweepSolution};
 
 type BoxError = Box<dyn std::error::Error>;
 
@@ -46,7 +46,7 @@ fn run() -> Result<(), BoxError> {
     match args.first().map(String::as_str) {
         Some("gen") => generate(&args[1..]),
         Some("solve") => solve(&args[1..]),
-        _ => Err("usage: vi_bench gen --states S --actions A [--min-successors 4] [--max-successors 8] [--discount 0.99] [--seed 0] --out FILE.npz\n       vi_bench solve FILE.npz [--epsilon 0.01] [--out-dir DIR] [--repeats 3] [--skip-sup-norm] [--skip-reference]".into()),
+        _ => Err("usage: vi_bench gen --states S --actions A [--min-successors 4] [--max-successors 8] [--discount 0.99] [--seed 0] --out FILE.npz\n       vi_bench solve FILE.npz [--epsilon 0.01] [--out-dir DIR] [--repeats 3] [--skip-sup-norm] [--skip-reference] [--skip-layouts] [--skip-gs] [--layout csr|padded|masked]".into()),
     }
 }
 
@@ -115,6 +115,8 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
     let repeats: usize = parsed(args, "--repeats", Some(3))?;
     let skip_sup_norm = args.iter().any(|a| a == "--skip-sup-norm");
     let skip_reference = args.iter().any(|a| a == "--skip-reference");
+    let skip_layouts = args.iter().any(|a| a == "--skip-layouts");
+    let skip_gs = args.iter().any(|a| a == "--skip-gs");
     std::fs::create_dir_all(&out_dir)?;
     let threads = rayon::current_num_threads();
 
@@ -132,10 +134,19 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
     let (n, m) = (config[0] as usize, config[1] as usize);
     let indptr: Vec<u64> = indptr.iter().map(|x| *x as u64).collect();
     let indices: Vec<u32> = indices.iter().map(|x| *x as u32).collect();
-    let model = PackedMdp::from_action_major(n, m, discount[0], &indptr, &indices, data, rewards.clone())?;
+    let mut model = PackedMdp::from_action_major(n, m, discount[0], &indptr, &indices, data, rewards.clone())?;
+    if let Some(layout) = flag(args, "--layout") {
+        let layout = match layout {
+            "csr" => RowLayout::Csr,
+            "padded" => RowLayout::Padded,
+            "masked" => RowLayout::Masked,
+            other => return Err(format!("--layout: expected csr, padded or masked, got {other:?}").into()),
+        };
+        model = model.with_layout(layout);
+    }
     drop(arrays);
     let load_s = start.elapsed().as_secs_f64();
-    println!("model {}: S={n} A={m} nnz={} discount={} ({threads} threads)", path.display(), model.nnz(), model.discount());
+    println!("model {}: S={n} A={m} nnz={} discount={} ({threads} threads, layout {:?})", path.display(), model.nnz(), model.discount(), model.row_layout());
     println!("load (read + validate + pack): {load_s:.3} s");
 
     // The comparison run: pymdptoolbox's stopping rule at the same epsilon.
@@ -194,15 +205,43 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
 
     // f32 probabilities: fewer bytes, same kernel.
     let model32 = model.to_f32();
-    let mut times32 = Vec::new();
-    for _ in 0..5 {
-        let t = Instant::now();
-        model32.sweep(&values, &mut next, &mut policy)?;
-        times32.push(t.elapsed().as_secs_f64());
-    }
-    times32.sort_by(f64::total_cmp);
+    let times32 = best_sweeps(&model32, &values, 5)?;
     let bytes32 = model32.bytes_per_sweep() as f64;
     println!("sweep with f32 probabilities: best {:.2} ms; bytes/sweep {:.1} MB -> bound {:.2} ms", 1e3 * times32[0], bytes32 / 1e6, 1e3 * bytes32 / bandwidth);
+
+    // Every row layout, f64 and f32, beside its bytes and bound.
+    let mut layouts = Vec::new();
+    if !skip_layouts {
+        for layout in [RowLayout::Csr, RowLayout::Padded, RowLayout::Masked] {
+            for (precision, time, bytes) in [
+                ("f64", { let m = model.clone().with_layout(layout); let t = best_sweeps(&m, &values, 5)?[0]; (t, m.bytes_per_sweep()) }),
+                ("f32", { let m = model32.clone().with_layout(layout); let t = best_sweeps(&m, &values, 5)?[0]; (t, m.bytes_per_sweep()) }),
+                ("f32+f32-gather", {
+                    let m = model32.clone().with_layout(layout);
+                    let rounded: Vec<f32> = values.iter().map(|v| *v as f32).collect();
+                    let (mut next, mut policy) = (vec![0.0; n], vec![0u32; n]);
+                    let mut best = f64::INFINITY;
+                    for _ in 0..5 {
+                        let t = Instant::now();
+                        m.sweep_gathering(&rounded, &values, &mut next, &mut policy)?;
+                        best = best.min(t.elapsed().as_secs_f64());
+                    }
+                    (best, m.bytes_per_sweep() - 4 * n as u64)
+                }),
+            ]
+            .map(|(name, (t, b))| (name, t, b as f64))
+            {
+                println!(
+                    "  layout {layout:?} {precision}: best sweep {:.2} ms, {:.1} MB -> bound {:.2} ms, sweep/bound {:.2}",
+                    1e3 * time,
+                    bytes / 1e6,
+                    1e3 * bytes / bandwidth,
+                    time * bandwidth / bytes
+                );
+                layouts.push(serde_json::json!({"layout": format!("{layout:?}"), "precision": precision, "sweep_best_s": time, "bytes_per_sweep": bytes}));
+            }
+        }
+    }
     drop(model32);
 
     // Reference V*: span rule at 1e-9, shifted into the middle of MacQueen's bounds.
@@ -219,15 +258,66 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
         "span-rule run vs V*: max|V_n - V*| = {span_err:.3} (values far from V*), midpoint {span_mid_err:.2e} (bound {span_mid_bound:.2e}); policy differs in {disagree} of {n} states"
     );
 
+    // The other solvers, each to the same span rule, against plain VI's and V*'s policies.
+    let star_q_gap = |policy: &[u32]| -> (usize, f64) {
+        let mut differ = 0;
+        let mut gap = 0.0f64;
+        for (state, (a, b)) in policy.iter().zip(&tight.policy).enumerate() {
+            if a != b {
+                differ += 1;
+                gap = gap.max(model.q_value(state, *b as usize, &star_values) - model.q_value(state, *a as usize, &star_values));
+            }
+        }
+        (differ, gap)
+    };
+    let t = Instant::now();
+    let compact = CompactModel::new(&model);
+    let compact_setup_s = t.elapsed().as_secs_f64();
+    let mut others = serde_json::Map::new();
+    let write_policy = |name: &str, policy: &[u32]| write_npy(&out_dir.join(format!("policy_{name}.npy")), &Npy::I32(policy.iter().map(|a| *a as i32).collect()), &[n]);
+    let solvers: [(&str, usize, &dyn Fn() -> gomdp_mdp::Result<SweepSolution>); 4] = [
+        ("compact", repeats, &|| model.value_iteration_compact(&compact, GatherPrecision::F64, &span_config)),
+        ("compact_f32_gather", repeats, &|| model.value_iteration_compact(&compact, GatherPrecision::F32, &span_config)),
+        ("mpi", repeats, &|| model.modified_policy_iteration(&span_config, 10)),
+        ("gs", if skip_gs { 0 } else { 1 }, &|| model.gauss_seidel(&span_config)),
+    ];
+    for (name, reps, solver) in solvers {
+        if reps == 0 {
+            continue;
+        }
+        let mut best = f64::INFINITY;
+        let mut sol = solver()?;
+        for _ in 0..reps {
+            let t = Instant::now();
+            sol = solver()?;
+            best = best.min(t.elapsed().as_secs_f64());
+        }
+        let vs_vi = sol.policy.iter().zip(&span.policy).filter(|(a, b)| a != b).count();
+        let (vs_star, gap) = star_q_gap(&sol.policy);
+        println!(
+            "gomdp {name}: {best:.3} s best of {reps}; {} sweeps ({} on f32, {} evaluation sweeps); converged {}; policy differs from VI's in {vs_vi}, from V*'s in {vs_star} states (largest Q*-gap {gap:.2e}); bound {:.3e}",
+            sol.iterations, sol.compact_sweeps, sol.evaluation_sweeps, sol.converged, sol.bound
+        );
+        write_policy(name, &sol.policy)?;
+        others.insert(name.into(), serde_json::json!({"seconds": best, "iterations": sol.iterations, "compact_sweeps": sol.compact_sweeps,
+            "evaluation_sweeps": sol.evaluation_sweeps, "converged": sol.converged, "bound": sol.bound,
+            "policy_disagreements_vs_vi": vs_vi, "policy_disagreements_vs_star": vs_star, "max_q_gap_vs_star": gap}));
+    }
+    let (span_vs_star, span_gap) = star_q_gap(&span.policy);
+    println!("gomdp VI policy vs V*'s: {span_vs_star} states differ, largest Q*-gap {span_gap:.2e}; compact set-up (f32 copy) {compact_setup_s:.2} s");
+    others.insert("vi".into(), serde_json::json!({"max_q_gap_vs_star": span_gap}));
+    drop(compact);
+
     let mut summary = serde_json::json!({
         "model": path.display().to_string(), "n_states": n, "n_actions": m, "nnz": model.nnz(), "discount": model.discount(),
         "threads": threads, "epsilon": epsilon, "load_s": load_s,
         "bandwidth_bytes_per_s": bandwidth, "bytes_per_sweep": bytes, "bandwidth_bound_s": bound_s,
         "sweep_best_s": best_sweep, "sweep_median_s": median_sweep,
-        "sweep_f32_best_s": times32[0], "bytes_per_sweep_f32": bytes32,
+        "sweep_f32_best_s": times32[0], "bytes_per_sweep_f32": bytes32, "layouts": layouts, "layout": format!("{:?}", model.row_layout()),
         "span": {"iterations": span.iterations, "seconds": span_s, "seconds_1_thread": span_1thread_s, "cpu_seconds": span_cpu_s, "cpu_seconds_1_thread": span_1thread_cpu_s, "converged": span.converged, "max_error_vs_star": span_err,
                   "midpoint_error_vs_star": span_mid_err, "policy_disagreements_vs_star": disagree},
         "star": {"iterations": tight.iterations, "seconds": star_s, "bound": star_bound},
+        "solvers": others, "compact_setup_s": compact_setup_s,
     });
 
     if !skip_sup_norm {
@@ -276,6 +366,20 @@ fn process_cpu_seconds() -> f64 {
     let fields: Vec<&str> = rest.split_whitespace().collect();
     let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok()).unwrap_or(f64::NAN);
     (ticks(11) + ticks(12)) / 100.0
+}
+
+/// Times of `reps` sweeps from `values`, fastest first.
+fn best_sweeps<P: Probability>(model: &PackedMdp<P>, values: &[f64], reps: usize) -> Result<Vec<f64>, BoxError> {
+    let n = model.n_states();
+    let (mut next, mut policy) = (vec![0.0; n], vec![0u32; n]);
+    let mut times = Vec::with_capacity(reps);
+    for _ in 0..reps {
+        let t = Instant::now();
+        model.sweep(values, &mut next, &mut policy)?;
+        times.push(t.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    Ok(times)
 }
 
 fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {

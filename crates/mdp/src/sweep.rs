@@ -24,6 +24,10 @@ use crate::error::{Error, Result};
 use crate::model::{DiscountedMdp, RewardModel};
 use crate::sparse::SparseMatrix;
 
+mod solvers;
+
+pub use solvers::{CompactModel, GatherPrecision};
+
 /// Storage type of transition probabilities in a [`PackedMdp`]: `f64`, or `f32` to cut the bytes
 /// a sweep reads from 12 to 8 per stored transition.
 ///
@@ -75,8 +79,60 @@ pub struct PackedMdp<P: Probability = f64> {
     successors: Vec<u32>,
     probabilities: Vec<P>,
     rewards: Vec<f64>,
-    /// The same rows padded to a fixed width, when every row is short (see [`FixedWidthRows`]).
-    fixed: Option<FixedWidthRows<P>>,
+    /// How the sweep walks the rows (see [`RowLayout`]).
+    layout: Layout<P>,
+}
+
+/// How [`PackedMdp::sweep`] walks the rows of the model; all three give bit-for-bit the same
+/// sums (each row summed in storage order, in `f64`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RowLayout {
+    /// Plain CSR: one `u32` row pointer per state-action pair, a loop of the row's length.
+    Csr,
+    /// ELLPACK: a padded copy of every row at a fixed width of 4 or 8 (rows of at most 8
+    /// successors only); no data-dependent loop exit, but the padding is read every sweep.
+    Padded,
+    /// CSR without padding, walked at a fixed width of 4 or 8 with the entries past the row's end
+    /// masked to probability 0 (rows of at most 8 successors only): the padded layout's
+    /// branch-free loop at the CSR layout's bytes, with a `u8` length per row and a `u32` offset
+    /// per state instead of a `u32` pointer per row.
+    Masked,
+}
+
+/// The row walk a [`PackedMdp`] uses (see [`RowLayout`]).
+#[derive(Debug, Clone, PartialEq)]
+enum Layout<P: Probability> {
+    Csr,
+    Padded(FixedWidthRows<P>),
+    Masked(MaskedRows),
+}
+
+/// Bookkeeping of [`RowLayout::Masked`]: the first entry of each state's rows and the length of
+/// every row.
+#[derive(Debug, Clone, PartialEq)]
+struct MaskedRows {
+    width: usize,
+    state_ptr: Vec<u32>,
+    row_len: Vec<u8>,
+}
+
+impl MaskedRows {
+    /// The masked bookkeeping, or `None` when some row has more than 8 entries.
+    fn build(row_ptr: &[u32], n_actions: usize) -> Option<Self> {
+        let width = row_width(row_ptr)?;
+        let row_len = row_ptr.windows(2).map(|w| (w[1] - w[0]) as u8).collect();
+        let state_ptr = row_ptr.iter().step_by(n_actions).copied().collect();
+        Some(MaskedRows { width, state_ptr, row_len })
+    }
+}
+
+/// 4 or 8, the smallest fixed width that holds every row; `None` above 8.
+fn row_width(row_ptr: &[u32]) -> Option<usize> {
+    match row_ptr.windows(2).map(|w| (w[1] - w[0]) as usize).max().unwrap_or(0) {
+        0..=4 => Some(4),
+        5..=8 => Some(8),
+        _ => None,
+    }
 }
 
 /// The rows of a [`PackedMdp`] padded to `width` entries each (the ELLPACK layout), kept beside
@@ -136,13 +192,56 @@ pub enum StoppingRule {
     },
 }
 
-/// Options of [`PackedMdp::value_iteration`].
+impl StoppingRule {
+    /// The tolerance ε.
+    #[must_use]
+    pub fn epsilon(&self) -> f64 {
+        match *self {
+            StoppingRule::SupNorm { epsilon } | StoppingRule::Span { epsilon } => epsilon,
+        }
+    }
+
+    /// The number the rule compares with its threshold: the sup-norm or the span of the change.
+    #[must_use]
+    pub fn measure(&self, delta: &SweepDelta) -> f64 {
+        match self {
+            StoppingRule::SupNorm { .. } => delta.sup_norm(),
+            StoppingRule::Span { .. } => delta.span(),
+        }
+    }
+
+    /// Whether a sweep with change `delta` meets the rule under discount `gamma`
+    /// (`gamma = 0`: one sweep is exact).
+    #[must_use]
+    pub fn is_met(&self, delta: &SweepDelta, gamma: f64) -> bool {
+        match *self {
+            StoppingRule::SupNorm { epsilon } => delta.sup_norm() <= epsilon,
+            StoppingRule::Span { epsilon } => gamma == 0.0 || delta.span() < epsilon * (1.0 - gamma) / gamma,
+        }
+    }
+}
+
+/// Options of [`PackedMdp::value_iteration`] and the other sweep solvers.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepConfig {
     /// Stopping rule and its tolerance.
     pub stopping: StoppingRule,
     /// Upper limit on the number of sweeps; reaching it is reported, not an error.
     pub max_iterations: usize,
+}
+
+impl SweepConfig {
+    /// Checks that ε is positive and finite and at least one sweep is allowed.
+    pub fn check(&self) -> Result<()> {
+        let epsilon = self.stopping.epsilon();
+        if !(epsilon > 0.0 && epsilon.is_finite()) {
+            return Err(Error::InvalidConfig(format!("epsilon {epsilon} must be positive and finite")));
+        }
+        if self.max_iterations == 0 {
+            return Err(Error::InvalidConfig("max_iterations 0 must be at least 1".into()));
+        }
+        Ok(())
+    }
 }
 
 /// Largest and smallest change of one sweep, `max_s` and `min_s` of `V_n(s) - V_{n-1}(s)`.
@@ -187,6 +286,12 @@ pub struct SweepSolution {
     pub bound: f64,
     /// Discount γ of the model (kept for [`SweepSolution::midpoint_values`]).
     pub discount: f64,
+    /// How many of the `iterations` sweeps ran on the `f32` copy of the model
+    /// ([`PackedMdp::value_iteration_compact`]); the last sweep is always exact.
+    pub compact_sweeps: usize,
+    /// Policy-evaluation sweeps of modified policy iteration (not counted in `iterations`; each
+    /// reads one row per state instead of all A).
+    pub evaluation_sweeps: usize,
 }
 
 impl SweepSolution {
@@ -207,6 +312,9 @@ impl SweepSolution {
 /// States per parallel task of a sweep: large enough to amortise scheduling, small enough to
 /// balance two to a few dozen threads.
 const STATES_PER_TASK: usize = 1024;
+
+/// The layout the constructors pick (see [`RowLayout`]).
+const DEFAULT_LAYOUT: RowLayout = RowLayout::Masked;
 
 impl PackedMdp<f64> {
     /// Builds a packed model from state-major CSR parts, checking every invariant.
@@ -275,8 +383,7 @@ impl PackedMdp<f64> {
             }
         }
         let row_ptr: Vec<u32> = row_ptr.into_iter().map(|x| x as u32).collect();
-        let fixed = FixedWidthRows::build(&row_ptr, &successors, &probabilities);
-        Ok(PackedMdp { n_states, n_actions, discount, row_ptr, successors, probabilities, rewards, fixed })
+        Ok(PackedMdp { n_states, n_actions, discount, row_ptr, successors, probabilities, rewards, layout: Layout::Csr }.with_layout(DEFAULT_LAYOUT))
     }
 
     /// Builds a packed model from one CSR matrix per action (the layout of
@@ -395,8 +502,7 @@ impl PackedMdp<f64> {
             probabilities.extend_from_slice(&block.probabilities);
             rewards.extend_from_slice(&block.rewards);
         }
-        let fixed = FixedWidthRows::build(&row_ptr, &successors, &probabilities);
-        Ok(PackedMdp { n_states, n_actions, discount, row_ptr, successors, probabilities, rewards, fixed })
+        Ok(PackedMdp { n_states, n_actions, discount, row_ptr, successors, probabilities, rewards, layout: Layout::Csr }.with_layout(DEFAULT_LAYOUT))
     }
 
     /// The same model with probabilities rounded to `f32` (8 instead of 12 bytes per transition).
@@ -407,7 +513,6 @@ impl PackedMdp<f64> {
     #[must_use]
     pub fn to_f32(&self) -> PackedMdp<f32> {
         let probabilities: Vec<f32> = self.probabilities.iter().map(|p| *p as f32).collect();
-        let fixed = FixedWidthRows::build(&self.row_ptr, &self.successors, &probabilities);
         PackedMdp {
             n_states: self.n_states,
             n_actions: self.n_actions,
@@ -416,12 +521,35 @@ impl PackedMdp<f64> {
             successors: self.successors.clone(),
             probabilities,
             rewards: self.rewards.clone(),
-            fixed,
+            layout: Layout::Csr,
         }
+        .with_layout(self.row_layout())
     }
 }
 
 impl<P: Probability> PackedMdp<P> {
+    /// The same model walked with `layout` ([`RowLayout::Padded`] and [`RowLayout::Masked`] fall
+    /// back to [`RowLayout::Csr`] when some row has more than 8 successors).
+    #[must_use]
+    pub fn with_layout(mut self, layout: RowLayout) -> Self {
+        self.layout = match layout {
+            RowLayout::Csr => Layout::Csr,
+            RowLayout::Padded => FixedWidthRows::build(&self.row_ptr, &self.successors, &self.probabilities).map_or(Layout::Csr, Layout::Padded),
+            RowLayout::Masked => MaskedRows::build(&self.row_ptr, self.n_actions).map_or(Layout::Csr, Layout::Masked),
+        };
+        self
+    }
+
+    /// The row walk [`PackedMdp::sweep`] uses.
+    #[must_use]
+    pub fn row_layout(&self) -> RowLayout {
+        match self.layout {
+            Layout::Csr => RowLayout::Csr,
+            Layout::Padded(_) => RowLayout::Padded,
+            Layout::Masked(_) => RowLayout::Masked,
+        }
+    }
+
     /// Number of states S.
     #[must_use]
     pub fn n_states(&self) -> usize {
@@ -485,17 +613,18 @@ impl<P: Probability> PackedMdp<P> {
     }
 
     /// Bytes one [`PackedMdp::sweep`] reads and writes from memory: every stored transition's
-    /// successor index and probability (padding included when rows are stored at a fixed width),
-    /// the row pointers (CSR only), the rewards, the value vector read once and the new values and
-    /// policy written once.
+    /// successor index and probability (padding included in the padded layout), the row
+    /// bookkeeping (CSR: a `u32` per row; masked: a `u8` per row and a `u32` per state), the
+    /// rewards, the value vector read once and the new values and policy written once.
     #[must_use]
     pub fn bytes_per_sweep(&self) -> u64 {
         let rows = (self.n_states * self.n_actions) as u64;
         let states = self.n_states as u64;
         let entry = 4 + std::mem::size_of::<P>() as u64;
-        let transitions = match &self.fixed {
-            Some(fixed) => rows * fixed.width as u64 * entry,
-            None => self.nnz() as u64 * entry + (rows + 1) * 4,
+        let transitions = match &self.layout {
+            Layout::Padded(fixed) => rows * fixed.width as u64 * entry,
+            Layout::Masked(_) => self.nnz() as u64 * entry + rows + (states + 1) * 4,
+            Layout::Csr => self.nnz() as u64 * entry + (rows + 1) * 4,
         };
         transitions + rows * 8 + states * (8 + 8 + 4)
     }
@@ -506,8 +635,14 @@ impl<P: Probability> PackedMdp<P> {
     ///
     /// Parallel over blocks of states; the result does not depend on the thread count.
     pub fn sweep(&self, values: &[f64], next: &mut [f64], policy: &mut [u32]) -> Result<SweepDelta> {
+        self.sweep_gathering(values, values, next, policy)
+    }
+
+    /// [`PackedMdp::sweep`] with the successor values read from `gather` (a rounded copy of
+    /// `values`, to halve the bytes of the random reads); the changes are taken against `values`.
+    pub fn sweep_gathering<V: Probability>(&self, gather: &[V], values: &[f64], next: &mut [f64], policy: &mut [u32]) -> Result<SweepDelta> {
         let n = self.n_states;
-        if values.len() != n || next.len() != n || policy.len() != n {
+        if values.len() != n || gather.len() != n || next.len() != n || policy.len() != n {
             return Err(Error::InvalidConfig(format!(
                 "sweep buffers have lengths {}, {}, {}; the model has {n} states",
                 values.len(),
@@ -519,7 +654,7 @@ impl<P: Probability> PackedMdp<P> {
             .par_chunks_mut(STATES_PER_TASK)
             .zip(policy.par_chunks_mut(STATES_PER_TASK))
             .enumerate()
-            .map(|(block, (next_block, policy_block))| self.sweep_block(block * STATES_PER_TASK, values, next_block, policy_block))
+            .map(|(block, (next_block, policy_block))| self.sweep_block(block * STATES_PER_TASK, gather, values, next_block, policy_block))
             .reduce(
                 || SweepDelta { max: f64::NEG_INFINITY, min: f64::INFINITY },
                 |a, b| SweepDelta { max: a.max.max(b.max), min: a.min.min(b.min) },
@@ -529,15 +664,7 @@ impl<P: Probability> PackedMdp<P> {
 
     /// Value iteration from `V_0 = 0` (thesis eq. (2.19)) with the given stopping rule.
     pub fn value_iteration(&self, config: &SweepConfig) -> Result<SweepSolution> {
-        let epsilon = match config.stopping {
-            StoppingRule::SupNorm { epsilon } | StoppingRule::Span { epsilon } => epsilon,
-        };
-        if !(epsilon > 0.0 && epsilon.is_finite()) {
-            return Err(Error::InvalidConfig(format!("epsilon {epsilon} must be positive and finite")));
-        }
-        if config.max_iterations == 0 {
-            return Err(Error::InvalidConfig("max_iterations 0 must be at least 1".into()));
-        }
+        config.check()?;
         let gamma = self.discount;
         let mut values = vec![0.0; self.n_states];
         let mut next = vec![0.0; self.n_states];
@@ -549,32 +676,99 @@ impl<P: Probability> PackedMdp<P> {
             delta = self.sweep(&values, &mut next, &mut policy)?;
             std::mem::swap(&mut values, &mut next);
             iterations += 1;
-            converged = match config.stopping {
-                StoppingRule::SupNorm { epsilon } => delta.sup_norm() <= epsilon,
-                // gamma = 0: one sweep is exact.
-                StoppingRule::Span { epsilon } => gamma == 0.0 || delta.span() < epsilon * (1.0 - gamma) / gamma,
-            };
+            converged = config.stopping.is_met(&delta, gamma);
             if converged {
                 break;
             }
         }
         let bound = gamma / (1.0 - gamma) * delta.sup_norm();
-        Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma })
+        Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma, compact_sweeps: 0, evaluation_sweeps: 0 })
     }
 
-    fn sweep_block(&self, first_state: usize, values: &[f64], next: &mut [f64], policy: &mut [u32]) -> SweepDelta {
-        match &self.fixed {
-            Some(fixed) if fixed.width == 4 => self.sweep_block_fixed::<4>(fixed, first_state, values, next, policy),
-            Some(fixed) => self.sweep_block_fixed::<8>(fixed, first_state, values, next, policy),
-            None => self.sweep_block_csr(first_state, values, next, policy),
+    fn sweep_block<V: Probability>(&self, first_state: usize, gather: &[V], values: &[f64], next: &mut [f64], policy: &mut [u32]) -> SweepDelta {
+        match &self.layout {
+            Layout::Padded(fixed) if fixed.width == 4 => self.sweep_block_fixed::<4, V>(fixed, first_state, gather, values, next, policy),
+            Layout::Padded(fixed) => self.sweep_block_fixed::<8, V>(fixed, first_state, gather, values, next, policy),
+            Layout::Masked(masked) if masked.width == 4 => self.sweep_block_masked::<4, V>(masked, first_state, gather, values, next, policy),
+            Layout::Masked(masked) => self.sweep_block_masked::<8, V>(masked, first_state, gather, values, next, policy),
+            Layout::Csr => self.sweep_block_csr(first_state, gather, values, next, policy),
         }
     }
 
+    /// [`PackedMdp::sweep_block_csr`] reading `W` entries from each row's start, the ones past
+    /// the row's end (the next rows' entries, already on their way into cache) with probability
+    /// 0: they add exactly `0.0`, so every sum equals the CSR layout's. States whose last row
+    /// ends within `W` entries of the array's end take the plain loop.
+    fn sweep_block_masked<const W: usize, V: Probability>(
+        &self,
+        masked: &MaskedRows,
+        first_state: usize,
+        gather: &[V],
+        values: &[f64],
+        next: &mut [f64],
+        policy: &mut [u32],
+    ) -> SweepDelta {
+        let n_actions = self.n_actions;
+        let gamma = self.discount;
+        let nnz = self.successors.len();
+        let mut max_delta = f64::NEG_INFINITY;
+        let mut min_delta = f64::INFINITY;
+        let first_row = first_state * n_actions;
+        let last_row = first_row + next.len() * n_actions;
+        let lens = masked.row_len[first_row..last_row].chunks_exact(n_actions);
+        let rewards = self.rewards[first_row..last_row].chunks_exact(n_actions);
+        for (local, ((state_lens, state_rewards), (next_value, best_action))) in lens.zip(rewards).zip(next.iter_mut().zip(policy.iter_mut())).enumerate() {
+            let state = first_state + local;
+            let mut offset = masked.state_ptr[state] as usize;
+            let mut best = f64::NEG_INFINITY;
+            let mut best_idx = 0u32;
+            if masked.state_ptr[state + 1] as usize + W <= nnz {
+                for (action, (len, reward)) in state_lens.iter().zip(state_rewards).enumerate() {
+                    let len = *len as usize;
+                    let row_cols = &self.successors[offset..offset + W];
+                    let row_probs = &self.probabilities[offset..offset + W];
+                    let mut acc = 0.0;
+                    for k in 0..W {
+                        // All ones for k < len, else zero: a bit mask, not a branch the
+                        // predictor would miss once per row.
+                        let keep = u64::from(k < len).wrapping_neg();
+                        let p = f64::from_bits(row_probs[k].to_f64().to_bits() & keep);
+                        acc += p * gather[row_cols[k] as usize].to_f64();
+                    }
+                    offset += len;
+                    let q = reward + gamma * acc;
+                    if q > best {
+                        best = q;
+                        best_idx = action as u32;
+                    }
+                }
+            } else {
+                for (action, (len, reward)) in state_lens.iter().zip(state_rewards).enumerate() {
+                    let end = offset + *len as usize;
+                    let acc = row_sum(&self.successors[offset..end], &self.probabilities[offset..end], gather);
+                    offset = end;
+                    let q = reward + gamma * acc;
+                    if q > best {
+                        best = q;
+                        best_idx = action as u32;
+                    }
+                }
+            }
+            let change = best - values[state];
+            max_delta = max_delta.max(change);
+            min_delta = min_delta.min(change);
+            *next_value = best;
+            *best_action = best_idx;
+        }
+        SweepDelta { max: max_delta, min: min_delta }
+    }
+
     /// [`PackedMdp::sweep_block_csr`] over rows padded to `W` entries.
-    fn sweep_block_fixed<const W: usize>(
+    fn sweep_block_fixed<const W: usize, V: Probability>(
         &self,
         fixed: &FixedWidthRows<P>,
         first_state: usize,
+        gather: &[V],
         values: &[f64],
         next: &mut [f64],
         policy: &mut [u32],
@@ -596,7 +790,7 @@ impl<P: Probability> PackedMdp<P> {
             for (action, ((row_cols, row_probs), reward)) in cols.chunks_exact(W).zip(probs.chunks_exact(W)).zip(state_rewards).enumerate() {
                 let mut acc = 0.0;
                 for k in 0..W {
-                    acc += row_probs[k].to_f64() * values[row_cols[k] as usize];
+                    acc += row_probs[k].to_f64() * gather[row_cols[k] as usize].to_f64();
                 }
                 let q = reward + gamma * acc;
                 if q > best {
@@ -614,7 +808,7 @@ impl<P: Probability> PackedMdp<P> {
     }
 
     /// Sweeps the states `first_state..first_state + next.len()` over the CSR rows.
-    fn sweep_block_csr(&self, first_state: usize, values: &[f64], next: &mut [f64], policy: &mut [u32]) -> SweepDelta {
+    fn sweep_block_csr<V: Probability>(&self, first_state: usize, gather: &[V], values: &[f64], next: &mut [f64], policy: &mut [u32]) -> SweepDelta {
         let n_actions = self.n_actions;
         let gamma = self.discount;
         let mut max_delta = f64::NEG_INFINITY;
@@ -629,7 +823,7 @@ impl<P: Probability> PackedMdp<P> {
             let rows = local * n_actions..(local + 1) * n_actions;
             for (action, row) in rows.enumerate() {
                 let (lo, hi) = (ptr[row] as usize, ptr[row + 1] as usize);
-                let acc = row_sum(&self.successors[lo..hi], &self.probabilities[lo..hi], values);
+                let acc = row_sum(&self.successors[lo..hi], &self.probabilities[lo..hi], gather);
                 let q = rewards[row] + gamma * acc;
                 if q > best {
                     best = q;
@@ -649,12 +843,7 @@ impl<P: Probability> PackedMdp<P> {
 impl<P: Probability> FixedWidthRows<P> {
     /// The padded copy of the rows, or `None` when some row has more than 8 entries.
     fn build(row_ptr: &[u32], successors: &[u32], probabilities: &[P]) -> Option<Self> {
-        let longest = row_ptr.windows(2).map(|w| (w[1] - w[0]) as usize).max().unwrap_or(0);
-        let width = match longest {
-            0..=4 => 4,
-            5..=8 => 8,
-            _ => return None,
-        };
+        let width = row_width(row_ptr)?;
         let n_rows = row_ptr.len() - 1;
         let mut padded_successors = vec![0u32; n_rows * width];
         let mut padded_probabilities = vec![P::from_f64(0.0); n_rows * width];
@@ -669,10 +858,10 @@ impl<P: Probability> FixedWidthRows<P> {
 
 /// `sum_k probabilities[k] · values[successors[k]]` over one row, in storage order.
 #[inline(always)]
-fn row_sum<P: Probability>(successors: &[u32], probabilities: &[P], values: &[f64]) -> f64 {
+fn row_sum<P: Probability, V: Probability>(successors: &[u32], probabilities: &[P], values: &[V]) -> f64 {
     let mut acc = 0.0;
     for (col, p) in successors.iter().zip(probabilities) {
-        acc += p.to_f64() * values[*col as usize];
+        acc += p.to_f64() * values[*col as usize].to_f64();
     }
     acc
 }
@@ -828,17 +1017,23 @@ mod tests {
                 seed: 8,
             })
             .unwrap();
-            assert_eq!(model.fixed.as_ref().map(|f| f.width), width);
+            let padded = model.clone().with_layout(RowLayout::Padded);
+            match &padded.layout {
+                Layout::Padded(fixed) => assert_eq!(Some(fixed.width), width),
+                _ => assert_eq!(width, None),
+            }
             let values: Vec<f64> = (0..40).map(|i| (i as f64 * 0.91).cos()).collect();
             let (expected, expected_policy) = dense_sweep(&model, &values);
             let (mut next, mut policy) = (vec![0.0; 40], vec![0; 40]);
             model.sweep(&values, &mut next, &mut policy).unwrap();
             assert_eq!(next, expected, "successors {lo}-{hi}");
             assert_eq!(policy, expected_policy, "successors {lo}-{hi}");
-            let csr = PackedMdp { fixed: None, ..model.clone() };
-            let (mut csr_next, mut csr_policy) = (vec![0.0; 40], vec![0; 40]);
-            csr.sweep(&values, &mut csr_next, &mut csr_policy).unwrap();
-            assert_eq!((csr_next, csr_policy), (next, policy));
+            for layout in [RowLayout::Csr, RowLayout::Padded, RowLayout::Masked] {
+                let other = model.clone().with_layout(layout);
+                let (mut other_next, mut other_policy) = (vec![0.0; 40], vec![0; 40]);
+                other.sweep(&values, &mut other_next, &mut other_policy).unwrap();
+                assert_eq!((&other_next, &other_policy), (&next, &policy), "{layout:?}");
+            }
         }
     }
 

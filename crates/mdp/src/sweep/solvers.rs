@@ -1,0 +1,405 @@
+//! The other sweep solvers of [`PackedMdp`]: value iteration on an `f32` copy of the model with
+//! an exact finish, Gauss-Seidel value iteration, and modified policy iteration.
+//!
+//! All three stop by the rule of [`StoppingRule`] applied to an exact Jacobi sweep
+//! `V' = T V` of the full-precision model (thesis eq. (2.19)), so that what they report holds for
+//! the model as given: for any `V`, `max_s |T V(s) - V*(s)| <= γ/(1-γ) · max_s |T V(s) - V(s)|`
+//! (the argument of thesis eq. (2.21), which uses only that `T` is a γ-contraction), and the
+//! greedy policy of `T V` is ε-optimal once `span(T V - V) < ε(1-γ)/γ` (Puterman 1994,
+//! Theorem 6.6.6, MacQueen's bounds). None of them needs the iterate `V` to come from plain value
+//! iteration; each uses a cheaper way to reach a `V` that passes the test.
+
+use rayon::prelude::*;
+
+use super::{PackedMdp, STATES_PER_TASK, StoppingRule, SweepConfig, SweepDelta, SweepSolution};
+use crate::error::{Error, Result};
+
+/// An `f32` copy of a [`PackedMdp`] for [`PackedMdp::value_iteration_compact`]: 8 instead of 12
+/// bytes per stored transition, same row layout.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CompactModel {
+    model: PackedMdp<f32>,
+}
+
+/// Which copy of the values the `f32` sweeps of [`PackedMdp::value_iteration_compact`] read for
+/// the successor states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GatherPrecision {
+    /// The `f64` values themselves.
+    F64,
+    /// An `f32` copy (rounded once per sweep): half the bytes of the random reads, so the
+    /// vector stays in the per-core L2 cache for twice as many states.
+    F32,
+}
+
+impl CompactModel {
+    /// Rounds the probabilities of `exact` to `f32` (see [`PackedMdp::to_f32`]).
+    #[must_use]
+    pub fn new(exact: &PackedMdp<f64>) -> Self {
+        CompactModel { model: exact.to_f32() }
+    }
+
+    /// The `f32` model.
+    #[must_use]
+    pub fn model(&self) -> &PackedMdp<f32> {
+        &self.model
+    }
+}
+
+impl PackedMdp<f64> {
+    /// Value iteration from `V_0 = 0` whose sweeps run on the `f32` copy `compact` until the
+    /// stopping rule is met or predicted to be met at the next sweep (its measure shrinking by
+    /// the same factor as at the last one), or stops shrinking; then exact sweeps on this model
+    /// until an exact sweep meets the rule.
+    ///
+    /// The returned values, change, bound and greedy policy are therefore those of an exact sweep
+    /// `V_n = T V_{n-1}` of this model, and every guarantee of [`PackedMdp::value_iteration`]
+    /// holds for them (see the module doc); only `V_{n-1}` carries the `f32` rounding, and the
+    /// greedy policy may differ from plain value iteration's after the same number of sweeps in
+    /// states whose best two actions are within that rounding. `compact_sweeps` counts the
+    /// `f32` sweeps.
+    ///
+    /// Deviation: not in the thesis; an option for models whose sweep is limited by memory
+    /// traffic. With [`GatherPrecision::F32`] the `f32` sweeps also read an `f32` copy of the
+    /// values (sums are still accumulated in `f64`).
+    pub fn value_iteration_compact(&self, compact: &CompactModel, gather: GatherPrecision, config: &SweepConfig) -> Result<SweepSolution> {
+        config.check()?;
+        let c = &compact.model;
+        if c.n_states != self.n_states || c.n_actions != self.n_actions || c.row_ptr != self.row_ptr || c.discount != self.discount {
+            return Err(Error::InvalidConfig(format!(
+                "compact model ({} states, {} actions, {} transitions) is not a copy of this one ({} states, {} actions, {} transitions)",
+                c.n_states,
+                c.n_actions,
+                c.nnz(),
+                self.n_states,
+                self.n_actions,
+                self.nnz()
+            )));
+        }
+        let gamma = self.discount;
+        let n = self.n_states;
+        let threshold = config.stopping.threshold(gamma);
+        let mut values = vec![0.0; n];
+        let mut next = vec![0.0; n];
+        let mut policy = vec![0u32; n];
+        let mut rounded = vec![0f32; if gather == GatherPrecision::F32 { n } else { 0 }];
+        let mut iterations = 0;
+        let mut previous = f64::INFINITY;
+        // Keep the last allowed sweep for the exact model.
+        while iterations + 1 < config.max_iterations {
+            let delta = match gather {
+                GatherPrecision::F64 => c.sweep(&values, &mut next, &mut policy)?,
+                GatherPrecision::F32 => {
+                    rounded.par_iter_mut().zip(values.par_iter()).for_each(|(r, v)| *r = *v as f32);
+                    c.sweep_gathering(&rounded, &values, &mut next, &mut policy)?
+                }
+            };
+            std::mem::swap(&mut values, &mut next);
+            iterations += 1;
+            let measure = config.stopping.measure(&delta);
+            let predicted = if previous.is_finite() && measure < previous { measure * (measure / previous) } else { f64::INFINITY };
+            // Stalled (f32 rounding, or a slow phase): the exact sweeps take over.
+            if config.stopping.is_met(&delta, gamma) || predicted < threshold || measure >= previous {
+                break;
+            }
+            previous = measure;
+        }
+        let compact_sweeps = iterations;
+        let mut delta = SweepDelta { max: 0.0, min: 0.0 };
+        let mut converged = false;
+        while iterations < config.max_iterations {
+            delta = self.sweep(&values, &mut next, &mut policy)?;
+            std::mem::swap(&mut values, &mut next);
+            iterations += 1;
+            converged = config.stopping.is_met(&delta, gamma);
+            if converged {
+                break;
+            }
+        }
+        let bound = gamma / (1.0 - gamma) * delta.sup_norm();
+        Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma, compact_sweeps, evaluation_sweeps: 0 })
+    }
+
+    /// Gauss-Seidel value iteration from `V_0 = 0`, as pymdptoolbox's `ValueIterationGS`: each
+    /// sweep updates the states in index order in place, so a state's backup already reads the
+    /// new values of the states before it. Once a Gauss-Seidel sweep's change meets the stopping
+    /// rule, one exact Jacobi sweep `T V` certifies it (see the module doc); if that sweep fails
+    /// the rule, Gauss-Seidel sweeps go on from its values. `iterations` counts both kinds; the
+    /// last sweep is always a Jacobi sweep, whose change, bound and greedy policy are reported.
+    ///
+    /// The Gauss-Seidel sweeps run on one thread (each state waits for the ones before it);
+    /// results do not depend on the thread count.
+    ///
+    /// Deviation: not in the thesis (it names Gauss-Seidel updates as a variant in §2.2.2 without
+    /// a stopping rule); pymdptoolbox stops on the Gauss-Seidel change itself and then does one
+    /// Gauss-Seidel pass for the policy, which certifies nothing.
+    pub fn gauss_seidel(&self, config: &SweepConfig) -> Result<SweepSolution> {
+        config.check()?;
+        let gamma = self.discount;
+        let n = self.n_states;
+        let mut values = vec![0.0; n];
+        let mut next = vec![0.0; n];
+        let mut policy = vec![0u32; n];
+        let mut delta = SweepDelta { max: 0.0, min: 0.0 };
+        let mut iterations = 0;
+        let mut converged = false;
+        while iterations < config.max_iterations {
+            let certify = if iterations + 1 < config.max_iterations {
+                let gs = self.gauss_seidel_sweep(&mut values);
+                iterations += 1;
+                config.stopping.is_met(&gs, gamma)
+            } else {
+                true
+            };
+            if certify && iterations < config.max_iterations {
+                delta = self.sweep(&values, &mut next, &mut policy)?;
+                std::mem::swap(&mut values, &mut next);
+                iterations += 1;
+                converged = config.stopping.is_met(&delta, gamma);
+                if converged {
+                    break;
+                }
+            }
+        }
+        let bound = gamma / (1.0 - gamma) * delta.sup_norm();
+        Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma, compact_sweeps: 0, evaluation_sweeps: 0 })
+    }
+
+    /// Modified policy iteration (Puterman 1994, §6.5), as pymdptoolbox's
+    /// `PolicyIterationModified`: from `V_0 = min_{s,a} r(s, a) / (1 - γ)` (a lower bound on V*,
+    /// so the iterates increase), alternate one exact Bellman sweep `T V` (the policy
+    /// improvement, whose change is the stopping test) with up to `evaluation_sweeps` sweeps
+    /// `V <- r_π + γ P_π V` of the greedy policy π, stopped early once their sup-norm change is
+    /// below `ε(1-γ)/γ` (pymdptoolbox's rule). An evaluation sweep reads one row per state
+    /// instead of A, so on models with many actions most of the work is the Bellman sweeps.
+    ///
+    /// `iterations` counts the Bellman sweeps, `evaluation_sweeps` the others; the reported
+    /// values, change, bound and policy are those of the last Bellman sweep (see the module doc).
+    ///
+    /// Deviation: not in the thesis, which gives value and policy iteration (§2.2.2); this is
+    /// their interpolation.
+    pub fn modified_policy_iteration(&self, config: &SweepConfig, evaluation_sweeps: usize) -> Result<SweepSolution> {
+        config.check()?;
+        let gamma = self.discount;
+        let n = self.n_states;
+        let r_min = self.rewards.iter().copied().fold(f64::INFINITY, f64::min);
+        let mut values = vec![r_min / (1.0 - gamma); n];
+        let mut next = vec![0.0; n];
+        let mut policy = vec![0u32; n];
+        let mut delta = SweepDelta { max: 0.0, min: 0.0 };
+        let mut iterations = 0;
+        let mut evaluations = 0;
+        let mut converged = false;
+        let evaluation_tolerance = config.stopping.epsilon() * (1.0 - gamma) / gamma;
+        while iterations < config.max_iterations {
+            delta = self.sweep(&values, &mut next, &mut policy)?;
+            std::mem::swap(&mut values, &mut next);
+            iterations += 1;
+            converged = config.stopping.is_met(&delta, gamma);
+            if converged || iterations == config.max_iterations {
+                break;
+            }
+            for _ in 0..evaluation_sweeps {
+                let change = self.evaluation_sweep(&policy, &values, &mut next);
+                std::mem::swap(&mut values, &mut next);
+                evaluations += 1;
+                if change < evaluation_tolerance {
+                    break;
+                }
+            }
+        }
+        let bound = gamma / (1.0 - gamma) * delta.sup_norm();
+        Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma, compact_sweeps: 0, evaluation_sweeps: evaluations })
+    }
+
+    /// One in-place Gauss-Seidel sweep in state order; returns the change of each state against
+    /// its value before its own backup.
+    fn gauss_seidel_sweep(&self, values: &mut [f64]) -> SweepDelta {
+        let mut delta = SweepDelta { max: f64::NEG_INFINITY, min: f64::INFINITY };
+        for state in 0..self.n_states {
+            let (best, _) = self.backup(state, values);
+            let change = best - values[state];
+            delta.max = delta.max.max(change);
+            delta.min = delta.min.min(change);
+            values[state] = best;
+        }
+        delta
+    }
+
+    /// `max_a Q(s, a)` and its lowest maximising action, over the CSR rows.
+    fn backup(&self, state: usize, values: &[f64]) -> (f64, u32) {
+        let mut best = f64::NEG_INFINITY;
+        let mut best_idx = 0u32;
+        for action in 0..self.n_actions {
+            let q = self.q_value(state, action, values);
+            if q > best {
+                best = q;
+                best_idx = action as u32;
+            }
+        }
+        (best, best_idx)
+    }
+
+    /// `Q(s, a) = r(s, a) + γ sum_s' P_ss'(a) V(s')` (thesis eq. (2.19)), summed in storage order
+    /// as the sweeps do.
+    #[must_use]
+    pub fn q_value(&self, state: usize, action: usize, values: &[f64]) -> f64 {
+        let row = state * self.n_actions + action;
+        let (lo, hi) = (self.row_ptr[row] as usize, self.row_ptr[row + 1] as usize);
+        self.rewards[row] + self.discount * super::row_sum(&self.successors[lo..hi], &self.probabilities[lo..hi], values)
+    }
+
+    /// `next = r_π + γ P_π values` for the fixed policy π (thesis eq. (2.18)); returns
+    /// `max_s |next(s) - values(s)|`. Parallel over blocks of states, deterministic.
+    fn evaluation_sweep(&self, policy: &[u32], values: &[f64], next: &mut [f64]) -> f64 {
+        next.par_chunks_mut(STATES_PER_TASK)
+            .enumerate()
+            .map(|(block, chunk)| {
+                let first = block * STATES_PER_TASK;
+                let mut change = 0.0f64;
+                for (local, out) in chunk.iter_mut().enumerate() {
+                    let state = first + local;
+                    *out = self.q_value(state, policy[state] as usize, values);
+                    change = change.max((*out - values[state]).abs());
+                }
+                change
+            })
+            .reduce(|| 0.0, f64::max)
+    }
+}
+
+impl StoppingRule {
+    /// The threshold the rule's measure is compared with: ε (sup-norm) or ε(1-γ)/γ (span).
+    #[must_use]
+    pub fn threshold(&self, gamma: f64) -> f64 {
+        match *self {
+            StoppingRule::SupNorm { epsilon } => epsilon,
+            StoppingRule::Span { epsilon } => {
+                if gamma == 0.0 {
+                    f64::INFINITY
+                } else {
+                    epsilon * (1.0 - gamma) / gamma
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::RandomMdpConfig;
+    use crate::{EvaluationMethod, Policy, PolicyIterationConfig, evaluate_policy, policy_iteration};
+
+    fn model(n_states: usize, n_actions: usize, discount: f64, seed: u64) -> PackedMdp {
+        PackedMdp::random(&RandomMdpConfig { n_states, n_actions, min_successors: 1, max_successors: 6, discount, seed }).unwrap()
+    }
+
+    fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+        a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    }
+
+    /// V* from a very tight plain value iteration (its own bound below 1e-11).
+    fn v_star(m: &PackedMdp) -> Vec<f64> {
+        let sol = m.value_iteration(&SweepConfig { stopping: StoppingRule::SupNorm { epsilon: 1e-13 }, max_iterations: 100_000 }).unwrap();
+        assert!(sol.converged && sol.bound < 1e-10);
+        sol.values
+    }
+
+    /// The exact value of a policy, by the crate's dense policy evaluation.
+    fn policy_value(m: &PackedMdp, policy: &[u32]) -> Vec<f64> {
+        let mdp = m.to_discounted().unwrap();
+        let policy = Policy::new(policy.iter().map(|a| *a as usize).collect());
+        evaluate_policy(&mdp, &policy, EvaluationMethod::Exact).unwrap().values.values().to_vec()
+    }
+
+    #[test]
+    fn every_solver_meets_its_bound_and_an_eps_optimal_policy() {
+        for (seed, discount) in [(1, 0.9), (2, 0.95), (3, 0.99)] {
+            let m = model(120, 4, discount, seed);
+            let star = v_star(&m);
+            let compact = CompactModel::new(&m);
+            for rule in [StoppingRule::SupNorm { epsilon: 1e-4 }, StoppingRule::Span { epsilon: 1e-2 }] {
+                let config = SweepConfig { stopping: rule, max_iterations: 100_000 };
+                let runs = [
+                    ("vi", m.value_iteration(&config).unwrap()),
+                    ("gs", m.gauss_seidel(&config).unwrap()),
+                    ("mpi", m.modified_policy_iteration(&config, 10).unwrap()),
+                    ("compact", m.value_iteration_compact(&compact, GatherPrecision::F64, &config).unwrap()),
+                    ("compact-f32-gather", m.value_iteration_compact(&compact, GatherPrecision::F32, &config).unwrap()),
+                ];
+                for (name, sol) in runs {
+                    assert!(sol.converged, "{name} seed {seed}");
+                    assert!(rule.is_met(&sol.delta, discount), "{name}: reported change fails the rule");
+                    let err = max_diff(&sol.values, &star);
+                    assert!(err <= sol.bound + 1e-9, "{name} seed {seed} {rule:?}: error {err} above bound {}", sol.bound);
+                    let (mid, mid_bound) = sol.midpoint_values();
+                    let mid_err = max_diff(&mid, &star);
+                    assert!(mid_err <= mid_bound + 1e-9, "{name}: midpoint error {mid_err} above {mid_bound}");
+                    // The greedy policy is eps-optimal (Puterman Theorem 6.6.6 for the span rule;
+                    // for the sup-norm rule 2 eps gamma / (1 - gamma), Puterman Theorem 6.3.1).
+                    let eps_pi = match rule {
+                        StoppingRule::Span { epsilon } => epsilon,
+                        StoppingRule::SupNorm { epsilon } => 2.0 * epsilon * discount / (1.0 - discount),
+                    };
+                    let v_pi = policy_value(&m, &sol.policy);
+                    let loss = star.iter().zip(&v_pi).map(|(s, v)| s - v).fold(0.0, f64::max);
+                    assert!(loss <= eps_pi + 1e-9, "{name} seed {seed} {rule:?}: policy loses {loss} > {eps_pi}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn tight_solvers_find_the_policy_iteration_optimum() {
+        for seed in 0..4 {
+            let m = model(60, 5, 0.9, 10 + seed);
+            let pi = policy_iteration(&m.to_discounted().unwrap(), &PolicyIterationConfig { evaluation: EvaluationMethod::Exact, max_iterations: 1000 }, &|_, _| {})
+                .unwrap();
+            let expected: Vec<u32> = pi.policy.actions().iter().map(|a| *a as u32).collect();
+            let config = SweepConfig { stopping: StoppingRule::Span { epsilon: 1e-10 }, max_iterations: 100_000 };
+            let compact = CompactModel::new(&m);
+            assert_eq!(m.value_iteration(&config).unwrap().policy, expected, "vi seed {seed}");
+            assert_eq!(m.gauss_seidel(&config).unwrap().policy, expected, "gs seed {seed}");
+            assert_eq!(m.modified_policy_iteration(&config, 10).unwrap().policy, expected, "mpi seed {seed}");
+            assert_eq!(m.value_iteration_compact(&compact, GatherPrecision::F32, &config).unwrap().policy, expected, "compact seed {seed}");
+        }
+    }
+
+    #[test]
+    fn cheaper_iterates_need_fewer_full_sweeps() {
+        let m = model(400, 6, 0.99, 21);
+        let config = SweepConfig { stopping: StoppingRule::SupNorm { epsilon: 1e-6 }, max_iterations: 100_000 };
+        let vi = m.value_iteration(&config).unwrap();
+        let gs = m.gauss_seidel(&config).unwrap();
+        let mpi = m.modified_policy_iteration(&config, 20).unwrap();
+        // Gauss-Seidel contracts faster per sweep; MPI replaces most Bellman sweeps by one-row
+        // evaluation sweeps.
+        assert!(gs.iterations < vi.iterations, "gs {} vs vi {}", gs.iterations, vi.iterations);
+        assert!(mpi.iterations * 4 < vi.iterations && mpi.evaluation_sweeps > 0, "mpi {} (+{}) vs vi {}", mpi.iterations, mpi.evaluation_sweeps, vi.iterations);
+        // The compact run does most sweeps in f32 and ends on exact ones.
+        let compact = m.value_iteration_compact(&CompactModel::new(&m), GatherPrecision::F32, &config).unwrap();
+        assert!(compact.compact_sweeps > 0 && compact.compact_sweeps < compact.iterations);
+        assert!(compact.iterations <= vi.iterations + 2, "compact {} vs vi {}", compact.iterations, vi.iterations);
+    }
+
+    #[test]
+    fn iteration_limits_end_on_an_exact_sweep() {
+        let m = model(80, 3, 0.99, 5);
+        let config = SweepConfig { stopping: StoppingRule::SupNorm { epsilon: 1e-12 }, max_iterations: 7 };
+        let star = v_star(&m);
+        let compact = CompactModel::new(&m);
+        for (name, sol) in [
+            ("gs", m.gauss_seidel(&config).unwrap()),
+            ("mpi", m.modified_policy_iteration(&config, 3).unwrap()),
+            ("compact", m.value_iteration_compact(&compact, GatherPrecision::F32, &config).unwrap()),
+        ] {
+            assert!(!sol.converged, "{name}");
+            assert_eq!(sol.iterations, 7, "{name}");
+            assert!(max_diff(&sol.values, &star) <= sol.bound + 1e-9, "{name}: bound must hold at the limit");
+        }
+        let other = model(80, 4, 0.99, 5);
+        let err = m.value_iteration_compact(&CompactModel::new(&other), GatherPrecision::F64, &config).unwrap_err();
+        assert!(err.to_string().contains("is not a copy of this one"), "{err}");
+    }
+}
