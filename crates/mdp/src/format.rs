@@ -10,6 +10,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -88,6 +89,8 @@ pub enum RewardSpec {
 }
 
 /// The serde form of a model file (both MDP kinds; fields not used by a kind must be absent).
+// The fields shared with `PomdpFile` are repeated there on purpose: `#[serde(flatten)]` of a
+// common struct cannot be combined with `deny_unknown_fields`, which reports misspelt fields.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MdpFile {
@@ -143,6 +146,26 @@ pub struct FileHeader {
     pub kind: Option<String>,
 }
 
+/// A problem with the `rows[a][r]` of a matrix in a file, found by [`matrices_from_spec`].
+///
+/// The MDP and POMDP kinds word these differently in their findings (MDP rows are states and
+/// carry `Finding` locations, POMDP rows carry action names), so each reader formats its own.
+#[derive(Debug)]
+pub(crate) enum RowProblem<'a> {
+    /// `rows` has `len` entries, not one per action.
+    ActionCount { len: usize },
+    /// `rows[action]` has `len` rows, not `n_rows`.
+    RowCount { action: usize, len: usize },
+    /// Dense row `row` of `rows[action]` has `len` entries, not `n_cols`; extra entries are dropped.
+    DenseLength { action: usize, row: usize, len: usize },
+    /// A sparse key of row `row` of `rows[action]` is the column `index >= n_cols`; it is dropped.
+    IndexOutOfRange { action: usize, row: usize, index: usize },
+    /// A sparse key of row `row` of `rows[action]` is not a column index; it is dropped.
+    BadKey { action: usize, row: usize, key: &'a str },
+    /// The entries of `rows[action]` do not make a sparse matrix.
+    Matrix { action: usize, error: Error },
+}
+
 impl TabularModel {
     /// Number of states.
     #[must_use]
@@ -181,16 +204,20 @@ impl FileSyntax {
             _ => FileSyntax::Json,
         }
     }
+
+    /// Deserializes `text` in this syntax; the error is the parser's message.
+    pub(crate) fn parse<T: DeserializeOwned>(self, text: &str) -> std::result::Result<T, String> {
+        match self {
+            FileSyntax::Json => serde_json::from_str(text).map_err(|e| e.to_string()),
+            FileSyntax::Toml => toml::from_str(text).map_err(|e| e.to_string()),
+        }
+    }
 }
 
 /// Reads the header (`format_version`, `kind`) of a file of the model family, so callers can
 /// dispatch between MDP and POMDP readers.
 pub fn read_header(text: &str, syntax: FileSyntax) -> Result<FileHeader> {
-    let parsed = match syntax {
-        FileSyntax::Json => serde_json::from_str::<FileHeader>(text).map_err(|e| e.to_string()),
-        FileSyntax::Toml => toml::from_str::<FileHeader>(text).map_err(|e| e.to_string()),
-    };
-    parsed.map_err(|message| Error::ModelFile { path: "<text>".into(), message })
+    syntax.parse::<FileHeader>(text).map_err(|message| Error::ModelFile { path: "<text>".into(), message })
 }
 
 /// Reads and validates a model file (JSON, or TOML for `.toml`).
@@ -215,11 +242,7 @@ pub fn check_model_path(path: &Path) -> Result<ModelCheck> {
 /// Parses and validates a model text; a syntax error is an [`Error::ModelFile`], every broken
 /// rule of a well-formed file is a finding.
 pub fn check_model_text(text: &str, syntax: FileSyntax) -> Result<ModelCheck> {
-    let parsed = match syntax {
-        FileSyntax::Json => serde_json::from_str::<MdpFile>(text).map_err(|e| e.to_string()),
-        FileSyntax::Toml => toml::from_str::<MdpFile>(text).map_err(|e| e.to_string()),
-    };
-    let file = parsed.map_err(|message| Error::ModelFile { path: "<text>".into(), message })?;
+    let file = syntax.parse::<MdpFile>(text).map_err(|message| Error::ModelFile { path: "<text>".into(), message })?;
     Ok(check_model_file(&file))
 }
 
@@ -277,9 +300,7 @@ pub fn check_model_file(file: &MdpFile) -> ModelCheck {
 
 /// Writes a model in the file format (sparse rows), with optional labels.
 pub fn model_to_file(document: &ModelDocument) -> MdpFile {
-    let rows = |matrices: &[SparseMatrix]| -> Vec<Vec<RowSpec>> {
-        matrices.iter().map(|m| (0..m.n_rows()).map(|s| sparse_row(m, s)).collect()).collect()
-    };
+    let rows = |matrices: &[SparseMatrix]| rows_to_spec(matrices);
     let rewards = |r: &RewardModel| match r {
         RewardModel::StateAction(v) => RewardSpec::StateAction(v.clone()),
         RewardModel::Transition(m) => RewardSpec::Transition(rows(m)),
@@ -336,9 +357,77 @@ pub fn model_to_json(document: &ModelDocument) -> Result<String> {
     serde_json::to_string_pretty(&model_to_file(document)).map_err(|e| Error::ModelFile { path: "<output>".into(), message: e.to_string() })
 }
 
-fn sparse_row(m: &SparseMatrix, row: usize) -> RowSpec {
-    let (cols, vals) = m.row(row);
-    RowSpec::Sparse(cols.iter().zip(vals).map(|(c, v)| (c.to_string(), *v)).collect())
+/// `rows[a][r]` of one matrix per action as sparse [`RowSpec`]s, the form both the MDP and the
+/// POMDP kinds write.
+pub(crate) fn rows_to_spec<'m>(matrices: impl IntoIterator<Item = &'m SparseMatrix>) -> Vec<Vec<RowSpec>> {
+    matrices
+        .into_iter()
+        .map(|m| {
+            (0..m.n_rows())
+                .map(|row| {
+                    let (cols, vals) = m.row(row);
+                    RowSpec::Sparse(cols.iter().zip(vals).map(|(c, v)| (c.to_string(), *v)).collect())
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Converts `rows[a][r]` (dense or sparse [`RowSpec`]s) into one `n_rows x n_cols` matrix per
+/// action for both the MDP and the POMDP kinds, reporting every problem and dropping the offending
+/// entries.
+///
+/// Returns `None` when the number of actions or of rows is wrong or a matrix cannot be built;
+/// dropped entries alone leave the matrices standing, so the model's own checks (row sums) can
+/// still run on them.
+pub(crate) fn matrices_from_spec<'a>(
+    rows: &'a [Vec<RowSpec>],
+    n_actions: usize,
+    n_rows: usize,
+    n_cols: usize,
+    report: &mut dyn FnMut(RowProblem<'a>),
+) -> Option<Vec<SparseMatrix>> {
+    if rows.len() != n_actions {
+        report(RowProblem::ActionCount { len: rows.len() });
+        return None;
+    }
+    let mut ok = true;
+    let mut out = Vec::with_capacity(n_actions);
+    for (action, per_row) in rows.iter().enumerate() {
+        if per_row.len() != n_rows {
+            report(RowProblem::RowCount { action, len: per_row.len() });
+            ok = false;
+            continue;
+        }
+        let mut triplets = Vec::new();
+        for (row, spec) in per_row.iter().enumerate() {
+            match spec {
+                RowSpec::Dense(values) => {
+                    if values.len() != n_cols {
+                        report(RowProblem::DenseLength { action, row, len: values.len() });
+                    }
+                    triplets.extend(values.iter().take(n_cols).enumerate().filter(|(_, v)| **v != 0.0).map(|(c, v)| (row, c, *v)));
+                }
+                RowSpec::Sparse(entries) => {
+                    for (key, v) in entries {
+                        match key.parse::<usize>() {
+                            Ok(c) if c < n_cols => triplets.push((row, c, *v)),
+                            Ok(index) => report(RowProblem::IndexOutOfRange { action, row, index }),
+                            Err(_) => report(RowProblem::BadKey { action, row, key }),
+                        }
+                    }
+                }
+            }
+        }
+        match SparseMatrix::from_triplets(n_rows, n_cols, &triplets) {
+            Ok(m) => out.push(m),
+            Err(error) => {
+                report(RowProblem::Matrix { action, error });
+                ok = false;
+            }
+        }
+    }
+    ok.then_some(out)
 }
 
 fn check_names(names: Option<&[String]>, expected: usize, field: &str, findings: &mut Vec<Finding>) {
@@ -356,51 +445,25 @@ fn push_model_error(err: Error, findings: &mut Vec<Finding>) {
     }
 }
 
-/// Converts `rows[a][s]` into one matrix per action, reporting shape and index problems and
-/// dropping the offending entries. Returns `None` when the number of actions is wrong.
+/// Converts `rows[a][s]` into one `S x S` matrix per action, reporting shape and index problems
+/// and dropping the offending entries. Returns `None` when the number of actions or rows is wrong.
 fn matrices_from_rows(rows: &[Vec<RowSpec>], n_states: usize, n_actions: usize, name: &str, findings: &mut Vec<Finding>) -> Option<Vec<SparseMatrix>> {
-    if rows.len() != n_actions {
-        findings.push(Finding::new(name, format!("{} actions, expected n_actions = {n_actions}", rows.len())));
-        return None;
-    }
-    let mut ok = true;
-    let mut out = Vec::with_capacity(n_actions);
-    for (action, per_state) in rows.iter().enumerate() {
-        if per_state.len() != n_states {
-            findings.push(Finding::new(format!("{name}[action {action}]"), format!("{} rows, expected n_states = {n_states}", per_state.len())));
-            ok = false;
-            continue;
-        }
-        let mut triplets = Vec::new();
-        for (state, row) in per_state.iter().enumerate() {
-            let location = || format!("{name}[action {action}][state {state}]");
-            match row {
-                RowSpec::Dense(values) => {
-                    if values.len() != n_states {
-                        findings.push(Finding::new(location(), format!("dense row has {} entries, expected n_states = {n_states}", values.len())));
-                    }
-                    triplets.extend(values.iter().take(n_states).enumerate().filter(|(_, v)| **v != 0.0).map(|(c, v)| (state, c, *v)));
-                }
-                RowSpec::Sparse(entries) => {
-                    for (key, v) in entries {
-                        match key.parse::<usize>() {
-                            Ok(c) if c < n_states => triplets.push((state, c, *v)),
-                            Ok(c) => findings.push(Finding::new(location(), format!("successor index {c} out of range 0..{n_states}"))),
-                            Err(_) => findings.push(Finding::new(location(), format!("successor key \"{key}\" is not a state index"))),
-                        }
-                    }
-                }
+    let at_action = |action: usize| format!("{name}[action {action}]");
+    let at_row = |action: usize, state: usize| format!("{name}[action {action}][state {state}]");
+    matrices_from_spec(rows, n_actions, n_states, n_states, &mut |problem| {
+        findings.push(match problem {
+            RowProblem::ActionCount { len } => Finding::new(name, format!("{len} actions, expected n_actions = {n_actions}")),
+            RowProblem::RowCount { action, len } => Finding::new(at_action(action), format!("{len} rows, expected n_states = {n_states}")),
+            RowProblem::DenseLength { action, row, len } => {
+                Finding::new(at_row(action, row), format!("dense row has {len} entries, expected n_states = {n_states}"))
             }
-        }
-        match SparseMatrix::from_triplets(n_states, n_states, &triplets) {
-            Ok(m) => out.push(m),
-            Err(e) => {
-                findings.push(Finding::new(format!("{name}[action {action}]"), e.to_string()));
-                ok = false;
+            RowProblem::IndexOutOfRange { action, row, index } => {
+                Finding::new(at_row(action, row), format!("successor index {index} out of range 0..{n_states}"))
             }
-        }
-    }
-    ok.then_some(out)
+            RowProblem::BadKey { action, row, key } => Finding::new(at_row(action, row), format!("successor key \"{key}\" is not a state index")),
+            RowProblem::Matrix { action, error } => Finding::new(at_action(action), error.to_string()),
+        });
+    })
 }
 
 fn reward_from_spec(spec: &RewardSpec, n_states: usize, n_actions: usize, name: &str, findings: &mut Vec<Finding>) -> Option<RewardModel> {
@@ -413,6 +476,32 @@ fn reward_from_spec(spec: &RewardSpec, n_states: usize, n_actions: usize, name: 
 fn forbid<T>(field: &Option<T>, name: &str, kind: &str, findings: &mut Vec<Finding>) {
     if field.is_some() {
         findings.push(Finding::new(name, format!("not a field of kind \"{kind}\"")));
+    }
+}
+
+/// Reads a finite-horizon field given either once (`name`, used at every t) or per time step
+/// (`{name}_by_time`, entry t read under the name `{name}[t {t}]`): one layer or one per t.
+/// `absent` decides what a file that gives neither means; giving both is a finding.
+fn time_layers<S, T>(
+    shared: Option<&S>,
+    by_time: Option<&[S]>,
+    name: &str,
+    findings: &mut Vec<Finding>,
+    read: impl Fn(&S, &str, &mut Vec<Finding>) -> Option<T>,
+    absent: impl FnOnce(&mut Vec<Finding>) -> Option<Vec<T>>,
+) -> Option<Vec<T>> {
+    match (shared, by_time) {
+        (Some(spec), None) => read(spec, name, findings).map(|layer| vec![layer]),
+        (None, Some(by_time)) => {
+            // Every layer is read (not only up to the first broken one) so all findings show.
+            let layers: Vec<Option<T>> = by_time.iter().enumerate().map(|(t, spec)| read(spec, &format!("{name}[t {t}]"), findings)).collect();
+            layers.into_iter().collect()
+        }
+        (Some(_), Some(_)) => {
+            findings.push(Finding::new(format!("{name}_by_time"), format!("give either {name} or {name}_by_time, not both")));
+            None
+        }
+        (None, None) => absent(findings),
     }
 }
 
@@ -447,43 +536,27 @@ fn build_finite_horizon(file: &MdpFile, findings: &mut Vec<Finding>) -> Option<T
         findings.push(Finding::new("horizon", "missing"));
         return None;
     };
-    let transitions: Option<Vec<Vec<SparseMatrix>>> = match (&file.transitions, &file.transitions_by_time) {
-        (Some(rows), None) => matrices_from_rows(rows, n_states, n_actions, "transitions", findings).map(|m| vec![m]),
-        (None, Some(by_time)) => {
-            let layers: Vec<Option<Vec<SparseMatrix>>> = by_time
-                .iter()
-                .enumerate()
-                .map(|(t, rows)| matrices_from_rows(rows, n_states, n_actions, &format!("transitions[t {t}]"), findings))
-                .collect();
-            layers.into_iter().collect()
-        }
-        (Some(_), Some(_)) => {
-            findings.push(Finding::new("transitions_by_time", "give either transitions or transitions_by_time, not both"));
-            None
-        }
-        (None, None) => {
+    let transitions = time_layers(
+        file.transitions.as_ref(),
+        file.transitions_by_time.as_deref(),
+        "transitions",
+        findings,
+        |rows, name, findings| matrices_from_rows(rows, n_states, n_actions, name, findings),
+        |findings| {
             findings.push(Finding::new("transitions", "missing (give transitions or transitions_by_time)"));
             None
-        }
-    };
-    let rewards: Option<Vec<RewardModel>> = match (&file.rewards, &file.rewards_by_time) {
-        (Some(spec), None) => reward_from_spec(spec, n_states, n_actions, "rewards", findings).map(|r| vec![r]),
-        (None, Some(by_time)) => {
-            let layers: Vec<Option<RewardModel>> = by_time
-                .iter()
-                .enumerate()
-                .map(|(t, spec)| reward_from_spec(spec, n_states, n_actions, &format!("rewards[t {t}]"), findings))
-                .collect();
-            layers.into_iter().collect()
-        }
-        (Some(_), Some(_)) => {
-            findings.push(Finding::new("rewards_by_time", "give either rewards or rewards_by_time, not both"));
-            None
-        }
+        },
+    );
+    let rewards = time_layers(
+        file.rewards.as_ref(),
+        file.rewards_by_time.as_deref(),
+        "rewards",
+        findings,
+        |spec, name, findings| reward_from_spec(spec, n_states, n_actions, name, findings),
         // No rewards at all: r = 0, only the terminal reward counts (as in thesis Figure 2.1).
         // Allocated only once the transitions have proven n_states rows exist in the file.
-        (None, None) => transitions.as_ref().map(|_| vec![RewardModel::StateAction(vec![vec![0.0; n_states]; n_actions])]),
-    };
+        |_| transitions.as_ref().map(|_| vec![RewardModel::StateAction(vec![vec![0.0; n_states]; n_actions])]),
+    );
     let (transitions, rewards) = (transitions?, rewards?);
     let terminal_reward = file.terminal_reward.clone().unwrap_or_else(|| vec![0.0; n_states]);
     FiniteHorizonMdp::new(horizon, transitions, rewards, terminal_reward).map(TabularModel::FiniteHorizon).map_err(|e| push_model_error(e, findings)).ok()
@@ -508,6 +581,52 @@ mod tests {
         let TabularModel::Discounted(m) = &doc.model else { panic!("kind") };
         assert_eq!(m.expected_reward(0, 0), 1.5);
         assert_eq!(m.goal_states(), &[1]);
+    }
+
+    fn findings(text: &str) -> Vec<String> {
+        let check = check_model_text(text, FileSyntax::Json).unwrap();
+        assert!(check.document.is_none() || check.findings.is_empty());
+        check.findings.iter().map(ToString::to_string).collect()
+    }
+
+    #[test]
+    fn row_problems_name_their_action_and_state() {
+        let text = r#"{"format_version": 1, "kind": "discounted_mdp", "n_states": 2, "n_actions": 1, "discount": 0.9,
+            "transitions": [[[0.5, 0.5, 0.0], {"1": 1.0, "7": 0.1, "x": 0.5}]],
+            "rewards": {"transition": [[[1.0, 0.0]]]}}"#;
+        assert_eq!(
+            findings(text),
+            [
+                "transitions[action 0][state 0]: dense row has 3 entries, expected n_states = 2",
+                "transitions[action 0][state 1]: successor index 7 out of range 0..2",
+                "transitions[action 0][state 1]: successor key \"x\" is not a state index",
+                "rewards[action 0]: 1 rows, expected n_states = 2",
+            ]
+        );
+    }
+
+    #[test]
+    fn finite_horizon_fields_come_once_or_per_time_step() {
+        let head = r#""format_version": 1, "kind": "finite_horizon_mdp", "n_states": 1, "n_actions": 1, "horizon": 2"#;
+        let both = format!(
+            r#"{{{head}, "transitions": [[[1.0]]], "transitions_by_time": [[[[1.0]]], [[[1.0]]]],
+            "rewards": {{"state_action": [[0.0]]}}, "rewards_by_time": [{{"state_action": [[0.0]]}}, {{"state_action": [[0.0]]}}]}}"#
+        );
+        assert_eq!(
+            findings(&both),
+            [
+                "transitions_by_time: give either transitions or transitions_by_time, not both",
+                "rewards_by_time: give either rewards or rewards_by_time, not both",
+            ]
+        );
+        assert_eq!(findings(&format!("{{{head}}}")), ["transitions: missing (give transitions or transitions_by_time)"]);
+        // Every layer is read, each named by its time step.
+        let layers = format!(r#"{{{head}, "transitions": [[[1.0]]], "rewards_by_time": [{{"transition": []}}, {{"transition": [[[1.0], [2.0]]]}}]}}"#);
+        assert_eq!(findings(&layers), ["rewards[t 0]: 0 actions, expected n_actions = 1", "rewards[t 1][action 0]: 2 rows, expected n_states = 1"]);
+        // Neither rewards field: r = 0, the terminal reward alone counts.
+        let no_rewards = check_model_text(&format!(r#"{{{head}, "transitions": [[[1.0]]], "terminal_reward": [3.0]}}"#), FileSyntax::Json).unwrap();
+        let TabularModel::FiniteHorizon(m) = no_rewards.document.unwrap().model else { panic!("kind") };
+        assert_eq!((m.expected_reward(0, 0, 1), m.terminal_reward(0)), (0.0, 3.0));
     }
 
     #[test]

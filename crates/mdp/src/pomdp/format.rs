@@ -13,7 +13,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::format::{FORMAT_VERSION, FileSyntax, RewardSpec, RowSpec};
+use crate::format::{FORMAT_VERSION, FileSyntax, RewardSpec, RowProblem, RowSpec, matrices_from_spec, rows_to_spec};
 use crate::pomdp::model::{DiscountedPomdp, FiniteHorizonPomdp, Labels, PomdpStage, check_distribution};
 use crate::sparse::SparseMatrix;
 
@@ -33,6 +33,8 @@ pub enum Pomdp {
 }
 
 /// The serde form of a POMDP file (fields not used by a kind must be absent).
+// The fields it shares with `MdpFile` are repeated on purpose: `#[serde(flatten)]` of a common
+// struct cannot be combined with `deny_unknown_fields`, which reports misspelt fields.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PomdpFile {
@@ -109,11 +111,7 @@ impl Pomdp {
     /// Parses a model from JSON or TOML text: a syntax error is [`Error::PomdpFile`], every broken
     /// rule of a well-formed file is listed in one [`Error::InvalidPomdp`].
     pub fn from_text(text: &str, syntax: FileSyntax) -> Result<Self> {
-        let parsed = match syntax {
-            FileSyntax::Json => serde_json::from_str::<PomdpFile>(text).map_err(|e| e.to_string()),
-            FileSyntax::Toml => toml::from_str::<PomdpFile>(text).map_err(|e| e.to_string()),
-        };
-        let file = parsed.map_err(|message| Error::PomdpFile { path: "<text>".into(), message })?;
+        let file = syntax.parse::<PomdpFile>(text).map_err(|message| Error::PomdpFile { path: "<text>".into(), message })?;
         Pomdp::from_file(&file)
     }
 
@@ -170,15 +168,7 @@ impl Pomdp {
             if file.discount.is_some() && !(0.0..1.0).contains(&discount) {
                 findings.push(format!("discount {discount} outside [0, 1)"));
             }
-            let stage = build_stage(
-                file.transitions.as_ref(),
-                file.observation_model.as_ref(),
-                file.rewards.as_ref(),
-                &labels,
-                "",
-                &mut findings,
-            );
-            match stage {
+            match stationary_stage(file, &labels, &mut findings) {
                 Some(stage) if findings.is_empty() => {
                     Ok(Pomdp::Discounted(DiscountedPomdp::new(stage, discount, initial_belief, labels)?))
                 }
@@ -216,29 +206,13 @@ impl Pomdp {
                     return Err(Error::InvalidPomdp(findings));
                 }
                 for t in 0..horizon {
-                    let tr = match &file.transitions_by_time {
-                        Some(v) => v.get(t),
-                        None => file.transitions.as_ref(),
-                    };
-                    let ob = match &file.observation_model_by_time {
-                        Some(v) => v.get(t),
-                        None => file.observation_model.as_ref(),
-                    };
-                    let rw = match &file.rewards_by_time {
-                        Some(v) => v.get(t),
-                        None => file.rewards.as_ref(),
-                    };
+                    let tr = at_epoch(file.transitions_by_time.as_deref(), file.transitions.as_ref(), t);
+                    let ob = at_epoch(file.observation_model_by_time.as_deref(), file.observation_model.as_ref(), t);
+                    let rw = at_epoch(file.rewards_by_time.as_deref(), file.rewards.as_ref(), t);
                     stages.extend(build_stage(tr, ob, rw, &labels, &format!("t = {t}: "), &mut findings));
                 }
             } else {
-                stages.extend(build_stage(
-                    file.transitions.as_ref(),
-                    file.observation_model.as_ref(),
-                    file.rewards.as_ref(),
-                    &labels,
-                    "",
-                    &mut findings,
-                ));
+                stages.extend(stationary_stage(file, &labels, &mut findings));
             }
             if !findings.is_empty() {
                 return Err(Error::InvalidPomdp(findings));
@@ -251,14 +225,11 @@ impl Pomdp {
     #[must_use]
     pub fn to_file(&self) -> PomdpFile {
         let labels = self.labels();
-        let rows = |matrices: &[&SparseMatrix]| -> Vec<Vec<RowSpec>> {
-            matrices.iter().map(|m| (0..m.n_rows()).map(|r| sparse_row(m, r)).collect()).collect()
-        };
         let stage_parts = |stage: &PomdpStage| {
-            let tr: Vec<&SparseMatrix> = (0..stage.n_actions()).map(|a| stage.transition(a)).collect();
-            let ob: Vec<&SparseMatrix> = (0..stage.n_actions()).map(|a| stage.observation(a)).collect();
+            let tr = rows_to_spec((0..stage.n_actions()).map(|a| stage.transition(a)));
+            let ob = rows_to_spec((0..stage.n_actions()).map(|a| stage.observation(a)));
             let rw = RewardSpec::StateAction((0..stage.n_actions()).map(|a| stage.reward(a).to_vec()).collect());
-            (rows(&tr), rows(&ob), rw)
+            (tr, ob, rw)
         };
         let mut file = PomdpFile {
             format_version: FORMAT_VERSION,
@@ -362,11 +333,6 @@ impl Pomdp {
     }
 }
 
-fn sparse_row(m: &SparseMatrix, row: usize) -> RowSpec {
-    let (cols, vals) = m.row(row);
-    RowSpec::Sparse(cols.iter().zip(vals).map(|(c, v)| (c.to_string(), *v)).collect())
-}
-
 fn names(given: Option<&[String]>, n: usize, field: &str, findings: &mut Vec<String>) -> Vec<String> {
     match given {
         Some(list) if list.len() == n => list.to_vec(),
@@ -385,7 +351,8 @@ fn action_name(labels: &Labels, a: usize) -> String {
     }
 }
 
-/// Converts `rows[a][r]` into one `n_rows x n_cols` matrix per action, reporting shapes and indices.
+/// Converts `rows[a][r]` into one `n_rows x n_cols` matrix per action, reporting shapes and
+/// indices; `None` after any finding (a POMDP file is only built when it is entirely valid).
 fn matrices(
     rows: &[Vec<RowSpec>],
     n_rows: usize,
@@ -395,44 +362,32 @@ fn matrices(
     findings: &mut Vec<String>,
 ) -> Option<Vec<SparseMatrix>> {
     let n_actions = labels.actions.len();
-    if rows.len() != n_actions {
-        findings.push(format!("{name} has {} entries, expected one per action ({n_actions})", rows.len()));
-        return None;
-    }
+    let here = |a: usize| format!("{name}[action {}]", action_name(labels, a));
     let before = findings.len();
-    let mut out = Vec::with_capacity(n_actions);
-    for (a, per_row) in rows.iter().enumerate() {
-        let here = format!("{name}[action {}]", action_name(labels, a));
-        if per_row.len() != n_rows {
-            findings.push(format!("{here} has {} rows, expected {n_rows}", per_row.len()));
-            continue;
-        }
-        let mut triplets = Vec::new();
-        for (r, row) in per_row.iter().enumerate() {
-            match row {
-                RowSpec::Dense(values) => {
-                    if values.len() != n_cols {
-                        findings.push(format!("{here} row {r} has {} entries, expected {n_cols}", values.len()));
-                    }
-                    triplets.extend(values.iter().take(n_cols).enumerate().filter(|(_, v)| **v != 0.0).map(|(c, v)| (r, c, *v)));
-                }
-                RowSpec::Sparse(entries) => {
-                    for (key, v) in entries {
-                        match key.parse::<usize>() {
-                            Ok(c) if c < n_cols => triplets.push((r, c, *v)),
-                            Ok(c) => findings.push(format!("{here} row {r}: index {c} out of range 0..{n_cols}")),
-                            Err(_) => findings.push(format!("{here} row {r}: key \"{key}\" is not an index")),
-                        }
-                    }
-                }
+    let out = matrices_from_spec(rows, n_actions, n_rows, n_cols, &mut |problem| {
+        findings.push(match problem {
+            RowProblem::ActionCount { len } => format!("{name} has {len} entries, expected one per action ({n_actions})"),
+            RowProblem::RowCount { action, len } => format!("{} has {len} rows, expected {n_rows}", here(action)),
+            RowProblem::DenseLength { action, row, len } => format!("{} row {row} has {len} entries, expected {n_cols}", here(action)),
+            RowProblem::IndexOutOfRange { action, row, index } => {
+                format!("{} row {row}: index {index} out of range 0..{n_cols}", here(action))
             }
-        }
-        match SparseMatrix::from_triplets(n_rows, n_cols, &triplets) {
-            Ok(m) => out.push(m),
-            Err(e) => findings.push(format!("{here}: {e}")),
-        }
-    }
-    (findings.len() == before).then_some(out)
+            RowProblem::BadKey { action, row, key } => format!("{} row {row}: key \"{key}\" is not an index", here(action)),
+            RowProblem::Matrix { action, error } => format!("{}: {error}", here(action)),
+        });
+    });
+    out.filter(|_| findings.len() == before)
+}
+
+/// A field's entry for epoch `t`: entry t of its `*_by_time` form when given, else the one entry
+/// that serves every epoch.
+fn at_epoch<'a, T>(by_time: Option<&'a [T]>, shared: Option<&'a T>, t: usize) -> Option<&'a T> {
+    by_time.map_or(shared, |entries| entries.get(t))
+}
+
+/// The one stage of a model whose fields are all time-homogeneous.
+fn stationary_stage(file: &PomdpFile, labels: &Labels, findings: &mut Vec<String>) -> Option<PomdpStage> {
+    build_stage(file.transitions.as_ref(), file.observation_model.as_ref(), file.rewards.as_ref(), labels, "", findings)
 }
 
 fn build_stage(
@@ -482,4 +437,50 @@ fn build_stage(
     }
     let (tr, ob, rw) = (tr?, ob?, rw?);
     PomdpStage::collect(tr, ob, rw, labels, context, findings)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn findings(text: &str) -> Vec<String> {
+        match Pomdp::from_json_str(text) {
+            Err(Error::InvalidPomdp(findings)) => findings,
+            other => panic!("expected invalid, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn row_problems_name_their_action_and_row() {
+        let head = r#""format_version": 1, "kind": "discounted_pomdp", "n_states": 2, "n_actions": 1, "n_observations": 2,
+            "discount": 0.9, "action_names": ["listen"], "rewards": {"state_action": [[0.0, 0.0]]}"#;
+        let rows = format!(
+            r#"{{{head}, "transitions": [[[0.5, 0.5, 0.0], {{"1": 1.0, "7": 0.1, "x": 0.5}}]], "observation_model": [[[1.0, 0.0]]]}}"#
+        );
+        assert_eq!(
+            findings(&rows),
+            [
+                "transitions[action 0 `listen`] row 0 has 3 entries, expected 2",
+                "transitions[action 0 `listen`] row 1: index 7 out of range 0..2",
+                "transitions[action 0 `listen`] row 1: key \"x\" is not an index",
+                "observation_model[action 0 `listen`] has 1 rows, expected 2",
+            ]
+        );
+        let actions = format!(r#"{{{head}, "transitions": [[[1.0, 0.0], [0.0, 1.0]], []], "observation_model": [[[1.0, 0.0], [0.0, 1.0]]]}}"#);
+        assert_eq!(findings(&actions), ["transitions has 2 entries, expected one per action (1)"]);
+    }
+
+    #[test]
+    fn a_written_model_reads_back_identically() {
+        let text = r#"{"format_version": 1, "kind": "finite_horizon_pomdp", "n_states": 2, "n_actions": 1, "n_observations": 2,
+            "horizon": 2, "observation_model": [[[0.75, 0.25], {"1": 1.0}]],
+            "transitions_by_time": [[[[0.5, 0.5], [0.0, 1.0]]], [[{"0": 1.0}, [0.25, 0.75]]]],
+            "rewards": {"transition": [[[2.0, 4.0], {}]]}}"#;
+        let model = Pomdp::from_json_str(text).unwrap();
+        let again = Pomdp::from_json_str(&model.to_json().unwrap()).unwrap();
+        assert_eq!(again, model);
+        let m = model.as_finite_horizon().unwrap();
+        // r(0, a) = Σ_s' P(0, s'|a) r(0, a, s') at each epoch: 0.5·2 + 0.5·4, then 1·2.
+        assert_eq!((m.stage(0).reward(0)[0], m.stage(1).reward(0)[0]), (3.0, 2.0));
+    }
 }
