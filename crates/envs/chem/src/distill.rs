@@ -91,6 +91,155 @@ impl Integrator for AdaptiveEuler {
     }
 }
 
+/// Species and reactions up to which [`EulerReactor`] runs on the stack (larger sets use the
+/// plain [`Reactor`]).
+const FUSED_SPECIES: usize = 16;
+
+/// The distillation bench's reaction step fused into one loop: the [`Reactor`] with
+/// [`AdaptiveEuler`] (mass-action rates of eq. 8.6 at the vessel's temperature, eq. 8.7), with the
+/// rate law and the sub-step control inlined and kept on the stack.
+///
+/// The arithmetic is the reference's operation for operation, so amounts agree bit for bit
+/// (tested against [`Reactor::react`] on random vessels and along episodes). One shortcut: the
+/// step-size ratio max_i(−Δc_i/(c_i + 1e−6)) skips species no reaction changes, whose term
+/// is −0, which cannot change either of the control's comparisons (ratio·factor against 5e−4
+/// and 0.1) when another term is negative and equals it otherwise.
+#[derive(Debug, Clone)]
+pub(crate) struct EulerReactor {
+    reference: Reactor,
+    euler: AdaptiveEuler,
+    species: Vec<Arc<crate::material::Material>>,
+    pre_exponential: Vec<f64>,
+    activation_energy: Vec<f64>,
+    /// Per reaction: (species, order) of the rate law and (species, coefficient) of the change.
+    factors: Vec<Vec<(usize, f64)>>,
+    changes: Vec<Vec<(usize, f64)>>,
+    /// Species some reaction changes (the only ones the step control reads).
+    changing: Vec<usize>,
+    fused: bool,
+}
+
+impl EulerReactor {
+    /// The fused step of `set` with the original's `newton` solver (N = 100).
+    #[must_use]
+    pub(crate) fn new(set: Arc<crate::reaction::ReactionSet>) -> EulerReactor {
+        let euler = AdaptiveEuler::default();
+        let factors: Vec<Vec<(usize, f64)>> = set.reactions.iter().map(|r| r.orders.iter().copied().enumerate().filter(|(_, o)| *o != 0.0).collect()).collect();
+        let changes: Vec<Vec<(usize, f64)>> = set.reactions.iter().map(|r| r.change.iter().copied().enumerate().filter(|(_, c)| *c != 0.0).collect()).collect();
+        let mut changing: Vec<usize> = changes.iter().flatten().map(|(i, _)| *i).collect();
+        changing.sort_unstable();
+        changing.dedup();
+        let fused = set.species.len() <= FUSED_SPECIES && set.reactions.len() <= FUSED_SPECIES;
+        EulerReactor {
+            reference: Reactor::new(set.clone(), Arc::new(euler)),
+            euler,
+            species: set.species.clone(),
+            pre_exponential: set.reactions.iter().map(|r| r.pre_exponential).collect(),
+            activation_energy: set.reactions.iter().map(|r| r.activation_energy).collect(),
+            factors,
+            changes,
+            changing,
+            fused,
+        }
+    }
+
+    /// The plain reactor this step reproduces.
+    #[must_use]
+    #[cfg(test)]
+    pub(crate) fn reference(&self) -> &Reactor {
+        &self.reference
+    }
+
+    /// Lets the vessel react for `dt` s, as [`Reactor::react`] with [`AdaptiveEuler`] does:
+    /// concentrations n/V over the filled volume V, Euler sub-steps, amounts ≤ 1e−12 mol set to 0.
+    pub(crate) fn react(&self, vessel: &mut Vessel, dt: f64) -> Result<IntegrationStats> {
+        if !self.fused || !(dt.is_finite() && dt >= 0.0) {
+            return self.reference.react(vessel, dt);
+        }
+        let n_species = self.species.len();
+        let mut y = [0.0f64; FUSED_SPECIES];
+        let y = &mut y[..n_species];
+        let mut total = 0.0;
+        for (c, material) in y.iter_mut().zip(&self.species) {
+            *c = vessel.mol_of(material);
+            total += *c;
+        }
+        if total < 1e-12 || dt == 0.0 {
+            return Ok(IntegrationStats::default());
+        }
+        let volume = vessel.filled_volume();
+        if volume.is_nan() || volume <= 0.0 {
+            return Ok(IntegrationStats::default());
+        }
+        y.iter_mut().for_each(|x| *x /= volume);
+        let mut k = [0.0f64; FUSED_SPECIES];
+        for ((k, a), ea) in k.iter_mut().zip(&self.pre_exponential).zip(&self.activation_energy) {
+            *k = a * (-ea / (crate::reaction::GAS_CONSTANT * vessel.temperature)).exp();
+        }
+        let stats = self.integrate(&k, y, dt)?;
+        for (material, c) in self.species.iter().zip(y.iter()) {
+            let amount = c * volume;
+            let amount = if amount > self.reference.threshold { amount } else { 0.0 };
+            vessel.set_amount(material, amount);
+        }
+        vessel.validate_solvents();
+        vessel.validate_solutes();
+        Ok(stats)
+    }
+
+    /// [`AdaptiveEuler::integrate`] with the rate law inlined.
+    fn integrate(&self, k: &[f64], y: &mut [f64], duration: f64) -> Result<IntegrationStats> {
+        let ddt = duration / self.euler.steps.max(1) as f64;
+        let mut left = duration;
+        let mut factor = 1.0f64;
+        let mut d = [0.0f64; FUSED_SPECIES];
+        let d = &mut d[..y.len()];
+        let mut stats = IntegrationStats::default();
+        while left > 0.0 {
+            if stats.accepted >= self.euler.max_iterations {
+                return Err(Error::Integration(format!("adaptive Euler exceeded {} sub-steps", self.euler.max_iterations)));
+            }
+            y.iter_mut().for_each(|c| *c = c.max(0.0));
+            d.iter_mut().for_each(|x| *x = 0.0);
+            for ((kr, factors), changes) in k.iter().zip(&self.factors).zip(&self.changes) {
+                let mut r = *kr;
+                for &(j, order) in factors {
+                    let c = y[j];
+                    r *= if order == 1.0 {
+                        c
+                    } else if order == 2.0 {
+                        c * c
+                    } else {
+                        c.powf(order)
+                    };
+                }
+                for &(i, coeff) in changes {
+                    d[i] += coeff * r;
+                }
+            }
+            stats.evaluations += 1;
+            d.iter_mut().for_each(|x| *x *= ddt);
+            let ratio = self.changing.iter().map(|&i| -d[i] / (y[i] + 1e-6)).fold(f64::NEG_INFINITY, f64::max);
+            while ratio * factor < 5e-4 && factor < 10.0 {
+                factor *= 2.0;
+            }
+            while ratio * factor > 0.1 {
+                factor *= 0.5;
+            }
+            if factor * ddt >= left {
+                factor = left / ddt;
+                left = 0.0;
+            }
+            left -= factor * ddt;
+            for (c, di) in y.iter_mut().zip(d.iter()) {
+                *c += di * factor;
+            }
+            stats.accepted += 1;
+        }
+        Ok(stats)
+    }
+}
+
 /// Configuration of the distillation bench.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DistillConfig {
@@ -138,7 +287,7 @@ impl DistillConfig {
 pub struct DistillBench {
     config: DistillConfig,
     catalog: Arc<Catalog>,
-    reactor: Reactor,
+    reactor: EulerReactor,
     vessels: Vec<LayeredVessel>,
     targets: Vec<String>,
     target: usize,
@@ -163,7 +312,7 @@ impl DistillBench {
             return Err(Error::Config(format!("unknown target `{t}` of GenWurtzDistill-v2; known: {}", targets.join(", "))));
         }
         let set = catalog.reaction_set("precipitation")?.clone();
-        let reactor = Reactor::new(set, Arc::new(AdaptiveEuler::default()));
+        let reactor = EulerReactor::new(set);
         let obs_space = Space::uniform_box(3 * (100 + 3 + targets.len()), 0.0, 1.0)?;
         let mut bench = DistillBench {
             config: config.clone(),
@@ -401,5 +550,69 @@ pub fn wurtz_distill_heuristic(level: u8, salt: bool) -> Vec<usize> {
         vec![9, 9, 9, 9, 9, 29, 9, 9, 9, 9, 9, 30]
     } else {
         vec![9, 9, 9, 9, 30]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt, SeedableRng};
+
+    use super::*;
+
+    fn same_contents(a: &Vessel, b: &Vessel) -> bool {
+        a.portions().len() == b.portions().len()
+            && a.portions().iter().zip(b.portions()).all(|(p, q)| p.material.name == q.material.name && p.mol.to_bits() == q.mol.to_bits())
+            && a.solute_table() == b.solute_table()
+    }
+
+    #[test]
+    fn fused_euler_step_equals_the_reactor_bit_for_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for data in [DataSet::ChemGymRL, DataSet::Corrected] {
+            let cat = shared_catalog(data).unwrap();
+            let fused = EulerReactor::new(cat.reaction_set("precipitation").unwrap().clone());
+            let mut stepped = 0;
+            for case in 0..400 {
+                let mut v = Vessel::new("v", 1.0);
+                for name in ["C6H14", "H2O", "diethyl ether", "NaCl", "Na", "Cl", "dodecane"] {
+                    if rng.random_bool(0.6) {
+                        let mol = if rng.random_bool(0.2) { 10f64.powf(rng.random_range(-14.0..-6.0)) } else { rng.random_range(0.0..4.0) };
+                        v.add(cat.material(name).unwrap(), mol).unwrap();
+                    }
+                }
+                v.temperature = rng.random_range(250.0..900.0);
+                let dt = if case % 10 == 0 { rng.random_range(0.0..0.1) } else { 0.01 };
+                let (mut a, mut b) = (v.clone(), v);
+                let sa = fused.react(&mut a, dt).unwrap();
+                let sb = fused.reference().react(&mut b, dt).unwrap();
+                assert_eq!(sa.accepted, sb.accepted, "case {case}");
+                assert!(same_contents(&a, &b), "case {case}: {a:?} vs {b:?}");
+                stepped += usize::from(sa.accepted > 100);
+            }
+            // Salt equilibria take hundreds of sub-steps: the stiff control path is exercised.
+            assert!(stepped > 50, "{stepped}");
+        }
+    }
+
+    #[test]
+    fn fused_euler_step_equals_the_reactor_along_random_episodes() {
+        let mut env = DistillBench::new(&DistillConfig::new(DataSet::ChemGymRL)).unwrap();
+        let mut obs = vec![0.0f32; env.observation_space().flat_dim()];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for ep in 0..6 {
+            env.reset_into(Some(ep), &mut obs).unwrap();
+            for _ in 0..50 {
+                for v in env.vessels() {
+                    let (mut a, mut b) = (v.vessel.clone(), v.vessel.clone());
+                    env.reactor.react(&mut a, 0.01).unwrap();
+                    env.reactor.reference().react(&mut b, 0.01).unwrap();
+                    assert!(same_contents(&a, &b), "{a:?} vs {b:?}");
+                }
+                let a = Action::Discrete(rng.random_range(0..31));
+                if env.step_into(&a, &mut obs).unwrap().terminated {
+                    break;
+                }
+            }
+        }
     }
 }
