@@ -114,6 +114,27 @@ impl SweepConfig {
         }
     }
 
+    /// The density-trend check of §5.5 at growth 0 (plain DP on the W = 0 model) and small
+    /// currents: 40 low- and 40 high-density charts x 10 starts, w_max in {0.1, 0.2, 0.3},
+    /// growth 0 (2400 episodes, no medium class).
+    ///
+    /// Sized from the thesis-scale sweep (docs/nav.md): per-chart success rates there have a
+    /// standard deviation of about 0.2 in both classes and differ by about 0.18, so 40 charts
+    /// per class give an expected Welch z of about 4, and z > 1.96 with about 98 % probability.
+    /// The default sweep's 8 charts per class cannot resolve a difference of this size.
+    #[must_use]
+    pub fn density_trend(seed: u64) -> Self {
+        let mut densities = densities(40, 0, 40);
+        densities.retain(|d| d.charts > 0);
+        SweepConfig { starts_per_chart: 10, w_max: vec![0.1, 0.2, 0.3], growth: vec![0.0], ..SweepConfig::thesis(seed) }
+            .with_densities(densities)
+    }
+
+    fn with_densities(mut self, densities: Vec<Density>) -> Self {
+        self.densities = densities;
+        self
+    }
+
     /// Keeps only the density class `name` (`low`, `medium`, `high`).
     pub fn only_density(mut self, name: &str) -> Result<Self> {
         if !self.densities.iter().any(|d| d.name == name) {
@@ -570,4 +591,66 @@ pub fn compare_densities(
     let (a, b) = (chart_rates(records, first, outcome, select), chart_rates(records, second, outcome, select));
     let ((ma, va), (mb, vb)) = (stats(&a), stats(&b));
     RateDifference { first: ma, second: mb, difference: ma - mb, std_err: (va + vb).sqrt(), charts: (a.len(), b.len()) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(density: &str, chart: usize, outcome: NavOutcome) -> EpisodeRecord {
+        EpisodeRecord {
+            format_version: FORMAT_VERSION,
+            density: density.into(),
+            chart,
+            chart_seed: 0,
+            n_islands: 1,
+            start: 0,
+            w_max: 0.5,
+            growth: 0.0,
+            outcome,
+            moves: 1,
+            gps_fixes: 0,
+            profiles: 0,
+            measurement_cost: 0.0,
+            episodic_return: 0.0,
+        }
+    }
+
+    #[test]
+    fn density_comparison_is_welch_over_per_chart_rates() {
+        use NavOutcome::{Crash, Success, Timeout};
+        // low: charts with success rates 1, 1/2, 0 (mean 1/2, sample variance 1/4);
+        // high: 1/4, 1/4 (mean 1/4, variance 0). Difference 1/4, standard error sqrt(1/12).
+        let mut r = vec![record("low", 0, Success), record("low", 0, Success)];
+        r.extend([record("low", 1, Success), record("low", 1, Crash), record("low", 2, Timeout)]);
+        for c in [3, 7] {
+            r.extend([record("high", c, Success), record("high", c, Crash), record("high", c, Crash), record("high", c, Timeout)]);
+        }
+        r.push(EpisodeRecord { w_max: 0.0, ..record("high", 9, Success) });
+        let d = compare_densities(&r, "low", "high", Success, &|e| e.w_max > 0.0);
+        assert_eq!(d.charts, (3, 2));
+        assert!((d.first - 0.5).abs() < 1e-15 && (d.second - 0.25).abs() < 1e-15);
+        assert!((d.std_err - (1.0f64 / 12.0).sqrt()).abs() < 1e-15);
+        assert!((d.z_score() - 0.25 * 12f64.sqrt()).abs() < 1e-12);
+        let (lo, hi) = d.interval(1.96);
+        assert!((hi - lo - 2.0 * 1.96 * d.std_err).abs() < 1e-12);
+        assert_eq!(chart_rates(&r, "high", Crash, &|_| true), vec![0.5, 0.5, 0.0]);
+    }
+
+    #[test]
+    fn shard_selections_partition_the_sweep() {
+        let cfg = SweepConfig::thesis(0);
+        let k = 7;
+        let sel: Vec<ShardSelection> = (0..k).map(|i| ShardSelection::new(i, k).unwrap()).collect();
+        for s in 0..cfg.n_shards() {
+            assert_eq!(sel.iter().filter(|x| x.contains(s)).count(), 1);
+        }
+        assert!(ShardSelection::new(0, 0).is_err() && ShardSelection::all().is_all());
+        // One tenth of the thesis sweep keeps its 100 / 150 / 250 proportions.
+        let tenth = ShardSelection::new(0, 10).unwrap();
+        let per_class: Vec<usize> = (0..3)
+            .map(|d| (0..cfg.n_shards()).filter(|&s| tenth.contains(s) && cfg.locate(s).unwrap().0 == d).count())
+            .collect();
+        assert_eq!(per_class, vec![10, 15, 25]);
+    }
 }

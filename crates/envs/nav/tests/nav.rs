@@ -1,7 +1,7 @@
 //! The checks of issue 4, item 7: physics and policy properties with fixed seeds.
 
 use gomdp_core::{Action, Env, EnvOptions, Outcome, Registry};
-use gomdp_nav::sweep::{ShardSelection, SweepConfig, read_finished, run_shard, run_shards, run_sweep, summarize, summary_csv};
+use gomdp_nav::sweep::{ShardSelection, SweepConfig, compare_densities, read_finished, run_shard, run_shards, run_sweep, summarize, summary_csv};
 use gomdp_nav::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -283,9 +283,8 @@ fn quick_sweep_shows_the_section_5_5_trends_and_resumes_exactly() {
     let c1 = rate(&|c| c.w_max == 0.25 && c.growth > 0.0, |c| c.crash);
     assert!(s1 > s0 && c1 < c0, "success {s0} -> {s1}, crash {c0} -> {c1}");
     // Island density: at growth 0 (plain DP) crashes rise with density (thesis §5.5, remark of
-    // §5.2). FIXME: the thesis's "success falls with island density" does not show on this quick
-    // sweep (low and high are within one episode of each other; see docs/nav.md), so it is not
-    // asserted.
+    // §5.2). The fall of success with density needs more charts than this quick sweep's 4 per
+    // class: see `success_falls_with_island_density`.
     let crash0 = |d: &'static str| rate(&move |c| c.density == d && c.w_max > 0.0 && c.growth == 0.0, |c| c.crash);
     assert!(crash0("low") < crash0("high"), "low {} high {}", crash0("low"), crash0("high"));
     // Measurement cost per action rises with the growth rate (thesis §5.5's three regimes).
@@ -318,4 +317,28 @@ fn quick_sweep_shows_the_section_5_5_trends_and_resumes_exactly() {
     // Resuming with another configuration is refused.
     assert!(run_sweep(&SweepConfig::quick(1), &dir, true, &|_, _| {}).is_err());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Thesis §5.5 and the remark of §5.2: success falls and crashes rise with island density. The
+/// charts, not the episodes, are the independent units (episodes on one chart share its islands,
+/// target and currents), so the test compares per-chart rates with Welch's statistic and asks
+/// for the 95 % interval of success(low) - success(high) to lie above 0. Seed 1 is independent
+/// of the seed-0 thesis-scale sweep the size was chosen from (docs/nav.md: expected z about 4).
+#[test]
+fn success_falls_with_island_density() {
+    use rayon::prelude::*;
+    let cfg = SweepConfig::density_trend(1);
+    let records: Vec<_> = (0..cfg.n_shards())
+        .into_par_iter()
+        .map(|s| run_shard(&cfg, s).unwrap())
+        .collect::<Vec<_>>()
+        .concat();
+    assert_eq!(records.len(), 2400);
+    let all = |_: &gomdp_nav::sweep::EpisodeRecord| true;
+    let success = compare_densities(&records, "low", "high", NavOutcome::Success, &all);
+    let crash = compare_densities(&records, "low", "high", NavOutcome::Crash, &all);
+    eprintln!("success {success:?}\ncrash {crash:?}");
+    assert_eq!(success.charts, (40, 40));
+    assert!(success.interval(1.96).0 > 0.0, "success low - high {success:?}");
+    assert!(crash.interval(1.96).1 < 0.0, "crash low - high {crash:?}");
 }
