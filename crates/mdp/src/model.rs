@@ -184,6 +184,12 @@ fn check_goal_states(goal_states: &[usize], n_states: usize) -> Result<()> {
     if findings.is_empty() { Ok(()) } else { Err(Error::InvalidModel(findings)) }
 }
 
+/// Layer `t` of a finite-horizon field that is either time-homogeneous (one layer, used at every
+/// t) or time-indexed (one layer per t), thesis eq. (2.5).
+pub(crate) fn layer_at<T>(layers: &[T], t: usize) -> &T {
+    &layers[if layers.len() == 1 { 0 } else { t }]
+}
+
 /// Draws a successor from row `state` of `p` with one uniform number.
 fn sample_row(p: &SparseMatrix, state: usize, rng: &mut (impl Rng + ?Sized)) -> usize {
     let (cols, vals) = p.row(state);
@@ -219,6 +225,10 @@ impl DiscountedMdp {
         let expected_reward = rewards.expected(&transitions);
         Ok(DiscountedMdp { transitions, rewards, discount, expected_reward, goal_states: Vec::new(), continuous_origin: None })
     }
+
+    // The goal-state and continuous-origin builders and accessors repeat on `FiniteHorizonMdp` on
+    // purpose: both are public types with their own inherent API, and the rule itself lives once
+    // in `check_goal_states`.
 
     /// Declares the goal states G of thesis §3.2 (used by the generalized-GOMDP report only).
     pub fn with_goal_states(mut self, goal_states: Vec<usize>) -> Result<Self> {
@@ -351,7 +361,7 @@ impl FiniteHorizonMdp {
         }
         let n_layers = transitions.len().max(rewards.len());
         let expected_reward = (0..n_layers)
-            .map(|t| rewards[if rewards.len() == 1 { 0 } else { t }].expected(&transitions[if transitions.len() == 1 { 0 } else { t }]))
+            .map(|t| layer_at(&rewards, t).expected(&layer_at(&transitions, t)[..]))
             .collect();
         Ok(FiniteHorizonMdp { horizon, transitions, rewards, terminal_reward, expected_reward, goal_states: Vec::new(), continuous_origin: None })
     }
@@ -411,13 +421,13 @@ impl FiniteHorizonMdp {
     /// All transition matrices at time t, indexed by action.
     #[must_use]
     pub fn transitions_at(&self, t: usize) -> &[SparseMatrix] {
-        &self.transitions[if self.transitions.len() == 1 { 0 } else { t }]
+        &layer_at(&self.transitions, t)[..]
     }
 
     /// The reward model at time t.
     #[must_use]
     pub fn rewards_at(&self, t: usize) -> &RewardModel {
-        &self.rewards[if self.rewards.len() == 1 { 0 } else { t }]
+        layer_at(&self.rewards, t)
     }
 
     /// Expected reward R_t(s, a) = sum_s' P_ss'(a, t) r(s, a, s', t).
@@ -429,7 +439,7 @@ impl FiniteHorizonMdp {
     /// All expected rewards at time t, state-major: entry `s * n_actions + a`.
     #[must_use]
     pub fn expected_rewards_at(&self, t: usize) -> &[f64] {
-        &self.expected_reward[if self.expected_reward.len() == 1 { 0 } else { t }]
+        &layer_at(&self.expected_reward, t)[..]
     }
 
     /// The terminal reward r_T(s).

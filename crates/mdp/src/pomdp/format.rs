@@ -344,13 +344,6 @@ fn names(given: Option<&[String]>, n: usize, field: &str, findings: &mut Vec<Str
     }
 }
 
-fn action_name(labels: &Labels, a: usize) -> String {
-    match labels.actions.get(a) {
-        Some(n) if *n != a.to_string() => format!("{a} `{n}`"),
-        _ => a.to_string(),
-    }
-}
-
 /// Converts `rows[a][r]` into one `n_rows x n_cols` matrix per action, reporting shapes and
 /// indices; `None` after any finding (a POMDP file is only built when it is entirely valid).
 fn matrices(
@@ -362,7 +355,7 @@ fn matrices(
     findings: &mut Vec<String>,
 ) -> Option<Vec<SparseMatrix>> {
     let n_actions = labels.actions.len();
-    let here = |a: usize| format!("{name}[action {}]", action_name(labels, a));
+    let here = |a: usize| format!("{name}[action {}]", labels.action(a));
     let before = findings.len();
     let out = matrices_from_spec(rows, n_actions, n_rows, n_cols, &mut |problem| {
         findings.push(match problem {

@@ -6,11 +6,11 @@
 //! validates its input and reports every finding, each naming the offending action and row.
 
 use crate::error::{Error, Result};
-use crate::model::{DiscountedMdp, FiniteHorizonMdp, RewardModel};
+use crate::model::{DiscountedMdp, FiniteHorizonMdp, RewardModel, layer_at};
 use crate::sparse::SparseMatrix;
 
-/// Rows of a probability matrix must sum to 1 within this tolerance.
-pub const ROW_SUM_TOLERANCE: f64 = 1e-9;
+/// Rows of a probability matrix must sum to 1 within this tolerance (the MDP models' tolerance).
+pub const ROW_SUM_TOLERANCE: f64 = crate::validate::ROW_SUM_TOLERANCE;
 
 /// Names of the states, actions and observations, used in messages and output files.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,11 +31,13 @@ impl Labels {
         Labels { states: numbers(n_states), actions: numbers(n_actions), observations: numbers(n_observations) }
     }
 
+    /// State `s` in messages: `2`, or ``2 `tiger-right` `` when it has a name other than its index.
     fn state(&self, s: usize) -> String {
         name_of(&self.states, s)
     }
 
-    fn action(&self, a: usize) -> String {
+    /// Action `a` in messages, named like [`Labels::state`].
+    pub(crate) fn action(&self, a: usize) -> String {
         name_of(&self.actions, a)
     }
 }
@@ -209,6 +211,8 @@ impl PomdpStage {
     }
 }
 
+// Not `validate::check_stochastic_rows`: POMDP findings are plain strings that name labelled
+// states and the matrix's columns (observations or next states), not MDP `Finding`s.
 fn check_stochastic(
     m: &SparseMatrix,
     n_rows: usize,
@@ -323,7 +327,7 @@ impl FiniteHorizonPomdp {
     /// The model of epoch `t < T`.
     #[must_use]
     pub fn stage(&self, t: usize) -> &PomdpStage {
-        if self.stages.len() == 1 { &self.stages[0] } else { &self.stages[t] }
+        layer_at(&self.stages, t)
     }
 
     /// Whether one stage serves every epoch.
@@ -337,6 +341,10 @@ impl FiniteHorizonPomdp {
     pub fn terminal_reward(&self) -> &[f64] {
         &self.terminal_reward
     }
+
+    // `initial_belief`, `labels` and the three sizes repeat on `DiscountedPomdp` on purpose: both
+    // are public types with their own inherent API, and one-line accessors read better than a
+    // macro, or a trait that every caller would have to import.
 
     /// The initial belief `ρ_0`.
     #[must_use]
