@@ -164,25 +164,33 @@ pub fn reachable_beliefs(
         let stage = model.stage(d);
         let mut next_frontier = Vec::new();
         for b in &frontier {
-            for a in 0..stage.n_actions() {
-                let dist = b.observation_distribution(stage, a)?;
-                for (o, p) in dist.iter().enumerate() {
-                    if *p <= 0.0 {
-                        continue;
-                    }
-                    let (succ, _) = b.update(stage, a, o)?;
-                    if all.len() >= max_beliefs {
-                        return Ok(all);
-                    }
-                    if push_new(&mut all, succ.clone()) {
-                        next_frontier.push(succ);
-                    }
+            for succ in successors(stage, b)? {
+                if all.len() >= max_beliefs {
+                    return Ok(all);
+                }
+                if push_new(&mut all, succ.clone()) {
+                    next_frontier.push(succ);
                 }
             }
         }
         frontier = next_frontier;
     }
     Ok(all)
+}
+
+/// The beliefs one step from `b`: τ(b, a, o) of thesis eq. (2.41) for every action `a` and every
+/// observation `o` of positive probability, action-major.
+fn successors(stage: &PomdpStage, b: &Belief) -> Result<Vec<Belief>> {
+    let mut out = Vec::new();
+    for a in 0..stage.n_actions() {
+        let dist = b.observation_distribution(stage, a)?;
+        for (o, p) in dist.iter().enumerate() {
+            if *p > 0.0 {
+                out.push(b.update(stage, a, o)?.0);
+            }
+        }
+    }
+    Ok(out)
 }
 
 fn push_new(all: &mut Vec<Belief>, b: Belief) -> bool {
@@ -285,17 +293,10 @@ fn expand(stage: &PomdpStage, beliefs: &[Belief], max_beliefs: usize) -> Result<
             break;
         }
         let mut best: Option<(f64, Belief)> = None;
-        for a in 0..stage.n_actions() {
-            let dist = b.observation_distribution(stage, a)?;
-            for (o, p) in dist.iter().enumerate() {
-                if *p <= 0.0 {
-                    continue;
-                }
-                let (succ, _) = b.update(stage, a, o)?;
-                let distance = grown.iter().map(|x| x.l1_distance(&succ)).fold(f64::INFINITY, f64::min);
-                if best.as_ref().is_none_or(|(d, _)| distance > *d) {
-                    best = Some((distance, succ));
-                }
+        for succ in successors(stage, b)? {
+            let distance = grown.iter().map(|x| x.l1_distance(&succ)).fold(f64::INFINITY, f64::min);
+            if best.as_ref().is_none_or(|(d, _)| distance > *d) {
+                best = Some((distance, succ));
             }
         }
         if let Some((distance, succ)) = best
