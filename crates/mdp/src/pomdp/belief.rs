@@ -2,6 +2,7 @@
 
 use crate::error::{Error, Result};
 use crate::pomdp::model::{PomdpStage, check_distribution};
+use crate::sparse::SparseMatrix;
 
 /// A belief state `ρ ∈ Δ(S)` (thesis eqs. (2.40), (2.42)): a probability vector over states.
 #[derive(Debug, Clone, PartialEq)]
@@ -78,18 +79,7 @@ impl Belief {
     pub fn observation_distribution(&self, stage: &PomdpStage, action: usize) -> Result<Vec<f64>> {
         check_indices(stage, self, action)?;
         let pred = predict(stage, &self.probabilities, action);
-        let obs = stage.observation(action);
-        let mut dist = vec![0.0; stage.n_observations()];
-        for (sp, p) in pred.iter().enumerate() {
-            if *p == 0.0 {
-                continue;
-            }
-            let (cols, vals) = obs.row(sp);
-            for (o, b) in cols.iter().zip(vals) {
-                dist[*o as usize] += p * b;
-            }
-        }
-        Ok(dist)
+        Ok(left_multiply(&pred, stage.observation(action)))
     }
 
     /// Expected one-step reward `r(a)^T ρ`.
@@ -115,18 +105,23 @@ impl Belief {
 /// `P^T(a) ρ`: the distribution of the next state before observing.
 #[must_use]
 pub fn predict(stage: &PomdpStage, belief: &[f64], action: usize) -> Vec<f64> {
-    let tr = stage.transition(action);
-    let mut next = vec![0.0; stage.n_states()];
-    for (s, p) in belief.iter().enumerate() {
+    left_multiply(belief, stage.transition(action))
+}
+
+/// `x^T M` for a distribution `x` over the rows of `m`: the distribution over its columns.
+/// Rows where `x` is 0 are skipped (beliefs are often sparse).
+fn left_multiply(x: &[f64], m: &SparseMatrix) -> Vec<f64> {
+    let mut out = vec![0.0; m.n_cols()];
+    for (row, p) in x.iter().enumerate() {
         if *p == 0.0 {
             continue;
         }
-        let (cols, vals) = tr.row(s);
+        let (cols, vals) = m.row(row);
         for (c, q) in cols.iter().zip(vals) {
-            next[*c as usize] += p * q;
+            out[*c as usize] += p * q;
         }
     }
-    next
+    out
 }
 
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
