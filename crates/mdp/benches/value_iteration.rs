@@ -1,10 +1,12 @@
 //! Speed of one value-iteration sweep on random sparse MDPs (issue 2, item 6), beside the
 //! machine's streaming-read bandwidth measured in the same run.
 //!
-//! `cargo bench -p gomdp-mdp --bench value_iteration`. Every sweep bench reports its throughput
+//! `cargo bench -p gomdp-mdp --bench value_iteration`. Sweeps run in each row layout (masked,
+//! the default; csr; padded) with f64 and f32 probabilities; whole solves are plain value
+//! iteration, the certified f32 run and modified policy iteration. Every sweep bench reports its throughput
 //! in bytes touched per second (criterion's `thrpt`), so it reads directly against the
 //! `stream_read` line: a sweep at 1.0x is at the memory-bandwidth limit. The default sizes finish
-//! in about two minutes on 2 cores; `GOMDP_BENCH_LARGE=1` adds S = 1e5, A = 96 (57.6M
+//! in about six minutes on 2 cores; `GOMDP_BENCH_LARGE=1` adds S = 1e5, A = 96 (57.6M
 //! transitions, about 0.8 GB per sweep and 1.5 GB of memory). Models are built outside the timed
 //! closures from fixed seeds. The Python comparison against pymdptoolbox and mdptoolbox-hiive is
 //! `bench/compare_vi.py`.
@@ -15,7 +17,7 @@ use std::time::Duration;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rayon::prelude::*;
 
-use gomdp_mdp::sweep::{PackedMdp, Probability, RandomMdpConfig, StoppingRule, SweepConfig};
+use gomdp_mdp::sweep::{CompactModel, GatherPrecision, PackedMdp, Probability, RandomMdpConfig, RowLayout, StoppingRule, SweepConfig};
 
 const SEED: u64 = 0;
 const DISCOUNT: f64 = 0.99;
@@ -64,8 +66,14 @@ fn sweeps(c: &mut Criterion) {
     group.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(3));
     for (n_states, n_actions) in sizes() {
         let packed = model(n_states, n_actions);
+        // The default layout (masked), then the other two; all give identical sums.
         bench_packed(&mut group, &packed, "packed-f64");
         bench_packed(&mut group, &packed.to_f32(), "packed-f32");
+        for (layout, name) in [(RowLayout::Csr, "csr"), (RowLayout::Padded, "padded")] {
+            let other = packed.clone().with_layout(layout);
+            bench_packed(&mut group, &other, &format!("packed-f64-{name}"));
+            bench_packed(&mut group, &other.to_f32(), &format!("packed-f32-{name}"));
+        }
         if n_states * n_actions <= 1_000_000 {
             // The crate's reference sweep over one CSR matrix per action, same bytes as packed-f64.
             let mdp = packed.to_discounted().expect("packed models convert");
@@ -93,6 +101,13 @@ fn solves(c: &mut Criterion) {
         let packed = model(n_states, n_actions);
         group.bench_function(id("packed-f64", n_states, n_actions), |b| {
             b.iter(|| black_box(packed.value_iteration(&config).expect("valid config")));
+        });
+        let compact = CompactModel::new(&packed);
+        group.bench_function(id("compact-f32-certified", n_states, n_actions), |b| {
+            b.iter(|| black_box(packed.value_iteration_compact(&compact, GatherPrecision::F32, &config).expect("valid config")));
+        });
+        group.bench_function(id("modified-policy-iteration-10", n_states, n_actions), |b| {
+            b.iter(|| black_box(packed.modified_policy_iteration(&config, 10).expect("valid config")));
         });
     }
     group.finish();

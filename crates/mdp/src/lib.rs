@@ -49,4 +49,4 @@ pub use model::{ContinuousOrigin, DiscountedMdp, FiniteHorizonMdp, RewardModel};
 pub use policy_iteration::{EXACT_EVALUATION_MAX_STATES, EvaluationMethod, PolicyEvaluation, PolicyIterationConfig, evaluate_policy, policy_iteration};
 pub use solution::{FiniteHorizonSolution, Policy, Solution, ValueFunction};
 pub use sparse::SparseMatrix;
-pub use value_iteration::{ValueIterationConfig, bellman_sweep, value_iteration};
+pub use value_iteration::{ValueIterationConfig, bellman_sweep, reference_value_iteration, value_iteration};

@@ -295,6 +295,21 @@ pub struct SweepSolution {
 }
 
 impl SweepSolution {
+    /// The crate's [`Solution`](crate::Solution): values `V_n`, greedy policy, `iterations`,
+    /// residual `max_s |V_n(s) - V_{n-1}(s)|` of the last (exact) sweep, its bound and
+    /// `converged`.
+    #[must_use]
+    pub fn into_solution(self) -> crate::Solution {
+        crate::Solution {
+            residual: self.delta.sup_norm(),
+            values: crate::ValueFunction::new(self.values),
+            policy: crate::Policy::new(self.policy.into_iter().map(|a| a as usize).collect()),
+            iterations: self.iterations,
+            bound: self.bound,
+            converged: self.converged,
+        }
+    }
+
     /// Values shifted into the middle of MacQueen's bounds
     /// `V_n + γ/(1-γ)·min Δ <= V* <= V_n + γ/(1-γ)·max Δ` (Puterman 1994, Theorem 6.6.3), with the
     /// error bound `γ/(1-γ)·span(Δ)/2`.
@@ -664,6 +679,11 @@ impl<P: Probability> PackedMdp<P> {
 
     /// Value iteration from `V_0 = 0` (thesis eq. (2.19)) with the given stopping rule.
     pub fn value_iteration(&self, config: &SweepConfig) -> Result<SweepSolution> {
+        self.value_iteration_with_progress(config, &|_, _| {})
+    }
+
+    /// [`PackedMdp::value_iteration`] calling `progress(sweeps so far, change)` after every sweep.
+    pub fn value_iteration_with_progress(&self, config: &SweepConfig, progress: &dyn Fn(usize, &SweepDelta)) -> Result<SweepSolution> {
         config.check()?;
         let gamma = self.discount;
         let mut values = vec![0.0; self.n_states];
@@ -676,12 +696,13 @@ impl<P: Probability> PackedMdp<P> {
             delta = self.sweep(&values, &mut next, &mut policy)?;
             std::mem::swap(&mut values, &mut next);
             iterations += 1;
+            progress(iterations, &delta);
             converged = config.stopping.is_met(&delta, gamma);
             if converged {
                 break;
             }
         }
-        let bound = gamma / (1.0 - gamma) * delta.sup_norm();
+        let bound = delta.sup_norm() * gamma / (1.0 - gamma);
         Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma, compact_sweeps: 0, evaluation_sweeps: 0 })
     }
 
@@ -1093,11 +1114,11 @@ mod tests {
         let mdp = model.to_discounted().unwrap();
         assert_eq!(PackedMdp::from_discounted(&mdp).unwrap(), model);
         let eps = 1e-8;
-        let reference = crate::value_iteration(&mdp, &crate::ValueIterationConfig { epsilon: eps, max_iterations: 100_000 }, &|_, _| {}).unwrap();
+        let reference = crate::reference_value_iteration(&mdp, &crate::ValueIterationConfig { epsilon: eps, max_iterations: 100_000 }, &|_, _| {}).unwrap();
         let fast = model.value_iteration(&SweepConfig { stopping: StoppingRule::SupNorm { epsilon: eps }, max_iterations: 100_000 }).unwrap();
         assert_eq!(fast.iterations, reference.iterations);
         let diff = fast.values.iter().zip(reference.values.values()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        assert!(diff <= 1e-12, "values differ by {diff}");
+        assert_eq!(diff, 0.0, "values differ by {diff}");
         let policy: Vec<usize> = fast.policy.iter().map(|a| *a as usize).collect();
         assert_eq!(policy, reference.policy.actions());
         assert!((fast.bound - reference.bound).abs() <= 1e-12);

@@ -1,11 +1,16 @@
 //! Value iteration for discounted MDPs, thesis eqs. (2.17)-(2.21), and the Bellman sweep that
 //! backward induction shares.
 //!
-//! The sweep [`bellman_sweep`] is the one hot loop of the tabular solvers: a Jacobi update
-//! (every new value reads only the previous vector), parallel over blocks of states with rayon.
-//! Each state is computed by one thread with a fixed summation order and the residual is a
+//! The sweep [`bellman_sweep`] is the reference Bellman update of the tabular solvers: a Jacobi
+//! update (every new value reads only the previous vector), parallel over blocks of states with
+//! rayon. Each state is computed by one thread with a fixed summation order and the residual is a
 //! maximum, so the result is bit-for-bit the same for any number of threads. Two value buffers
 //! are allocated once and swapped; a sweep allocates nothing.
+//!
+//! [`value_iteration`] runs on the faster state-major kernel of [`crate::sweep::PackedMdp`]
+//! when the model fits its `u32` indices, and on [`bellman_sweep`] ([`reference_value_iteration`])
+//! otherwise; the packed sweep sums every row in the same order, so both give bit-for-bit the
+//! same values, policy and residual (unit test `packed_and_reference_runs_are_identical`).
 
 use rayon::prelude::*;
 
@@ -13,6 +18,7 @@ use crate::error::{Error, Result};
 use crate::model::DiscountedMdp;
 use crate::solution::{Policy, Solution, ValueFunction};
 use crate::sparse::SparseMatrix;
+use crate::sweep::{PackedMdp, StoppingRule, SweepConfig};
 
 /// States per rayon task in a sweep: large enough to amortise scheduling, small enough to balance.
 const STATES_PER_TASK: usize = 512;
@@ -105,7 +111,27 @@ pub fn bellman_sweep(
 /// greedy with respect to V_{N-1}; ties go to the lowest action index.
 ///
 /// `progress(iteration, residual)` is called after every sweep.
+///
+/// Runs on [`PackedMdp`] (packed once, in O(non-zeros)), or on [`bellman_sweep`] when the model
+/// exceeds the packed layout's `u32` index range; the two give identical results.
 pub fn value_iteration(mdp: &DiscountedMdp, config: &ValueIterationConfig, progress: &dyn Fn(usize, f64)) -> Result<Solution> {
+    config.check()?;
+    match PackedMdp::from_discounted(mdp) {
+        Ok(packed) => {
+            let sweep_config = SweepConfig { stopping: StoppingRule::SupNorm { epsilon: config.epsilon }, max_iterations: config.max_iterations };
+            let solution = packed.value_iteration_with_progress(&sweep_config, &|n, delta| progress(n, delta.sup_norm()))?.into_solution();
+            if !solution.residual.is_finite() {
+                return Err(Error::SolverFailed(format!("value iteration residual {} after {} sweeps", solution.residual, solution.iterations)));
+            }
+            Ok(solution)
+        }
+        Err(_) => reference_value_iteration(mdp, config, progress),
+    }
+}
+
+/// [`value_iteration`] on the per-action CSR matrices with [`bellman_sweep`]: the reference the
+/// packed kernel is tested against, and the path for models beyond its `u32` indices.
+pub fn reference_value_iteration(mdp: &DiscountedMdp, config: &ValueIterationConfig, progress: &dyn Fn(usize, f64)) -> Result<Solution> {
     config.check()?;
     let n_states = mdp.n_states();
     let discount = mdp.discount();
@@ -156,6 +182,23 @@ mod tests {
         assert!((sol.values.value(0) - 1.0 / (1.0 - g)).abs() <= sol.bound + 1e-12);
         assert!((sol.values.value(1) - g / (1.0 - g)).abs() <= sol.bound + 1e-12);
         assert_eq!(sol.policy.actions(), &[0, 1]);
+    }
+
+    #[test]
+    fn packed_and_reference_runs_are_identical() {
+        // Up to 12 successors: CSR rows; up to 8: the masked fixed-width walk.
+        for ((max_successors, epsilon, max_iterations), seed) in [(12, 1e-9, 100_000), (8, 1e-9, 100_000), (8, 1e-3, 100_000), (4, 1e-12, 5)].into_iter().zip(4..) {
+            let packed = PackedMdp::random(&crate::sweep::RandomMdpConfig { n_states: 200, n_actions: 6, min_successors: 1, max_successors, discount: 0.97, seed })
+                .unwrap();
+            let mdp = packed.to_discounted().unwrap();
+            let config = ValueIterationConfig { epsilon, max_iterations };
+            let calls = std::cell::RefCell::new(Vec::new());
+            let fast = value_iteration(&mdp, &config, &|n, r| calls.borrow_mut().push((n, r))).unwrap();
+            let reference_calls = std::cell::RefCell::new(Vec::new());
+            let reference = reference_value_iteration(&mdp, &config, &|n, r| reference_calls.borrow_mut().push((n, r))).unwrap();
+            assert_eq!(fast, reference, "epsilon {epsilon}");
+            assert_eq!(calls.into_inner(), reference_calls.into_inner());
+        }
     }
 
     #[test]
