@@ -2,12 +2,16 @@
 //! GenWurtzExtract-v2 240-260 µs per step and 440-470 µs per reset, WaterOilExtract-v0 175-220 /
 //! 340-375 µs, GenWurtzDistill-v2 365-370 / 420-425 µs; random actions):
 //! `cargo bench -p gomdp-chem --bench lab`. Step timings exclude the resets between episodes.
+//! Every env runs twice in the same run: with the fast kernels (`.../fast/...`) and with the plain
+//! reference kernels they are tested against (`.../reference/...`: one `exp` per layer per pixel
+//! in the layer image, the generic reactor for DiT's salt step), so the ratio is measured under
+//! the same load; the load average is printed before and after.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gomdp_chem::{DataSet, DistillBench, DistillConfig, ExtractBench, ExtractConfig, ExtractKind};
+use gomdp_chem::{DataSet, DistillBench, DistillConfig, ExtractBench, ExtractConfig, ExtractKind, Kernels};
 use gomdp_core::{Action, Env, EnvRng, Space};
 
 fn random_actions(space: &Space, n: usize) -> Vec<Action> {
@@ -45,13 +49,24 @@ fn bench_env(c: &mut Criterion, name: &str, env: &mut dyn Env) {
     });
 }
 
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim().to_owned()
+}
+
 fn benches(c: &mut Criterion) {
-    let mut ext = ExtractBench::new(ExtractKind::WurtzV2, &ExtractConfig::new(DataSet::ChemGymRL)).unwrap();
-    bench_env(c, "GenWurtzExtract-v2", &mut ext);
-    let mut oil = ExtractBench::new(ExtractKind::WaterOilV0, &ExtractConfig::new(DataSet::ChemGymRL)).unwrap();
-    bench_env(c, "WaterOilExtract-v0", &mut oil);
-    let mut dit = DistillBench::new(&DistillConfig::new(DataSet::ChemGymRL)).unwrap();
-    bench_env(c, "GenWurtzDistill-v2", &mut dit);
+    eprintln!("load average before: {}", load_average());
+    for (label, kernels) in [("fast", Kernels::Fast), ("reference", Kernels::Reference)] {
+        let mut ext = ExtractBench::new(ExtractKind::WurtzV2, &ExtractConfig::new(DataSet::ChemGymRL)).unwrap();
+        ext.set_kernels(kernels);
+        bench_env(c, &format!("GenWurtzExtract-v2/{label}"), &mut ext);
+        let mut oil = ExtractBench::new(ExtractKind::WaterOilV0, &ExtractConfig::new(DataSet::ChemGymRL)).unwrap();
+        oil.set_kernels(kernels);
+        bench_env(c, &format!("WaterOilExtract-v0/{label}"), &mut oil);
+        let mut dit = DistillBench::new(&DistillConfig::new(DataSet::ChemGymRL)).unwrap();
+        dit.set_kernels(kernels);
+        bench_env(c, &format!("GenWurtzDistill-v2/{label}"), &mut dit);
+    }
+    eprintln!("load average after: {}", load_average());
 }
 
 criterion_group! {

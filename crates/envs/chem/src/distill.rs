@@ -10,9 +10,9 @@ use gomdp_core::{Action, Env, Info, InfoValue, Space, StepResult};
 
 use crate::catalog::{Catalog, DataSet};
 use crate::error::{Error, Result};
-use crate::extract::{dissolved_amount, pair};
+use crate::extract::{DiscreteBench, EpisodeClock, dissolved_amount, pair, step_discrete};
 use crate::integrator::{IntegrationStats, Integrator, OdeSystem};
-use crate::layers::LayeredVessel;
+use crate::layers::{Kernels, LayeredVessel, settle_working, write_image};
 use crate::legacy_rng::LegacyRng;
 use crate::material::Phase;
 use crate::reaction::Reactor;
@@ -106,7 +106,7 @@ const FUSED_SPECIES: usize = 16;
 /// and 0.1) when another term is negative and equals it otherwise.
 #[derive(Debug, Clone)]
 pub(crate) struct EulerReactor {
-    reference: Reactor,
+    pub(crate) reference: Reactor,
     euler: AdaptiveEuler,
     species: Vec<Arc<crate::material::Material>>,
     pre_exponential: Vec<f64>,
@@ -291,14 +291,12 @@ pub struct DistillBench {
     vessels: Vec<LayeredVessel>,
     targets: Vec<String>,
     target: usize,
-    steps: u32,
-    max_steps: u32,
-    initial_reward: f64,
+    clock: EpisodeClock,
     target_rng: LegacyRng,
     layer_rng: LegacyRng,
     obs_space: Space,
     act_space: Space,
-    started: bool,
+    kernels: Kernels,
 }
 
 impl DistillBench {
@@ -321,17 +319,15 @@ impl DistillBench {
             vessels: Vec::new(),
             targets,
             target: 0,
-            steps: 0,
-            max_steps: 50,
-            initial_reward: 0.0,
+            clock: EpisodeClock::new(50),
             target_rng: LegacyRng::new(0),
             layer_rng: LegacyRng::new(5489),
             obs_space,
             act_space: Space::Discrete { n: 31 },
-            started: false,
+            kernels: Kernels::Fast,
         };
         bench.reset_state(Some(0))?;
-        bench.started = false;
+        bench.clock.started = false;
         Ok(bench)
     }
 
@@ -345,6 +341,12 @@ impl DistillBench {
     #[must_use]
     pub fn target(&self) -> &str {
         &self.targets[self.target]
+    }
+
+    /// Switches between the fast kernels and the plain reference ones (same trajectories; for
+    /// benchmarks and tests).
+    pub fn set_kernels(&mut self, kernels: Kernels) {
+        self.kernels = kernels;
     }
 
     /// Whether Na, Cl or NaCl (more than 1e-3 mol) is in any vessel.
@@ -381,18 +383,19 @@ impl DistillBench {
     fn react_all(&mut self) -> Result<()> {
         for v in &mut self.vessels {
             let dt = v.vessel.default_dt;
-            self.reactor.react(&mut v.vessel, dt)?;
+            match self.kernels {
+                Kernels::Fast => self.reactor.react(&mut v.vessel, dt)?,
+                Kernels::Reference => self.reactor.reference.react(&mut v.vessel, dt)?,
+            };
         }
         Ok(())
     }
 
     fn begin(&mut self) -> Result<()> {
-        self.steps = 0;
-        self.started = true;
         if self.config.data_set != DataSet::ChemGymRL {
             self.react_all()?;
         }
-        self.initial_reward = self.reward_value();
+        self.clock.begin(self.reward_value());
         Ok(())
     }
 
@@ -431,11 +434,9 @@ impl DistillBench {
     pub fn observe(&mut self, obs: &mut [f32]) -> Result<()> {
         let width = 103 + self.targets.len();
         for v in 0..3 {
-            let image = self.vessels[v].observe(&mut self.layer_rng)?;
+            let image = self.vessels[v].observe_with(&mut self.layer_rng, self.kernels)?;
             let out = &mut obs[v * width..(v + 1) * width];
-            for (o, x) in out[..100].iter_mut().zip(image) {
-                *o = x.clamp(0.0, 1.0);
-            }
+            write_image(&mut out[..100], image);
             out[100..103].copy_from_slice(&Spectrometer.pvt(&self.vessels[v].vessel));
             for (k, o) in out[103..].iter_mut().enumerate() {
                 *o = if k == self.target { 1.0 } else { 0.0 };
@@ -460,7 +461,35 @@ impl DistillBench {
             .sum()
     }
 
-    fn apply(&mut self, a: usize) -> Result<(bool, f64)> {
+
+}
+
+impl Env for DistillBench {
+    fn observation_space(&self) -> &Space {
+        &self.obs_space
+    }
+
+    fn action_space(&self) -> &Space {
+        &self.act_space
+    }
+
+    fn reset_into(&mut self, seed: Option<u64>, obs: &mut [f32]) -> gomdp_core::Result<Info> {
+        self.reset_state(seed)?;
+        self.observe(obs)?;
+        Ok(Info::new().with("target", InfoValue::Text(self.target().to_owned())).with("salt", InfoValue::Bool(self.has_salt())))
+    }
+
+    fn step_into(&mut self, action: &Action, obs: &mut [f32]) -> gomdp_core::Result<StepResult> {
+        step_discrete(self, action, obs)
+    }
+}
+
+impl DiscreteBench for DistillBench {
+    fn clock(&mut self) -> &mut EpisodeClock {
+        &mut self.clock
+    }
+
+    fn bench_apply(&mut self, a: usize) -> Result<(bool, f64)> {
         let (src, dt, status, terminal) = match a {
             0..=9 => {
                 let (tf, ht) = DISTILL_HEAT[a];
@@ -482,62 +511,26 @@ impl DistillBench {
             _ => return Err(Error::InvalidArgument { what: "distillation action", value: a.to_string() }),
         };
         let penalty = if status == EventStatus::Illegal { -0.1 } else { 0.0 };
-        self.vessels[src].settle_and_draw(dt, &mut self.layer_rng)?;
-        for v in 0..3 {
-            if v != src {
-                self.vessels[v].settle_and_draw(dt, &mut self.layer_rng)?;
-            }
-        }
+        settle_working(&mut self.vessels, src, 3, dt, &mut self.layer_rng, self.kernels)?;
         self.react_all()?;
         Ok((terminal, penalty))
     }
 
-    fn final_info(&self, ret: f64) -> Info {
+    fn bench_reward(&self) -> f64 {
+        self.reward_value()
+    }
+
+    fn bench_observe(&mut self, obs: &mut [f32]) -> Result<()> {
+        self.observe(obs)
+    }
+
+    fn bench_final_info(&self, ret: f64) -> Info {
         let target = self.target().to_owned();
         let best = self.vessels.iter().map(|v| v.vessel.mol(&target) / v.vessel.total_mol().max(1e-300)).fold(0.0, f64::max);
         Info::new()
             .with("outcome", InfoValue::Text(if ret > 0.0 { "success" } else { "failure" }.into()))
             .with("target", InfoValue::Text(target))
             .with("best_purity", InfoValue::Float(best))
-    }
-}
-
-impl Env for DistillBench {
-    fn observation_space(&self) -> &Space {
-        &self.obs_space
-    }
-
-    fn action_space(&self) -> &Space {
-        &self.act_space
-    }
-
-    fn reset_into(&mut self, seed: Option<u64>, obs: &mut [f32]) -> gomdp_core::Result<Info> {
-        self.reset_state(seed)?;
-        self.observe(obs)?;
-        Ok(Info::new().with("target", InfoValue::Text(self.target().to_owned())).with("salt", InfoValue::Bool(self.has_salt())))
-    }
-
-    fn step_into(&mut self, action: &Action, obs: &mut [f32]) -> gomdp_core::Result<StepResult> {
-        if !self.started {
-            return Err(gomdp_core::Error::StepBeforeReset);
-        }
-        if self.steps >= self.max_steps {
-            return Err(gomdp_core::Error::StepAfterEnd);
-        }
-        self.act_space.check(action)?;
-        let Action::Discrete(a) = action else {
-            return Err(gomdp_core::Error::ActionOutOfSpace { action: format!("{action:?}"), space: self.act_space.to_string() });
-        };
-        let (terminal, mut reward) = self.apply(*a)?;
-        self.steps += 1;
-        let done = terminal || self.steps >= self.max_steps;
-        if done {
-            reward += self.reward_value() - self.initial_reward;
-            self.steps = self.max_steps;
-        }
-        self.observe(obs)?;
-        let info = if done { self.final_info(reward) } else { Info::new() };
-        Ok(StepResult { reward, terminated: done, truncated: false, info })
     }
 }
 

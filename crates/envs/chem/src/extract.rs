@@ -12,7 +12,7 @@ use gomdp_core::{Action, Env, Info, InfoValue, Space, StepResult};
 
 use crate::catalog::{Catalog, DataSet};
 use crate::error::{Error, Result};
-use crate::layers::{LayerMode, LayeredVessel};
+use crate::layers::{Kernels, LayerMode, LayeredVessel, settle_working, write_image};
 use crate::legacy_rng::LegacyRng;
 use crate::material::{Material, Phase};
 use crate::reaction_bench::shared_catalog;
@@ -95,14 +95,12 @@ pub struct ExtractBench {
     n_working: usize,
     targets: Vec<String>,
     target: usize,
-    steps: u32,
-    max_steps: u32,
-    initial_reward: f64,
+    clock: EpisodeClock,
     target_rng: LegacyRng,
     layer_rng: LegacyRng,
     obs_space: Space,
     act_space: Space,
-    started: bool,
+    kernels: Kernels,
 }
 
 fn ion(cat: &Catalog, name: &str, charge: f64, boiling_point: Option<f64>) -> Result<(Material, Arc<Material>)> {
@@ -150,17 +148,15 @@ impl ExtractBench {
             n_working,
             targets,
             target: 0,
-            steps: 0,
-            max_steps: 50,
-            initial_reward: 0.0,
+            clock: EpisodeClock::new(50),
             target_rng: LegacyRng::new(0),
             layer_rng: LegacyRng::new(5489),
             obs_space,
             act_space: Space::Discrete { n: 41 },
-            started: false,
+            kernels: Kernels::Fast,
         };
         bench.reset_state(Some(0))?;
-        bench.started = false;
+        bench.clock.started = false;
         Ok(bench)
     }
 
@@ -185,13 +181,19 @@ impl ExtractBench {
     /// Steps taken in this episode.
     #[must_use]
     pub fn steps(&self) -> u32 {
-        self.steps
+        self.clock.steps
     }
 
     /// Layer mode in use.
     #[must_use]
     pub fn mode(&self) -> LayerMode {
         self.mode
+    }
+
+    /// Switches between the fast kernels and the plain reference ones (same trajectories; for
+    /// benchmarks and tests).
+    pub fn set_kernels(&mut self, kernels: Kernels) {
+        self.kernels = kernels;
     }
 
     fn fresh(&self, label: &str) -> Vessel {
@@ -271,9 +273,7 @@ impl ExtractBench {
         };
         let target = self.targets[self.target].clone();
         self.vessels = self.build(&target)?;
-        self.steps = 0;
-        self.started = true;
-        self.initial_reward = self.reward_value();
+        self.clock.begin(self.reward_value());
         Ok(())
     }
 
@@ -287,9 +287,7 @@ impl ExtractBench {
         let mut vessels = self.build(target)?;
         vessels[0] = input;
         self.vessels = vessels;
-        self.steps = 0;
-        self.started = true;
-        self.initial_reward = self.reward_value();
+        self.clock.begin(self.reward_value());
         Ok(())
     }
 
@@ -297,11 +295,9 @@ impl ExtractBench {
     pub fn observe(&mut self, obs: &mut [f32]) -> Result<()> {
         let width = 100 + self.targets.len();
         for v in 0..self.n_working {
-            let image = self.vessels[v].observe(&mut self.layer_rng)?;
+            let image = self.vessels[v].observe_with(&mut self.layer_rng, self.kernels)?;
             let out = &mut obs[v * width..(v + 1) * width];
-            for (o, x) in out[..100].iter_mut().zip(image) {
-                *o = x.clamp(0.0, 1.0);
-            }
+            write_image(&mut out[..100], image);
             for (k, o) in out[100..].iter_mut().enumerate() {
                 *o = if k == self.target { 1.0 } else { 0.0 };
             }
@@ -337,58 +333,10 @@ impl ExtractBench {
             .sum()
     }
 
-    /// Performs discrete action `a`; returns (terminal, penalty).
-    fn apply(&mut self, a: usize) -> Result<(bool, f64)> {
-        if a == 40 {
-            self.run(0, |bench| bench.vessels[0].mix(0.0).map(|()| EventStatus::Done), 0.0)?;
-            return Ok((true, 0.0));
-        }
-        let (block, k) = (a / 5, a % 5);
-        let amount = EXTRACT_AMOUNTS[k];
-        let mode = self.mode;
-        let (src, dt, status) = match block {
-            0 => (0, 0.01, self.between(0, 1, |s, t| s.drain_by_pixel(&mut t.vessel, 2 * (k + 1), mode))?),
-            1 => (0, 0.01, {
-                self.vessels[0].mix(-amount)?;
-                EventStatus::Done
-            }),
-            2 => (1, 0.01, self.between(1, 0, |s, t| s.vessel.pour_by_volume(&mut t.vessel, amount))?),
-            3 => (2, 0.01, self.between(2, 0, |s, t| s.vessel.pour_by_volume(&mut t.vessel, amount))?),
-            4 => (0, 0.01, self.between(0, 2, |s, t| s.vessel.pour_by_volume(&mut t.vessel, amount))?),
-            5 => (3, 0.0, self.between(3, 0, |s, t| s.vessel.pour_by_volume(&mut t.vessel, amount / 2.0))?),
-            6 => (4, 0.0, self.between(4, 0, |s, t| s.vessel.pour_by_volume(&mut t.vessel, amount / 2.0))?),
-            7 => {
-                let t = 32f64.powf(amount) / 200.0;
-                for v in 0..3 {
-                    self.vessels[v].mix(t)?;
-                    let rng = &mut self.layer_rng;
-                    self.vessels[v].settle_and_draw(0.0, rng)?;
-                }
-                for v in 3..self.n_working {
-                    self.vessels[v].settle_and_draw(0.0, &mut self.layer_rng)?;
-                }
-                return Ok((false, 0.0));
-            }
-            _ => return Err(Error::InvalidArgument { what: "extraction action", value: a.to_string() }),
-        };
-        let penalty = if status == EventStatus::Illegal { -0.1 } else { 0.0 };
-        self.vessels[src].settle_and_draw(dt, &mut self.layer_rng)?;
-        for v in 0..self.n_working {
-            if v != src {
-                self.vessels[v].settle_and_draw(dt, &mut self.layer_rng)?;
-            }
-        }
-        Ok((false, penalty))
-    }
 
     fn run(&mut self, src: usize, event: impl FnOnce(&mut Self) -> Result<EventStatus>, dt: f64) -> Result<EventStatus> {
         let status = event(self)?;
-        self.vessels[src].settle_and_draw(dt, &mut self.layer_rng)?;
-        for v in 0..self.n_working {
-            if v != src {
-                self.vessels[v].settle_and_draw(dt, &mut self.layer_rng)?;
-            }
-        }
+        settle_working(&mut self.vessels, src, self.n_working, dt, &mut self.layer_rng, self.kernels)?;
         Ok(status)
     }
 
@@ -397,14 +345,6 @@ impl ExtractBench {
         f(s, d)
     }
 
-    fn final_info(&self, ret: f64) -> Info {
-        let target = self.target().to_owned();
-        let mol: f64 = self.vessels[..self.n_working].iter().map(|v| v.vessel.mol(&target)).sum();
-        Info::new()
-            .with("outcome", InfoValue::Text(if ret > 0.0 { "success" } else { "failure" }.into()))
-            .with("target", InfoValue::Text(target))
-            .with("target_mol", InfoValue::Float(mol))
-    }
 }
 
 /// Mutable references to two different vessels.
@@ -449,27 +389,137 @@ impl Env for ExtractBench {
     }
 
     fn step_into(&mut self, action: &Action, obs: &mut [f32]) -> gomdp_core::Result<StepResult> {
-        if !self.started {
-            return Err(gomdp_core::Error::StepBeforeReset);
-        }
-        if self.steps >= self.max_steps {
-            return Err(gomdp_core::Error::StepAfterEnd);
-        }
-        self.act_space.check(action)?;
-        let Action::Discrete(a) = action else {
-            return Err(gomdp_core::Error::ActionOutOfSpace { action: format!("{action:?}"), space: self.act_space.to_string() });
-        };
-        let (terminal, mut reward) = self.apply(*a)?;
-        self.steps += 1;
-        let done = terminal || self.steps >= self.max_steps;
-        if done {
-            reward += self.reward_value() - self.initial_reward;
-            self.steps = self.max_steps;
-        }
-        self.observe(obs)?;
-        let info = if done { self.final_info(reward) } else { Info::new() };
-        Ok(StepResult { reward, terminated: done, truncated: false, info })
+        step_discrete(self, action, obs)
     }
+}
+
+impl DiscreteBench for ExtractBench {
+    fn clock(&mut self) -> &mut EpisodeClock {
+        &mut self.clock
+    }
+
+    fn bench_apply(&mut self, a: usize) -> Result<(bool, f64)> {
+        if a == 40 {
+            self.run(0, |bench| bench.vessels[0].mix(0.0).map(|()| EventStatus::Done), 0.0)?;
+            return Ok((true, 0.0));
+        }
+        let (block, k) = (a / 5, a % 5);
+        let amount = EXTRACT_AMOUNTS[k];
+        let mode = self.mode;
+        let (src, dt, status) = match block {
+            0 => (0, 0.01, self.between(0, 1, |s, t| s.drain_by_pixel(&mut t.vessel, 2 * (k + 1), mode))?),
+            1 => (0, 0.01, {
+                self.vessels[0].mix(-amount)?;
+                EventStatus::Done
+            }),
+            2 => (1, 0.01, self.between(1, 0, |s, t| s.vessel.pour_by_volume(&mut t.vessel, amount))?),
+            3 => (2, 0.01, self.between(2, 0, |s, t| s.vessel.pour_by_volume(&mut t.vessel, amount))?),
+            4 => (0, 0.01, self.between(0, 2, |s, t| s.vessel.pour_by_volume(&mut t.vessel, amount))?),
+            5 => (3, 0.0, self.between(3, 0, |s, t| s.vessel.pour_by_volume(&mut t.vessel, amount / 2.0))?),
+            6 => (4, 0.0, self.between(4, 0, |s, t| s.vessel.pour_by_volume(&mut t.vessel, amount / 2.0))?),
+            7 => {
+                let t = 32f64.powf(amount) / 200.0;
+                for v in 0..3 {
+                    self.vessels[v].mix(t)?;
+                    self.vessels[v].settle_and_draw_with(0.0, &mut self.layer_rng, self.kernels)?;
+                }
+                for v in 3..self.n_working {
+                    self.vessels[v].settle_and_draw_with(0.0, &mut self.layer_rng, self.kernels)?;
+                }
+                return Ok((false, 0.0));
+            }
+            _ => return Err(Error::InvalidArgument { what: "extraction action", value: a.to_string() }),
+        };
+        let penalty = if status == EventStatus::Illegal { -0.1 } else { 0.0 };
+        settle_working(&mut self.vessels, src, self.n_working, dt, &mut self.layer_rng, self.kernels)?;
+        Ok((false, penalty))
+    }
+
+    fn bench_reward(&self) -> f64 {
+        self.reward_value()
+    }
+
+    fn bench_observe(&mut self, obs: &mut [f32]) -> Result<()> {
+        self.observe(obs)
+    }
+
+    fn bench_final_info(&self, ret: f64) -> Info {
+        let target = self.target().to_owned();
+        let mol: f64 = self.vessels[..self.n_working].iter().map(|v| v.vessel.mol(&target)).sum();
+        Info::new()
+            .with("outcome", InfoValue::Text(if ret > 0.0 { "success" } else { "failure" }.into()))
+            .with("target", InfoValue::Text(target))
+            .with("target_mol", InfoValue::Float(mol))
+    }
+}
+
+/// Episode bookkeeping shared by the extraction and distillation benches.
+#[derive(Debug, Clone)]
+pub(crate) struct EpisodeClock {
+    /// Whether a reset happened.
+    pub(crate) started: bool,
+    /// Steps taken in this episode.
+    pub(crate) steps: u32,
+    /// Episode length (the original's `max_steps`).
+    pub(crate) max_steps: u32,
+    /// R at the start of the episode.
+    pub(crate) initial_reward: f64,
+}
+
+impl EpisodeClock {
+    pub(crate) fn new(max_steps: u32) -> EpisodeClock {
+        EpisodeClock { started: false, steps: 0, max_steps, initial_reward: 0.0 }
+    }
+
+    /// Starts an episode whose reward function is `initial_reward` now.
+    pub(crate) fn begin(&mut self, initial_reward: f64) {
+        self.steps = 0;
+        self.started = true;
+        self.initial_reward = initial_reward;
+    }
+}
+
+/// What the extraction and distillation benches share in a step: a discrete action, episodes of
+/// `max_steps` whose reward R(final) − R(initial) comes at the end, the penalties of each step.
+pub(crate) trait DiscreteBench: Env {
+    /// The episode bookkeeping.
+    fn clock(&mut self) -> &mut EpisodeClock;
+    /// Performs action `a`; (terminal, penalty).
+    fn bench_apply(&mut self, a: usize) -> Result<(bool, f64)>;
+    /// The reward function R now.
+    fn bench_reward(&self) -> f64;
+    /// Writes the observation.
+    fn bench_observe(&mut self, obs: &mut [f32]) -> Result<()>;
+    /// The info of the last step, given its reward.
+    fn bench_final_info(&self, ret: f64) -> Info;
+}
+
+/// The step of a [`DiscreteBench`] (the original's `step`: checks, the action, the end-of-episode
+/// reward, the observation).
+pub(crate) fn step_discrete<B: DiscreteBench>(bench: &mut B, action: &Action, obs: &mut [f32]) -> gomdp_core::Result<StepResult> {
+    let clock = bench.clock();
+    if !clock.started {
+        return Err(gomdp_core::Error::StepBeforeReset);
+    }
+    if clock.steps >= clock.max_steps {
+        return Err(gomdp_core::Error::StepAfterEnd);
+    }
+    bench.action_space().check(action)?;
+    let Action::Discrete(a) = action else {
+        return Err(gomdp_core::Error::ActionOutOfSpace { action: format!("{action:?}"), space: bench.action_space().to_string() });
+    };
+    let (terminal, mut reward) = bench.bench_apply(*a)?;
+    let clock = bench.clock();
+    clock.steps += 1;
+    let done = terminal || clock.steps >= clock.max_steps;
+    if done {
+        clock.steps = clock.max_steps;
+        let initial = clock.initial_reward;
+        reward += bench.bench_reward() - initial;
+    }
+    bench.bench_observe(obs)?;
+    let info = if done { bench.bench_final_info(reward) } else { Info::new() };
+    Ok(StepResult { reward, terminated: done, truncated: false, info })
 }
 
 /// The original's `WurtzExtractHeuristic` for levels 2 and 3 (spec §6): a fixed action sequence.
@@ -491,4 +541,51 @@ pub fn water_oil_heuristic(level: u8) -> Vec<usize> {
     }
     seq.extend_from_slice(&[24, 40]);
     seq
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt, SeedableRng};
+
+    use super::*;
+    use crate::distill::{DistillBench, DistillConfig};
+
+    /// Runs random episodes of two copies of a bench, one with each kernel set, and asserts that
+    /// observations, rewards and ends agree exactly.
+    fn same_trajectories(fast: &mut dyn Env, reference: &mut dyn Env, n_actions: usize, episodes: u64) {
+        let dim = fast.observation_space().flat_dim();
+        let (mut o1, mut o2) = (vec![0.0f32; dim], vec![0.0f32; dim]);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for ep in 0..episodes {
+            fast.reset_into(Some(ep), &mut o1).unwrap();
+            reference.reset_into(Some(ep), &mut o2).unwrap();
+            assert_eq!(o1, o2, "episode {ep} reset");
+            for step in 0..50 {
+                let a = Action::Discrete(rng.random_range(0..n_actions - 1));
+                let (r1, r2) = (fast.step_into(&a, &mut o1).unwrap(), reference.step_into(&a, &mut o2).unwrap());
+                assert_eq!(o1, o2, "episode {ep} step {step}");
+                assert_eq!(r1.reward.to_bits(), r2.reward.to_bits(), "episode {ep} step {step}");
+                assert_eq!(r1.terminated, r2.terminated);
+                if r1.terminated {
+                    break;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fast_and_reference_kernels_give_the_same_episodes() {
+        for data in [DataSet::ChemGymRL, DataSet::Corrected] {
+            for kind in [ExtractKind::WurtzV2, ExtractKind::WaterOilV0] {
+                let mut fast = ExtractBench::new(kind, &ExtractConfig::new(data)).unwrap();
+                let mut reference = fast.clone();
+                reference.set_kernels(Kernels::Reference);
+                same_trajectories(&mut fast, &mut reference, 41, 8);
+            }
+            let mut fast = DistillBench::new(&DistillConfig::new(data)).unwrap();
+            let mut reference = fast.clone();
+            reference.set_kernels(Kernels::Reference);
+            same_trajectories(&mut fast, &mut reference, 31, 8);
+        }
+    }
 }

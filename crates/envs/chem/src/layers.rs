@@ -45,6 +45,18 @@ pub enum LayerMode {
     Corrected,
 }
 
+/// Which implementation of the benches' hot kernels runs: the same numbers either way (tested);
+/// [`Kernels::Reference`] is the plain code the fast one is checked and benchmarked against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Kernels {
+    /// The layer image decides most pixels without `exp`; the distillation bench's Euler
+    /// sub-steps run fused.
+    #[default]
+    Fast,
+    /// [`LayerState::refresh_image_reference`] and the plain [`crate::Reactor`].
+    Reference,
+}
+
 /// Layer state of one vessel (the original's per-vessel layer arrays).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LayerState {
@@ -793,6 +805,25 @@ pub(crate) fn transfer(src: &mut Vessel, name: &str, dst: &mut Vessel, mol: f64)
     Ok(())
 }
 
+/// The original's end of a bench step: the event's source vessel `src` settles for `dt` and
+/// redraws its image first, then every other working vessel (`vessels[..n_working]`) in order.
+pub(crate) fn settle_working(vessels: &mut [LayeredVessel], src: usize, n_working: usize, dt: f64, rng: &mut LegacyRng, kernels: Kernels) -> Result<()> {
+    vessels[src].settle_and_draw_with(dt, rng, kernels)?;
+    for (v, vessel) in vessels[..n_working].iter_mut().enumerate() {
+        if v != src {
+            vessel.settle_and_draw_with(dt, rng, kernels)?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes a layer image into an observation slice, clipped to [0, 1].
+pub(crate) fn write_image(out: &mut [f32], image: &[f32]) {
+    for (o, x) in out.iter_mut().zip(image) {
+        *o = x.clamp(0.0, 1.0);
+    }
+}
+
 /// A vessel together with its layer state: what benches hold and what the lab hands on.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LayeredVessel {
@@ -817,19 +848,32 @@ impl LayeredVessel {
 
     /// The original's end-of-queue update: `mix(t)` then a fresh layer image.
     pub fn settle_and_draw(&mut self, t: f64, rng: &mut LegacyRng) -> Result<()> {
+        self.settle_and_draw_with(t, rng, Kernels::Fast)
+    }
+
+    /// [`LayeredVessel::settle_and_draw`] with the image drawn by `kernels`.
+    pub fn settle_and_draw_with(&mut self, t: f64, rng: &mut LegacyRng, kernels: Kernels) -> Result<()> {
         if self.vessel.ignore_layout {
             return Ok(());
         }
         self.layers.mix(&mut self.vessel, t)?;
-        self.layers.refresh_image(rng);
+        match kernels {
+            Kernels::Fast => self.layers.refresh_image(rng),
+            Kernels::Reference => self.layers.refresh_image_reference(rng),
+        }
         Ok(())
     }
 
     /// The layer image an agent observes; computes it (mix with t = 0) when none exists yet, as
     /// the original's `get_layers` does.
     pub fn observe(&mut self, rng: &mut LegacyRng) -> Result<&[f32]> {
+        self.observe_with(rng, Kernels::Fast)
+    }
+
+    /// [`LayeredVessel::observe`] with a missing image drawn by `kernels`.
+    pub fn observe_with(&mut self, rng: &mut LegacyRng, kernels: Kernels) -> Result<&[f32]> {
         if self.layers.image.is_none() {
-            self.settle_and_draw(0.0, rng)?;
+            self.settle_and_draw_with(0.0, rng, kernels)?;
         }
         Ok(self.layers.image.as_deref().unwrap_or(&[]))
     }

@@ -59,7 +59,7 @@ mod vessel;
 pub use catalog::{Catalog, DataSet};
 pub use episode::{EpisodeTrace, MaterialAmount, ReactionEnv, VesselState, replay, run_episode};
 pub use error::{Error, Result};
-pub use layers::{AIR_COLOR, AIR_DENSITY, LAYER_PIXELS, LayerMode, LayerState, LayeredVessel};
+pub use layers::{AIR_COLOR, AIR_DENSITY, Kernels, LAYER_PIXELS, LayerMode, LayerState, LayeredVessel};
 pub use lab::{BenchKind, Driver, LabConfig, PolicyFn, StageReport, VesselSummary, Workflow, WorkflowReport, run_distillation, run_extraction, run_reaction, run_workflow};
 pub use manager::{LAB_ENV_IDS, LabManager, ManagerAction, ManagerConfig, SLOT_FEATURES, register_lab};
 pub use distill::{AdaptiveEuler, DISTILL_HEAT, DistillBench, DistillConfig, wurtz_distill_heuristic};
