@@ -300,10 +300,9 @@ pub fn check_model_file(file: &MdpFile) -> ModelCheck {
 
 /// Writes a model in the file format (sparse rows), with optional labels.
 pub fn model_to_file(document: &ModelDocument) -> MdpFile {
-    let rows = |matrices: &[SparseMatrix]| rows_to_spec(matrices);
     let rewards = |r: &RewardModel| match r {
         RewardModel::StateAction(v) => RewardSpec::StateAction(v.clone()),
-        RewardModel::Transition(m) => RewardSpec::Transition(rows(m)),
+        RewardModel::Transition(m) => RewardSpec::Transition(rows_to_spec(m)),
     };
     let mut file = MdpFile {
         format_version: FORMAT_VERSION,
@@ -325,7 +324,7 @@ pub fn model_to_file(document: &ModelDocument) -> MdpFile {
     match &document.model {
         TabularModel::Discounted(m) => {
             file.discount = Some(m.discount());
-            file.transitions = Some(rows(m.transitions()));
+            file.transitions = Some(rows_to_spec(m.transitions()));
             file.rewards = Some(rewards(m.rewards()));
             file.goal_states = (!m.goal_states().is_empty()).then(|| m.goal_states().to_vec());
         }
@@ -338,9 +337,9 @@ pub fn model_to_file(document: &ModelDocument) -> MdpFile {
             let shared_p = horizon == 0 || (1..horizon).all(|t| std::ptr::eq(m.transitions_at(t), m.transitions_at(0)));
             let shared_r = horizon == 0 || (1..horizon).all(|t| std::ptr::eq(m.rewards_at(t), m.rewards_at(0)));
             if shared_p {
-                file.transitions = Some(rows(m.transitions_at(0)));
+                file.transitions = Some(rows_to_spec(m.transitions_at(0)));
             } else {
-                file.transitions_by_time = Some((0..horizon).map(|t| rows(m.transitions_at(t))).collect());
+                file.transitions_by_time = Some((0..horizon).map(|t| rows_to_spec(m.transitions_at(t))).collect());
             }
             if shared_r {
                 file.rewards = Some(rewards(m.rewards_at(0)));
