@@ -126,9 +126,10 @@ struct RatePlan {
     /// `factors[factor_start[r]..factor_start[r + 1]]` are reaction r's (species, order).
     factor_start: Vec<usize>,
     factors: Vec<(usize, f64)>,
-    /// `changes[change_start[r]..change_start[r + 1]]` are reaction r's (species, coefficient).
-    change_start: Vec<usize>,
-    changes: Vec<(usize, f64)>,
+    /// Concentration changes by species: `terms[term_start[i]..term_start[i + 1]]` are the
+    /// (reaction, coefficient) pairs changing species i, in reaction order.
+    term_start: Vec<usize>,
+    terms: Vec<(usize, f64)>,
 }
 
 impl RatePlan {
@@ -148,9 +149,48 @@ impl RatePlan {
         }
         r
     }
+
+    /// k_r = A_r · exp(−E_a,r / (R T)) (eq. 8.7) into `out` (one per reaction).
+    fn rate_constants_into(&self, temperature: f64, out: &mut [f64]) {
+        for ((k, a), ea) in out.iter_mut().zip(&self.pre_exponential).zip(&self.activation_energy) {
+            *k = a * (-ea / (GAS_CONSTANT * temperature)).exp();
+        }
+    }
+
+    /// dc/dt = Σ_r change_r · rate_r at `y` (negative concentrations count as 0), eq. 8.8.
+    ///
+    /// The rates go to a stack array first and each dc_i/dt is summed in a register, in
+    /// reaction order (the same sum, to the bit, as accumulating reaction by reaction), so the
+    /// evaluation stores each result once instead of chaining loads and stores through `dydt`.
+    #[inline]
+    fn rhs(&self, rate_constants: &[f64], y: &[f64], dydt: &mut [f64]) {
+        let n_reactions = rate_constants.len();
+        let mut stack = [0.0f64; 2 * STACK_SPECIES];
+        let mut heap = Vec::new();
+        let buffer: &mut [f64] = if y.len() <= STACK_SPECIES && n_reactions <= STACK_SPECIES {
+            &mut stack[..y.len() + n_reactions]
+        } else {
+            heap.resize(y.len() + n_reactions, 0.0);
+            &mut heap
+        };
+        let (clipped, rates) = buffer.split_at_mut(y.len());
+        for (c, v) in clipped.iter_mut().zip(y) {
+            *c = v.max(0.0);
+        }
+        for (idx, (rate, k)) in rates.iter_mut().zip(rate_constants).enumerate() {
+            *rate = self.rate(idx, *k, clipped);
+        }
+        for (d, range) in dydt.iter_mut().zip(self.term_start.windows(2)) {
+            let mut sum = 0.0;
+            for &(r, coeff) in &self.terms[range[0]..range[1]] {
+                sum += coeff * rates[r];
+            }
+            *d = sum;
+        }
+    }
 }
 
-/// Species count up to which the right-hand side clips concentrations on the stack.
+/// Species and reaction count up to which a reaction step works on the stack.
 const STACK_SPECIES: usize = 32;
 
 impl Kinetics {
@@ -162,14 +202,20 @@ impl Kinetics {
             activation_energy: set.reactions.iter().map(|r| r.activation_energy).collect(),
             factor_start: vec![0],
             factors: Vec::new(),
-            change_start: vec![0],
-            changes: Vec::new(),
+            term_start: vec![0],
+            terms: Vec::new(),
         };
         for r in &set.reactions {
             plan.factors.extend(r.orders.iter().copied().enumerate().filter(|(_, o)| *o != 0.0));
             plan.factor_start.push(plan.factors.len());
-            plan.changes.extend(r.change.iter().copied().enumerate().filter(|(_, c)| *c != 0.0));
-            plan.change_start.push(plan.changes.len());
+        }
+        for species_idx in 0..set.species.len() {
+            for (reaction_idx, r) in set.reactions.iter().enumerate() {
+                if let Some(coeff) = r.change.get(species_idx).copied().filter(|c| *c != 0.0) {
+                    plan.terms.push((reaction_idx, coeff));
+                }
+            }
+            plan.term_start.push(plan.terms.len());
         }
         Kinetics { rate_constants: set.rate_constants(temperature), plan: Arc::new(plan) }
     }
@@ -177,13 +223,8 @@ impl Kinetics {
     /// The same rate equations at another temperature (k re-evaluated with eq. 8.7).
     #[must_use]
     pub fn at_temperature(&self, temperature: f64) -> Kinetics {
-        let plan = &self.plan;
-        let rate_constants = plan
-            .pre_exponential
-            .iter()
-            .zip(&plan.activation_energy)
-            .map(|(a, ea)| a * (-ea / (GAS_CONSTANT * temperature)).exp())
-            .collect();
+        let mut rate_constants = vec![0.0; self.plan.pre_exponential.len()];
+        self.plan.rate_constants_into(temperature, &mut rate_constants);
         Kinetics { rate_constants, plan: self.plan.clone() }
     }
 
@@ -199,25 +240,20 @@ impl Kinetics {
 
 impl OdeSystem for Kinetics {
     fn rhs(&self, y: &[f64], dydt: &mut [f64]) {
-        dydt.iter_mut().for_each(|d| *d = 0.0);
-        let plan = &*self.plan;
-        let mut stack = [0.0f64; STACK_SPECIES];
-        let mut heap = Vec::new();
-        let clipped: &mut [f64] = if y.len() <= STACK_SPECIES {
-            &mut stack[..y.len()]
-        } else {
-            heap.resize(y.len(), 0.0);
-            &mut heap
-        };
-        for (c, v) in clipped.iter_mut().zip(y) {
-            *c = v.max(0.0);
-        }
-        for (idx, k) in self.rate_constants.iter().enumerate() {
-            let r = plan.rate(idx, *k, clipped);
-            for &(i, coeff) in &plan.changes[plan.change_start[idx]..plan.change_start[idx + 1]] {
-                dydt[i] += coeff * r;
-            }
-        }
+        self.plan.rhs(&self.rate_constants, y, dydt);
+    }
+}
+
+/// [`Kinetics`] with borrowed rate constants: what a reaction step integrates, without
+/// allocating.
+struct KineticsAt<'a> {
+    plan: &'a RatePlan,
+    rate_constants: &'a [f64],
+}
+
+impl OdeSystem for KineticsAt<'_> {
+    fn rhs(&self, y: &[f64], dydt: &mut [f64]) {
+        self.plan.rhs(self.rate_constants, y, dydt);
     }
 }
 
@@ -254,18 +290,33 @@ impl Reactor {
             return Err(Error::InvalidArgument { what: "reaction time in s", value: dt.to_string() });
         }
         let species = &self.set.species;
-        let mut n: Vec<f64> = species.iter().map(|m| vessel.mol_of(m)).collect();
-        if n.iter().sum::<f64>() < 1e-12 || dt == 0.0 {
+        let plan = &*self.kinetics.plan;
+        let n_reactions = plan.pre_exponential.len();
+        let mut stack = [0.0f64; 2 * STACK_SPECIES];
+        let mut heap = Vec::new();
+        let buffer: &mut [f64] = if species.len() <= STACK_SPECIES && n_reactions <= STACK_SPECIES {
+            &mut stack[..species.len() + n_reactions]
+        } else {
+            heap.resize(species.len() + n_reactions, 0.0);
+            &mut heap
+        };
+        let (conc, rate_constants) = buffer.split_at_mut(species.len());
+        let mut total = 0.0;
+        for (c, material) in conc.iter_mut().zip(species) {
+            *c = vessel.mol_of(material);
+            total += *c;
+        }
+        if total < 1e-12 || dt == 0.0 {
             return Ok(IntegrationStats::default());
         }
         let volume = vessel.filled_volume();
         if volume.is_nan() || volume <= 0.0 {
             return Ok(IntegrationStats::default());
         }
-        n.iter_mut().for_each(|x| *x /= volume);
-        let kinetics = self.kinetics.at_temperature(vessel.temperature);
-        let stats = self.integrator.integrate(&kinetics, &mut n, dt)?;
-        for (material, c) in species.iter().zip(&n) {
+        conc.iter_mut().for_each(|x| *x /= volume);
+        plan.rate_constants_into(vessel.temperature, rate_constants);
+        let stats = self.integrator.integrate(&KineticsAt { plan, rate_constants }, conc, dt)?;
+        for (material, c) in species.iter().zip(conc.iter()) {
             let amount = c * volume;
             let amount = if amount > self.threshold { amount } else { 0.0 };
             vessel.set_amount(material, amount);
@@ -280,7 +331,7 @@ impl Reactor {
 mod tests {
     use super::*;
     use crate::catalog::{Catalog, DataSet};
-    use crate::integrator::{DormandPrince, Tolerances};
+    use crate::integrator::{DormandPrince, IntegratorKind, Tolerances};
 
     #[test]
     fn every_reaction_with_formulas_conserves_atoms() {
@@ -312,25 +363,54 @@ mod tests {
     fn integrated_wurtz_step_conserves_chlorine_sodium_and_carbon() {
         let cat = Catalog::builtin(DataSet::ChemGymRL).unwrap();
         let set = cat.reaction_set("chloro_wurtz").unwrap().clone();
-        let mut vessel = Vessel::new("rv", 1.0);
-        vessel.ignore_layout = true;
-        for (name, mol) in [("diethyl ether", 4.0), ("1-chlorohexane", 1.0), ("2-chlorohexane", 0.7), ("3-chlorohexane", 0.4), ("Na", 3.0)] {
-            vessel.add(cat.material(name).unwrap(), mol).unwrap();
+        for integrator in IntegratorKind::ALL {
+            let mut vessel = Vessel::new("rv", 1.0);
+            vessel.ignore_layout = true;
+            for (name, mol) in [("diethyl ether", 4.0), ("1-chlorohexane", 1.0), ("2-chlorohexane", 0.7), ("3-chlorohexane", 0.4), ("Na", 3.0)] {
+                vessel.add(cat.material(name).unwrap(), mol).unwrap();
+            }
+            let atoms = |v: &Vessel, element: &str| -> f64 {
+                v.portions().iter().map(|p| p.mol * f64::from(p.material.formula.as_ref().map_or(0, |f| f.count(element)))).sum()
+            };
+            let before: Vec<f64> = ["C", "H", "Cl", "Na", "O"].iter().map(|e| atoms(&vessel, e)).collect();
+            let reactor = Reactor::new(set.clone(), integrator.build(Tolerances::default()).unwrap());
+            for _ in 0..20 {
+                reactor.react(&mut vessel, 0.01).unwrap();
+            }
+            let after: Vec<f64> = ["C", "H", "Cl", "Na", "O"].iter().map(|e| atoms(&vessel, e)).collect();
+            for (b, a) in before.iter().zip(&after) {
+                assert!((b - a).abs() < 1e-9 * b.max(1.0), "{}: {before:?} -> {after:?}", integrator.name());
+            }
+            assert!(vessel.mol("dodecane") > 0.0 && vessel.mol("NaCl") > 0.0);
+            assert!(vessel.portions().iter().all(|p| p.mol >= 0.0));
         }
-        let atoms = |v: &Vessel, element: &str| -> f64 {
-            v.portions().iter().map(|p| p.mol * f64::from(p.material.formula.as_ref().map_or(0, |f| f.count(element)))).sum()
-        };
-        let before: Vec<f64> = ["C", "H", "Cl", "Na", "O"].iter().map(|e| atoms(&vessel, e)).collect();
-        let reactor = Reactor::new(set, Arc::new(DormandPrince::default()));
-        for _ in 0..20 {
-            reactor.react(&mut vessel, 0.01).unwrap();
+    }
+
+    #[test]
+    fn the_rate_equations_match_the_rate_law_summed_reaction_by_reaction() {
+        // dc/dt from the species-major plan equals Σ_r change_r · rate_r with the rates of
+        // eq. 8.6 (computed by `rates`), to the bit, at concentrations with a negative entry.
+        let cat = Catalog::builtin(DataSet::ChemGymRL).unwrap();
+        for name in ["chloro_wurtz", "fict_react"] {
+            let set = cat.reaction_set(name).unwrap();
+            let kinetics = Kinetics::new(set, 310.0);
+            let n = set.species.len();
+            let conc: Vec<f64> = (0..n).map(|i| if i == 1 { -1e-3 } else { 0.1 + 0.05 * i as f64 }).collect();
+            let mut rates = vec![0.0; set.reactions.len()];
+            kinetics.rates(&conc, &mut rates);
+            let mut expect = vec![0.0; n];
+            for (reaction, rate) in set.reactions.iter().zip(&rates) {
+                for (d, change) in expect.iter_mut().zip(&reaction.change) {
+                    if *change != 0.0 {
+                        *d += change * rate;
+                    }
+                }
+            }
+            let mut got = vec![f64::NAN; n];
+            kinetics.rhs(&conc, &mut got);
+            assert_eq!(got, expect, "{name}");
+            assert!(got.iter().any(|d| *d != 0.0));
         }
-        let after: Vec<f64> = ["C", "H", "Cl", "Na", "O"].iter().map(|e| atoms(&vessel, e)).collect();
-        for (b, a) in before.iter().zip(&after) {
-            assert!((b - a).abs() < 1e-9 * b.max(1.0), "{before:?} -> {after:?}");
-        }
-        assert!(vessel.mol("dodecane") > 0.0 && vessel.mol("NaCl") > 0.0);
-        assert!(vessel.portions().iter().all(|p| p.mol >= 0.0));
     }
 
     #[test]

@@ -11,7 +11,7 @@ use crate::integrator::{IntegratorKind, Tolerances};
 use crate::legacy_rng::LegacyRng;
 use crate::material::SPECTRUM_POINTS;
 use crate::reaction::Reactor;
-use crate::spectrometer::Spectrometer;
+use crate::spectrometer::{SpectralBasis, Spectrometer};
 use crate::vessel::{Vessel, VesselQuirks};
 
 /// The reaction benches the original registers.
@@ -172,6 +172,7 @@ impl ReactionBenchConfig {
 pub struct ReactionBench {
     layout: ReactionBenchLayout,
     reactor: Reactor,
+    spectra: SpectralBasis,
     template: Vec<Vessel>,
     vessels: Vec<Vessel>,
     target: usize,
@@ -238,8 +239,10 @@ impl ReactionBench {
         }
         let n_obs = 3 + SPECTRUM_POINTS + layout.targets.len();
         let n_act = 1 + layout.reagents.len();
+        let spectra = SpectralBasis::new(set.species.iter().chain(template.iter().flat_map(|v| v.portions().iter().map(|p| &p.material))));
         Ok(ReactionBench {
             reactor: Reactor::new(set, integrator),
+            spectra,
             vessels: template.clone(),
             template,
             target: 0,
@@ -298,7 +301,7 @@ impl ReactionBench {
     fn observe(&self, obs: &mut [f32]) {
         let vessel = &self.vessels[0];
         obs[..3].copy_from_slice(&Spectrometer.pvt(vessel));
-        Spectrometer.measure_into(vessel, &mut obs[3..3 + SPECTRUM_POINTS]);
+        self.spectra.measure_into(vessel, &mut obs[3..3 + SPECTRUM_POINTS]);
         let hot = &mut obs[3 + SPECTRUM_POINTS..];
         hot.iter_mut().for_each(|x| *x = 0.0);
         hot[self.target] = 1.0;
@@ -370,8 +373,8 @@ impl Env for ReactionBench {
         if self.steps >= self.layout.max_steps {
             return Err(gomdp_core::Error::StepAfterEnd);
         }
-        let action = self.check_action(action)?.to_vec();
-        self.apply(&action)?;
+        let action = self.check_action(action)?;
+        self.apply(action)?;
         self.steps += 1;
         self.observe(obs);
         let done = self.steps >= self.layout.max_steps;
@@ -493,5 +496,91 @@ impl Env for ReactionBandit {
         obs[self.bench.target] = 1.0;
         let reward = self.bench.reward_value() - self.bench.initial_reward;
         Ok(StepResult { reward, terminated: true, truncated: false, info: self.bench.final_info() })
+    }
+}
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::heuristics::ReactionPolicy;
+
+    fn bench(kind: ReactionBenchKind, integrator: IntegratorKind) -> ReactionBench {
+        let config = ReactionBenchConfig { integrator, ..ReactionBenchConfig::new(DataSet::ChemGymRL) };
+        ReactionBench::new(kind, &config).unwrap()
+    }
+
+    /// The first reset seed whose target is `target`.
+    fn seed_of(env: &mut ReactionBench, target: &str) -> u64 {
+        let mut obs = vec![0.0f32; env.observation_space().flat_dim()];
+        (0..200).find(|seed| env.reset_into(Some(*seed), &mut obs).is_ok() && env.target() == target).unwrap()
+    }
+
+    /// Runs one episode from `seed` with `policy`; returns the return and the reaction vessel's
+    /// amounts (in portion order) after every step.
+    fn episode(env: &mut ReactionBench, seed: u64, policy: &mut ReactionPolicy) -> (f64, Vec<Vec<(String, f64)>>) {
+        let mut obs = vec![0.0f32; env.observation_space().flat_dim()];
+        env.reset_into(Some(seed), &mut obs).unwrap();
+        let mut ret = 0.0;
+        let mut amounts = Vec::new();
+        for _ in 0..env.layout().max_steps {
+            let step = env.step_into(&policy.act(&obs), &mut obs).unwrap();
+            ret += step.reward;
+            amounts.push(env.vessels()[0].portions().iter().map(|p| (p.material.name.clone(), p.mol)).collect());
+        }
+        (ret, amounts)
+    }
+
+    #[test]
+    fn both_integrators_reproduce_the_originals_heuristic_returns() {
+        // Spec §9 reference returns; the tolerance is the spec's 2e-5, and the two Dormand-Prince
+        // implementations must agree with each other to 1e-9.
+        let wurtz = ReactionPolicy::WurtzHeuristic { n_targets: 7 };
+        let cases = [
+            (ReactionBenchKind::GenWurtzV2, wurtz.clone(), "dodecane", 0.449358),
+            (ReactionBenchKind::GenWurtzV2, wurtz.clone(), "5-methylundecane", 0.270060),
+            (ReactionBenchKind::GenWurtzV2, wurtz.clone(), "4-ethyldecane", 0.270394),
+            (ReactionBenchKind::GenWurtzV2, wurtz.clone(), "5,6-dimethyldecane", 0.449440),
+            (ReactionBenchKind::GenWurtzV2, wurtz.clone(), "4-ethyl-5-methylnonane", 0.270388),
+            (ReactionBenchKind::GenWurtzV2, wurtz.clone(), "4,5-diethyloctane", 0.449917),
+            (ReactionBenchKind::GenWurtzV2, wurtz, "NaCl", 2.079276),
+            (ReactionBenchKind::FictV2, ReactionPolicy::FictHeuristic, "fict_E", 0.855762),
+            (ReactionBenchKind::FictV2, ReactionPolicy::FictHeuristic, "fict_F", 0.996951),
+            (ReactionBenchKind::FictV2, ReactionPolicy::FictHeuristic, "fict_G", 0.997040),
+            (ReactionBenchKind::FictV2, ReactionPolicy::FictHeuristic, "fict_H", 0.997040),
+            (ReactionBenchKind::FictV2, ReactionPolicy::FictHeuristic, "fict_I", 0.286320),
+        ];
+        for (kind, policy, target, expect) in cases {
+            let returns: Vec<f64> = IntegratorKind::ALL
+                .iter()
+                .map(|integrator| {
+                    let mut env = bench(kind, *integrator);
+                    let seed = seed_of(&mut env, target);
+                    let (ret, _) = episode(&mut env, seed, &mut policy.clone());
+                    assert!((ret - expect).abs() <= 2e-5, "{target} on {}: {ret:.7} vs {expect}", integrator.name());
+                    ret
+                })
+                .collect();
+            assert!((returns[0] - returns[1]).abs() <= 1e-9, "{target}: rk45 {} vs ode crate {}", returns[0], returns[1]);
+        }
+    }
+
+    #[test]
+    fn both_integrators_follow_the_same_trajectory_under_random_actions() {
+        // Every material's amount after every step of random episodes, within a thousandth of
+        // the integrators' absolute tolerance (1e-6 mol/L in a vessel of at most 1 L).
+        for kind in [ReactionBenchKind::GenWurtzV2, ReactionBenchKind::FictV2] {
+            for seed in 0..4 {
+                let fast = episode(&mut bench(kind, IntegratorKind::Rk45), seed, &mut ReactionPolicy::random(5, seed));
+                let reference = episode(&mut bench(kind, IntegratorKind::OdeCrate), seed, &mut ReactionPolicy::random(5, seed));
+                assert!((fast.0 - reference.0).abs() <= 1e-9);
+                for (step, (a, b)) in fast.1.iter().zip(&reference.1).enumerate() {
+                    assert_eq!(a.len(), b.len(), "step {step}");
+                    for ((name, x), (other, y)) in a.iter().zip(b) {
+                        assert_eq!(name, other);
+                        assert!(*x >= 0.0, "{name} = {x} after step {step}");
+                        assert!((x - y).abs() <= 1e-9, "{kind:?} seed {seed} step {step} {name}: rk45 {x} vs ode crate {y}");
+                    }
+                }
+            }
+        }
     }
 }

@@ -1,7 +1,9 @@
 //! The characterization bench: a UV-Vis spectrometer any vessel can be handed to (thesis §6.1.5),
 //! plus the other observations benches build from a vessel (PVT, target one-hot; spec §4).
 
-use crate::material::{SPECTRUM_MAX_NM, SPECTRUM_MIN_NM, SPECTRUM_POINTS};
+use std::sync::Arc;
+
+use crate::material::{Material, SPECTRUM_MAX_NM, SPECTRUM_MIN_NM, SPECTRUM_POINTS};
 use crate::vessel::Vessel;
 
 /// A UV-Vis absorption spectrum on the 200-point axis.
@@ -81,6 +83,86 @@ impl Spectrometer {
     }
 }
 
+/// The unit spectra of the materials a bench expects, each stored with the runs of axis points
+/// where it is nonzero, so that a per-step observation only touches those points.
+///
+/// A spectrum is Σ_m c_m · unit_m (thesis §6.1.5); unit spectra are sums of Gaussians cut off at
+/// ±6 widths, mostly zero on the 200-point axis. Measuring through the basis gives bit for bit
+/// the spectrum of [`Spectrometer::measure_into`] (the skipped terms add exact zeros); materials
+/// the basis does not know are measured over the whole axis.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct SpectralBasis {
+    entries: Vec<UnitRuns>,
+}
+
+/// A unit spectrum (shared with the material) and its nonzero runs `start..end`.
+#[derive(Debug, Clone)]
+struct UnitRuns {
+    unit: Arc<[f64]>,
+    runs: Vec<(usize, usize)>,
+}
+
+impl SpectralBasis {
+    /// The basis of `materials` (those without a visible spectrum are skipped).
+    pub(crate) fn new<'a>(materials: impl IntoIterator<Item = &'a Arc<Material>>) -> SpectralBasis {
+        let mut basis = SpectralBasis::default();
+        for material in materials {
+            let Some(unit) = material.unit_spectrum.as_ref() else { continue };
+            if basis.entries.iter().any(|known| Arc::ptr_eq(&known.unit, unit)) {
+                continue;
+            }
+            let mut runs = Vec::new();
+            let mut k = 0;
+            while k < unit.len() {
+                if unit[k] == 0.0 {
+                    k += 1;
+                    continue;
+                }
+                let start = k;
+                while k < unit.len() && unit[k] != 0.0 {
+                    k += 1;
+                }
+                runs.push((start, k));
+            }
+            basis.entries.push(UnitRuns { unit: unit.clone(), runs });
+        }
+        basis
+    }
+
+    /// Writes the vessel's clipped spectrum into a 200-long observation slice, as
+    /// [`Spectrometer::measure_into`] does.
+    pub(crate) fn measure_into(&self, vessel: &Vessel, out: &mut [f32]) {
+        let mut absorbance = [0.0f64; SPECTRUM_POINTS];
+        let filled = vessel.filled_volume();
+        if !(filled.is_nan() || filled <= 0.0) {
+            for portion in vessel.portions() {
+                let Some(unit) = portion.material.unit_spectrum.as_ref() else { continue };
+                let conc = portion.mol / filled;
+                if conc == 0.0 {
+                    continue;
+                }
+                match self.entries.iter().find(|known| Arc::ptr_eq(&known.unit, unit)) {
+                    Some(known) => {
+                        for &(start, end) in &known.runs {
+                            for (a, u) in absorbance[start..end].iter_mut().zip(&unit[start..end]) {
+                                *a += conc * u;
+                            }
+                        }
+                    }
+                    None => {
+                        for (a, u) in absorbance.iter_mut().zip(unit.iter()) {
+                            *a += conc * u;
+                        }
+                    }
+                }
+            }
+        }
+        for (o, a) in out.iter_mut().zip(absorbance) {
+            *o = (a as f32).clamp(0.0, 1.0);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -107,6 +189,29 @@ mod tests {
         assert!((axis[idx] - peak.center()).abs() < 0.5 / 199.0 + 1e-9);
         let conc = 0.01 / v.filled_volume();
         assert!(best <= conc * peak.height + 1e-12 && best > 0.0);
+    }
+
+    #[test]
+    fn the_sparse_basis_measures_bit_for_bit_what_the_full_axis_does() {
+        let cat = Catalog::builtin(DataSet::ChemGymRL).unwrap();
+        let names = ["H2O", "fict_A", "fict_B", "fict_C", "fict_D", "fict_E", "fict_F", "fict_G", "fict_H", "fict_I", "1-chlorohexane", "2-chlorohexane"];
+        let mut v = Vessel::new("v", 1.0);
+        for (idx, name) in names.iter().enumerate() {
+            v.add(cat.material(name).unwrap(), 0.05 * (idx + 1) as f64).unwrap();
+        }
+        // The basis knows all but 2-chlorohexane, which is measured over the whole axis.
+        let basis = SpectralBasis::new(names[..11].iter().map(|n| cat.material(n).unwrap()));
+        let runs: usize = basis.entries.iter().map(|e| e.runs.iter().map(|(a, b)| b - a).sum::<usize>()).sum();
+        assert!(runs < basis.entries.len() * SPECTRUM_POINTS / 2, "{runs} points");
+        let mut full = [0.0f32; SPECTRUM_POINTS];
+        let mut sparse = [0.0f32; SPECTRUM_POINTS];
+        Spectrometer.measure_into(&v, &mut full);
+        basis.measure_into(&v, &mut sparse);
+        assert_eq!(full, sparse);
+        assert!(full.iter().any(|a| *a > 0.0 && *a < 1.0));
+        let empty = Vessel::new("e", 1.0);
+        basis.measure_into(&empty, &mut sparse);
+        assert!(sparse.iter().all(|a| *a == 0.0));
     }
 
     #[test]
