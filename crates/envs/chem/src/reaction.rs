@@ -123,9 +123,14 @@ pub struct Kinetics {
 struct RatePlan {
     pre_exponential: Vec<f64>,
     activation_energy: Vec<f64>,
-    /// `factors[factor_start[r]..factor_start[r + 1]]` are reaction r's (species, order).
+    /// `factors[factor_start[r]..factor_start[r + 1]]` are reaction r's (species, order) for
+    /// orders that are not small integers.
     factor_start: Vec<usize>,
     factors: Vec<(usize, f64)>,
+    /// `unit_factors[unit_start[r]..unit_start[r + 1]]` are reaction r's species with integer
+    /// orders 1-4, each repeated `order` times: Π c_j^order_j as plain products.
+    unit_start: Vec<usize>,
+    unit_factors: Vec<usize>,
     /// Concentration changes by species: `terms[term_start[i]..term_start[i + 1]]` are the
     /// (reaction, coefficient) pairs changing species i, in reaction order.
     term_start: Vec<usize>,
@@ -133,19 +138,17 @@ struct RatePlan {
 }
 
 impl RatePlan {
-    /// Rate of `reaction` with rate constant `k` at concentrations `conc` (already clipped ≥ 0).
+    /// Rate of `reaction` with rate constant `k` at concentrations `conc`, negative ones
+    /// counted as 0: k Π_j max(c_j, 0)^order_j (eq. 8.6). Integer orders are repeated
+    /// multiplications; other orders use `powf`.
     #[inline]
     fn rate(&self, reaction: usize, k: f64, conc: &[f64]) -> f64 {
         let mut r = k;
+        for &j in &self.unit_factors[self.unit_start[reaction]..self.unit_start[reaction + 1]] {
+            r *= conc[j].max(0.0);
+        }
         for &(j, order) in &self.factors[self.factor_start[reaction]..self.factor_start[reaction + 1]] {
-            let c = conc[j];
-            r *= if order == 1.0 {
-                c
-            } else if order == 2.0 {
-                c * c
-            } else {
-                c.powf(order)
-            };
+            r *= conc[j].max(0.0).powf(order);
         }
         r
     }
@@ -164,21 +167,16 @@ impl RatePlan {
     /// evaluation stores each result once instead of chaining loads and stores through `dydt`.
     #[inline]
     fn rhs(&self, rate_constants: &[f64], y: &[f64], dydt: &mut [f64]) {
-        let n_reactions = rate_constants.len();
-        let mut stack = [0.0f64; 2 * STACK_SPECIES];
+        let mut stack = [0.0f64; STACK_REACTIONS];
         let mut heap = Vec::new();
-        let buffer: &mut [f64] = if y.len() <= STACK_SPECIES && n_reactions <= STACK_SPECIES {
-            &mut stack[..y.len() + n_reactions]
+        let rates: &mut [f64] = if rate_constants.len() <= STACK_REACTIONS {
+            &mut stack[..rate_constants.len()]
         } else {
-            heap.resize(y.len() + n_reactions, 0.0);
+            heap.resize(rate_constants.len(), 0.0);
             &mut heap
         };
-        let (clipped, rates) = buffer.split_at_mut(y.len());
-        for (c, v) in clipped.iter_mut().zip(y) {
-            *c = v.max(0.0);
-        }
         for (idx, (rate, k)) in rates.iter_mut().zip(rate_constants).enumerate() {
-            *rate = self.rate(idx, *k, clipped);
+            *rate = self.rate(idx, *k, y);
         }
         for (d, range) in dydt.iter_mut().zip(self.term_start.windows(2)) {
             let mut sum = 0.0;
@@ -193,6 +191,9 @@ impl RatePlan {
 /// Species and reaction count up to which a reaction step works on the stack.
 const STACK_SPECIES: usize = 32;
 
+/// Reaction count up to which the right-hand side keeps its rates on the stack.
+const STACK_REACTIONS: usize = 16;
+
 impl Kinetics {
     /// The rate equations of `set` at `temperature` K.
     #[must_use]
@@ -202,12 +203,21 @@ impl Kinetics {
             activation_energy: set.reactions.iter().map(|r| r.activation_energy).collect(),
             factor_start: vec![0],
             factors: Vec::new(),
+            unit_start: vec![0],
+            unit_factors: Vec::new(),
             term_start: vec![0],
             terms: Vec::new(),
         };
         for r in &set.reactions {
-            plan.factors.extend(r.orders.iter().copied().enumerate().filter(|(_, o)| *o != 0.0));
+            for (species_idx, order) in r.orders.iter().copied().enumerate().filter(|(_, o)| *o != 0.0) {
+                if order.fract() == 0.0 && (1.0..=4.0).contains(&order) {
+                    plan.unit_factors.extend(std::iter::repeat_n(species_idx, order as usize));
+                } else {
+                    plan.factors.push((species_idx, order));
+                }
+            }
             plan.factor_start.push(plan.factors.len());
+            plan.unit_start.push(plan.unit_factors.len());
         }
         for species_idx in 0..set.species.len() {
             for (reaction_idx, r) in set.reactions.iter().enumerate() {
@@ -231,9 +241,8 @@ impl Kinetics {
     /// Rate of each reaction at concentrations `conc` (negative concentrations count as 0,
     /// as in the original): rate_r = k_r Π_j max(c_j, 0)^order_rj (eq. 8.6).
     pub fn rates(&self, conc: &[f64], rates: &mut [f64]) {
-        let clipped: Vec<f64> = conc.iter().map(|c| c.max(0.0)).collect();
         for (idx, (rate, k)) in rates.iter_mut().zip(&self.rate_constants).enumerate() {
-            *rate = self.plan.rate(idx, *k, &clipped);
+            *rate = self.plan.rate(idx, *k, conc);
         }
     }
 }
