@@ -421,16 +421,21 @@ impl LayerState {
     /// per pixel until the top layer fills the rest).
     ///
     /// Same images, indices and draws as [`LayerState::refresh_image_reference`] (tested on
-    /// random states), with an `exp` only where a decision needs a value: the exponent
-    /// e = −½((x − B)/σ)² decides without one whether the Gaussian is clipped (e < ln MINP below
-    /// the centre), underflows to exactly 0 (e < −746) or forces the lowest layer (e < ln 1e−12);
-    /// with a single layer of non-zero P the pick is that layer (or layer 0 when r < 1e−6, as
-    /// the original's tolerance gives), and only the test ΣP ≥ 1e−6, decided by
-    /// ln(A/σ) + e, might need the value. Decisions within 1e−9 of a threshold fall back to
-    /// `exp`.
+    /// random states and along episodes), without an `exp` or a division per layer per pixel:
+    ///
+    /// * the exponent e = −½((x − B)/σ)² alone decides whether the Gaussian is clipped
+    ///   (e < ln MINP below the centre), underflows to exactly 0 (e < −746) or forces the lowest
+    ///   layer (e < ln 1e−12); with a single layer of non-zero P the pick is that layer (or layer
+    ///   0 when r < 1e−6, as the original's tolerance gives) and ln(A/σ) + e decides ΣP ≥ 1e−6;
+    /// * where several layers overlap, each Gaussian follows the pixels by the recurrence
+    ///   G_{l+1} = G_l·R_l, R_{l+1} = R_l·exp(−H²) (H = pixel spacing/σ) on the exact grid
+    ///   (l/99 − 0.019)·ΣA, corrected to the original's f32 pixel positions by a third-order
+    ///   exp(η); its relative error stays below 1e−11 over 100 pixels, and a pixel whose ΣP or
+    ///   cumulative pick r − ΣP_{≤j}/ΣP lies within 1e−9 of its threshold is redrawn with the
+    ///   reference's arithmetic. Every decision is therefore the reference's.
     pub fn refresh_image(&mut self, rng: &mut LegacyRng) {
         let n_layers = self.layer_volumes.len();
-        let mut image = self.image.take().unwrap_or_default();
+        let mut image = self.image.take().unwrap_or_else(|| Vec::with_capacity(LAYER_PIXELS));
         image.clear();
         self.indices.clear();
         if n_layers == 0 {
@@ -443,14 +448,19 @@ impl LayerState {
         let b = &self.positions;
         let scratch = &mut self.scratch.image;
         scratch.reset(n_layers);
-        let ImageScratch { c, width, b1, n, p, ln_ac, raw, state } = scratch;
+        let ImageScratch { c, inv_c, ac, ln_ac, width, b1, n, p, raw, state, rec } = scratch;
+        let total = f32r(a.iter().sum());
+        let spacing = total / (LAYER_PIXELS - 1) as f64;
         for j in 0..n_layers {
             c[j] = self.draw_variances[j].max(1e-10);
+            inv_c[j] = 1.0 / c[j];
+            ac[j] = a[j] / c[j];
+            ln_ac[j] = ac[j].ln();
             width[j] = c[j] * 3.5 / 2.0;
             b1[j] = b[j];
-            ln_ac[j] = (a[j] / c[j]).ln();
+            let h = spacing * inv_c[j];
+            rec[j] = Recurrence { next: usize::MAX, usable: h <= 2.0, h, q: (-h * h).exp(), f: 0.0, r: 0.0 };
         }
-        let total = f32r(a.iter().sum());
         let mut j_max = (0..n_layers).fold(0, |m, j| if b[j] > b[m] { j } else { m }) as isize;
         if (0..n_layers).filter(|&j| (b[j_max as usize] - b[j]).abs() < 1e-4).count() > 1 {
             j_max = -10;
@@ -468,9 +478,14 @@ impl LayerState {
         let ln_minp = MINP.ln();
         let ln_tiny = 1e-12f64.ln();
         let ln_psum = 1e-6f64.ln();
+        // Exponents carry a relative error of a few 1e-16 (multiplication by 1/σ), values from the
+        // recurrence below 1e-11: decisions are taken only outside these margins.
         const MARGIN: f64 = 1e-9;
+        const REL: f64 = 1e-9;
         for l in 0..LAYER_PIXELS {
             let xl = f64::from(layer_x(l) * total as f32);
+            let grid = (l as f64 / (LAYER_PIXELS - 1) as f64 - 0.019) * total;
+            let exact_raw = |j: usize| (-0.5 * ((xl - b[j]) / c[j]).powi(2)).exp();
             for j in 0..n_layers {
                 if n[j] == 0 {
                     b1[j] += 1e9;
@@ -493,7 +508,8 @@ impl LayerState {
                 if n[j] == 0 {
                     continue;
                 }
-                let e = -0.5 * ((xl - b[j]) / c[j]).powi(2);
+                let u = (xl - b[j]) * inv_c[j];
+                let e = -0.5 * (u * u);
                 raw[j] = e;
                 if e < -746.0 || (xl <= b[j] && e < ln_minp - MARGIN) {
                     continue;
@@ -506,14 +522,12 @@ impl LayerState {
             let mut place_jmin = false;
             if n[j_min] > 0 && xl > b[j_min] {
                 let e = raw[j_min];
-                let below_minp = if state[j_min] == Pixel::Zero {
-                    true
-                } else if e < ln_minp - MARGIN {
+                let below_minp = if state[j_min] == Pixel::Zero || e < ln_minp - MARGIN {
                     true
                 } else if e > ln_minp + MARGIN {
                     false
                 } else {
-                    e.exp() < MINP
+                    exact_raw(j_min) < MINP
                 };
                 if below_minp {
                     let tiny = if state[j_min] == Pixel::Zero || e < ln_tiny - MARGIN {
@@ -521,7 +535,7 @@ impl LayerState {
                     } else if e > ln_tiny + MARGIN {
                         false
                     } else {
-                        e.exp() < 1e-12
+                        exact_raw(j_min) < 1e-12
                     };
                     if tiny {
                         place_jmin = true;
@@ -530,13 +544,17 @@ impl LayerState {
                     }
                 }
             }
+            let exact_p = |j: usize, state: Pixel| match state {
+                Pixel::Zero => 0.0,
+                Pixel::Raised => a[j] / c[j] * MINP,
+                Pixel::Exact | Pixel::Lazy => a[j] / c[j] * clip(exact_raw(j), xl, b[j]),
+            };
             let chosen = if place_jmin || candidates == 0 {
                 j_min
             } else if candidates == 1 {
                 let k = last;
                 let big_enough = match state[k] {
-                    Pixel::Raised => a[k] / c[k] * MINP >= 1e-6,
-                    Pixel::Exact => a[k] / c[k] * clip(raw[k].exp(), xl, b[k]) >= 1e-6,
+                    Pixel::Raised | Pixel::Exact => exact_p(k, state[k]) >= 1e-6,
                     Pixel::Zero | Pixel::Lazy => {
                         let lp = ln_ac[k] + raw[k];
                         if lp > ln_psum + MARGIN {
@@ -544,7 +562,7 @@ impl LayerState {
                         } else if lp < ln_psum - MARGIN {
                             false
                         } else {
-                            a[k] / c[k] * clip(raw[k].exp(), xl, b[k]) >= 1e-6
+                            exact_p(k, state[k]) >= 1e-6
                         }
                     }
                 };
@@ -556,28 +574,45 @@ impl LayerState {
                     k
                 }
             } else {
+                // Approximate values, then the pick with margins; the reference's arithmetic
+                // where a margin is not met.
                 for j in 0..n_layers {
                     p[j] = match state[j] {
                         Pixel::Zero => 0.0,
-                        Pixel::Raised => a[j] / c[j] * MINP,
-                        Pixel::Exact | Pixel::Lazy => a[j] / c[j] * clip(raw[j].exp(), xl, b[j]),
+                        Pixel::Raised => ac[j] * MINP,
+                        Pixel::Exact => exact_p(j, Pixel::Exact),
+                        Pixel::Lazy => ac[j] * rec[j].gauss(l, xl, grid, b[j], inv_c[j], raw[j]),
                     };
                 }
                 let psum: f64 = p.iter().sum();
-                if psum < 1e-6 {
-                    j_min
+                let decided = if psum < 1e-6 * (1.0 - REL) {
+                    Some(j_min)
+                } else if psum < 1e-6 * (1.0 + REL) {
+                    None
                 } else {
+                    let inv = 1.0 / psum;
                     let mut acc = 0.0;
-                    let mut pick = n_layers - 1;
+                    let mut pick = Some(n_layers - 1);
                     for (j, pj) in p.iter().enumerate() {
                         acc += pj;
-                        if r - acc / psum < 1e-6 {
-                            pick = j;
+                        let w = r - acc * inv - 1e-6;
+                        if w < -REL {
+                            pick = Some(j);
+                            break;
+                        }
+                        if w <= REL {
+                            pick = None;
                             break;
                         }
                     }
                     pick
-                }
+                };
+                decided.unwrap_or_else(|| {
+                    for j in 0..n_layers {
+                        p[j] = exact_p(j, state[j]);
+                    }
+                    reference_pick(p, r, j_min)
+                })
             };
             image.push(self.colors[chosen]);
             self.indices.push(chosen);
@@ -652,21 +687,7 @@ impl LayerState {
                     p[j_min] = a[j_min] / c[j_min] * MINP;
                 }
             }
-            let psum: f64 = p.iter().sum();
-            let chosen = if psum < 1e-6 || place_jmin {
-                j_min
-            } else {
-                let mut acc = 0.0;
-                let mut pick = n_layers - 1;
-                for (j, pj) in p.iter().enumerate() {
-                    acc += pj;
-                    if r - acc / psum < 1e-6 {
-                        pick = j;
-                        break;
-                    }
-                }
-                pick
-            };
+            let chosen = if place_jmin { j_min } else { reference_pick(&p, r, j_min) };
             colors[l] = self.colors[chosen];
             idx[l] = chosen;
             n[chosen] -= 1;
@@ -695,6 +716,65 @@ fn layer_x(l: usize) -> f32 {
     (l as f64 / (LAYER_PIXELS - 1) as f64) as f32 - 1.9e-2f32
 }
 
+/// The original's pick: the lowest-reaching layer `j_min` when ΣP < 1e−6, else the first layer
+/// whose cumulative share reaches r (within the original's 1e−6).
+fn reference_pick(p: &[f64], r: f64, j_min: usize) -> usize {
+    let psum: f64 = p.iter().sum();
+    if psum < 1e-6 {
+        return j_min;
+    }
+    let mut acc = 0.0;
+    for (j, pj) in p.iter().enumerate() {
+        acc += pj;
+        if r - acc / psum < 1e-6 {
+            return j;
+        }
+    }
+    p.len() - 1
+}
+
+/// One layer's Gaussian followed from pixel to pixel (fast image kernel).
+#[derive(Debug, Clone, Copy, Default)]
+struct Recurrence {
+    /// Pixel whose value `f` holds (`usize::MAX`: restart).
+    next: usize,
+    /// Whether the recurrence is used (pixel spacing at most 2σ).
+    usable: bool,
+    /// Pixel spacing over σ.
+    h: f64,
+    /// exp(−h²).
+    q: f64,
+    /// exp(−½u²) at pixel `next` on the exact grid, u = (grid − B)/σ.
+    f: f64,
+    /// Ratio of the next pixel's value to this one's.
+    r: f64,
+}
+
+impl Recurrence {
+    /// exp(e) at pixel `l` (f32 position `x`, exact grid position `grid`) to a relative 1e−11,
+    /// `e` = −½((x − B)/σ)² as the caller computed it; advances to pixel l + 1.
+    fn gauss(&mut self, l: usize, x: f64, grid: f64, centre: f64, inv_c: f64, e: f64) -> f64 {
+        let u_grid = (grid - centre) * inv_c;
+        let e_grid = -0.5 * u_grid * u_grid;
+        // η = e − e_grid from the pixel's offset to the grid, without cancellation.
+        let u = (x - centre) * inv_c;
+        let eta = -0.5 * ((x - grid) * inv_c) * (u + u_grid);
+        if !self.usable || e_grid < -690.0 || eta.abs() > 1e-3 {
+            self.next = usize::MAX;
+            return e.exp();
+        }
+        if self.next != l {
+            self.f = e_grid.exp();
+            self.r = (-self.h * u_grid - 0.5 * self.h * self.h).exp();
+        }
+        let value = self.f * (1.0 + eta * (1.0 + eta * (0.5 + eta / 6.0)));
+        self.f *= self.r;
+        self.r *= self.q;
+        self.next = l + 1;
+        value
+    }
+}
+
 /// The clipped Gaussian: `raw` where it exceeds MINP or the pixel lies above the centre, else 0.
 fn clip(raw: f64, x: f64, centre: f64) -> f64 {
     if raw > MINP || x > centre { raw } else { 0.0 }
@@ -718,18 +798,23 @@ enum Pixel {
 #[derive(Debug, Clone, Default)]
 struct ImageScratch {
     c: Vec<f64>,
+    inv_c: Vec<f64>,
+    ac: Vec<f64>,
+    ln_ac: Vec<f64>,
     width: Vec<f64>,
     b1: Vec<f64>,
     n: Vec<i64>,
     p: Vec<f64>,
-    ln_ac: Vec<f64>,
     raw: Vec<f64>,
     state: Vec<Pixel>,
+    rec: Vec<Recurrence>,
 }
 
 impl ImageScratch {
     fn reset(&mut self, n_layers: usize) {
-        for v in [&mut self.c, &mut self.width, &mut self.b1, &mut self.p, &mut self.ln_ac, &mut self.raw] {
+        self.rec.clear();
+        self.rec.resize(n_layers, Recurrence::default());
+        for v in [&mut self.c, &mut self.inv_c, &mut self.ac, &mut self.width, &mut self.b1, &mut self.p, &mut self.ln_ac, &mut self.raw] {
             v.clear();
             v.resize(n_layers, 0.0);
         }
@@ -943,6 +1028,8 @@ impl LayeredVessel {
 
 #[cfg(test)]
 mod tests {
+    use rand::RngExt;
+
     use super::*;
 
     #[test]
@@ -964,7 +1051,7 @@ mod tests {
 
     /// A random layer state in one of three regimes: settled (stacked centres, variance v/3.5),
     /// mixed (centres at V/2, variance V/3) or anywhere (random centres, log-uniform variances).
-    fn random_state(rng: &mut impl rand::RngExt) -> LayerState {
+    fn random_state(rng: &mut impl RngExt) -> LayerState {
         let n_layers = rng.random_range(1..=6usize);
         let mut a: Vec<f64> = (0..n_layers)
             .map(|_| match rng.random_range(0..6) {
@@ -1034,6 +1121,38 @@ mod tests {
         }
         // The random states exercise images with several layers, not just single-layer fills.
         assert!(placed_multi > 5_000, "{placed_multi}");
+    }
+
+    #[test]
+    fn gaussian_recurrence_stays_within_the_margin_its_decisions_assume() {
+        // The fast image takes decisions 1e-9 away from thresholds, assuming values to 1e-11.
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(99);
+        let mut checked = 0usize;
+        for _ in 0..2000 {
+            let total = f32r(rng.random_range(1e-3..2.0));
+            let centre = rng.random_range(-0.2..1.2) * total;
+            let c = 10f64.powf(rng.random_range(-3.0..0.5)) * total;
+            let spacing = total / (LAYER_PIXELS - 1) as f64;
+            let h = spacing / c;
+            let mut rec = Recurrence { next: usize::MAX, usable: h <= 2.0, h, q: (-h * h).exp(), f: 0.0, r: 0.0 };
+            let start = rng.random_range(0..LAYER_PIXELS);
+            for l in start..LAYER_PIXELS {
+                let x = f64::from(layer_x(l) * total as f32);
+                let grid = (l as f64 / (LAYER_PIXELS - 1) as f64 - 0.019) * total;
+                let u = (x - centre) / c;
+                let e = -0.5 * u * u;
+                if e < -746.0 {
+                    continue;
+                }
+                let exact = e.exp();
+                let fast = rec.gauss(l, x, grid, centre, 1.0 / c, -0.5 * ((x - centre) * (1.0 / c)).powi(2));
+                let rel = ((fast - exact) / exact).abs();
+                assert!(rel < 1e-11 || exact < 1e-290, "l {l} e {e} h {h}: {fast} vs {exact} ({rel:e})");
+                checked += 1;
+            }
+        }
+        assert!(checked > 50_000, "{checked}");
     }
 
     #[test]
