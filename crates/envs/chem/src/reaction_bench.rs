@@ -118,7 +118,10 @@ impl ReactionBenchConfig {
 /// # Description
 /// Thesis §6.1.2 and §6.5.1: a reaction vessel holds a solvent; the agent heats or cools it by
 /// contact with a reservoir and pours reagents in from reagent vessels; the reaction set's rate
-/// equations (thesis eqs. 8.6-8.8) run for 0.01 s after every step.
+/// equations (thesis eqs. 8.6-8.8) run for 0.01 s after every step, integrated with the
+/// hand-written [`Rk45`](crate::Rk45) (`ReactionBenchConfig::integrator` selects the
+/// `differential-equations` crate's Dormand-Prince as the reference; both run scipy's RK45 rules
+/// and agree to within 1e-9 mol, so the choice changes no version).
 ///
 /// # Action Space
 /// `Box(0, 1, (1 + n_reagents,))` (5 for the shipped benches): a0 sets the reservoir temperature
