@@ -46,7 +46,7 @@ fn run() -> Result<(), BoxError> {
     match args.first().map(String::as_str) {
         Some("gen") => generate(&args[1..]),
         Some("solve") => solve(&args[1..]),
-        _ => Err("usage: vi_bench gen --states S --actions A [--min-successors 4] [--max-successors 8] [--discount 0.99] [--seed 0] --out FILE.npz\n       vi_bench solve FILE.npz [--epsilon 0.01] [--out-dir DIR] [--repeats 3] [--skip-sup-norm] [--skip-reference] [--skip-layouts] [--skip-gs] [--layout csr|padded|masked]".into()),
+        _ => Err("usage: vi_bench gen --states S --actions A [--min-successors 4] [--max-successors 8] [--discount 0.99] [--seed 0] --out FILE.npz\n       vi_bench solve FILE.npz [--epsilon 0.01] [--out-dir DIR] [--repeats 3] [--skip-sup-norm] [--skip-reference] [--skip-layouts] [--skip-gs] [--layout csr|padded|masked|interleaved]".into()),
     }
 }
 
@@ -140,6 +140,7 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
             "csr" => RowLayout::Csr,
             "padded" => RowLayout::Padded,
             "masked" => RowLayout::Masked,
+            "interleaved" => RowLayout::Interleaved,
             other => return Err(format!("--layout: expected csr, padded or masked, got {other:?}").into()),
         };
         model = model.with_layout(layout);
@@ -212,33 +213,25 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
     // Every row layout, f64 and f32, beside its bytes and bound.
     let mut layouts = Vec::new();
     if !skip_layouts {
-        for layout in [RowLayout::Csr, RowLayout::Padded, RowLayout::Masked] {
-            for (precision, time, bytes) in [
-                ("f64", { let m = model.clone().with_layout(layout); let t = best_sweeps(&m, &values, 5)?[0]; (t, m.bytes_per_sweep()) }),
-                ("f32", { let m = model32.clone().with_layout(layout); let t = best_sweeps(&m, &values, 5)?[0]; (t, m.bytes_per_sweep()) }),
-                ("f32+f32-gather", {
-                    let m = model32.clone().with_layout(layout);
-                    let rounded: Vec<f32> = values.iter().map(|v| *v as f32).collect();
-                    let (mut next, mut policy) = (vec![0.0; n], vec![0u32; n]);
-                    let mut best = f64::INFINITY;
-                    for _ in 0..5 {
-                        let t = Instant::now();
-                        m.sweep_gathering(&rounded, &values, &mut next, &mut policy)?;
-                        best = best.min(t.elapsed().as_secs_f64());
-                    }
-                    (best, m.bytes_per_sweep() - 4 * n as u64)
-                }),
-            ]
-            .map(|(name, (t, b))| (name, t, b as f64))
-            {
+        for layout in [RowLayout::Csr, RowLayout::Padded, RowLayout::Masked, RowLayout::Interleaved] {
+            let m64 = model.clone().with_layout(layout);
+            let m32 = model32.clone().with_layout(layout);
+            let rounded: Vec<f32> = values.iter().map(|v| *v as f32).collect();
+            for (precision, (time, cpu), bytes) in [
+                ("f64", time_sweeps(&m64, None, &values, 5)?, m64.bytes_per_sweep()),
+                ("f32", time_sweeps(&m32, None, &values, 5)?, m32.bytes_per_sweep()),
+                ("f32+f32-gather", time_sweeps(&m32, Some(&rounded), &values, 5)?, m32.bytes_per_sweep() - 4 * n as u64),
+            ] {
+                let bytes = bytes as f64;
                 println!(
-                    "  layout {layout:?} {precision}: best sweep {:.2} ms, {:.1} MB -> bound {:.2} ms, sweep/bound {:.2}",
+                    "  layout {layout:?} {precision}: best sweep {:.2} ms (CPU {:.1} ms a sweep, all threads), {:.1} MB -> bound {:.2} ms, sweep/bound {:.2}",
                     1e3 * time,
+                    1e3 * cpu,
                     bytes / 1e6,
                     1e3 * bytes / bandwidth,
                     time * bandwidth / bytes
                 );
-                layouts.push(serde_json::json!({"layout": format!("{layout:?}"), "precision": precision, "sweep_best_s": time, "bytes_per_sweep": bytes}));
+                layouts.push(serde_json::json!({"layout": format!("{layout:?}"), "precision": precision, "sweep_best_s": time, "sweep_cpu_s": cpu, "bytes_per_sweep": bytes}));
             }
         }
     }
@@ -366,6 +359,24 @@ fn process_cpu_seconds() -> f64 {
     let fields: Vec<&str> = rest.split_whitespace().collect();
     let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok()).unwrap_or(f64::NAN);
     (ticks(11) + ticks(12)) / 100.0
+}
+
+/// Best wall time of `reps` sweeps from `values` (successor values from `gather` when given) and
+/// the CPU seconds per sweep, all threads together.
+fn time_sweeps<P: Probability>(model: &PackedMdp<P>, gather: Option<&[f32]>, values: &[f64], reps: usize) -> Result<(f64, f64), BoxError> {
+    let n = model.n_states();
+    let (mut next, mut policy) = (vec![0.0; n], vec![0u32; n]);
+    let mut best = f64::INFINITY;
+    let cpu_start = process_cpu_seconds();
+    for _ in 0..reps {
+        let t = Instant::now();
+        match gather {
+            Some(gather) => model.sweep_gathering(gather, values, &mut next, &mut policy)?,
+            None => model.sweep(values, &mut next, &mut policy)?,
+        };
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    Ok((best, (process_cpu_seconds() - cpu_start) / reps as f64))
 }
 
 /// Times of `reps` sweeps from `values`, fastest first.

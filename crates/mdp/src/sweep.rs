@@ -83,8 +83,9 @@ pub struct PackedMdp<P: Probability = f64> {
     layout: Layout<P>,
 }
 
-/// How [`PackedMdp::sweep`] walks the rows of the model; all three give bit-for-bit the same
-/// sums (each row summed in storage order, in `f64`).
+/// How [`PackedMdp::sweep`] walks the rows of the model; all give bit-for-bit the same sums
+/// (each row summed in storage order, in `f64`). Constructors pick [`RowLayout::Padded`] when no
+/// row has more than 8 successors and [`RowLayout::Csr`] otherwise.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RowLayout {
     /// Plain CSR: one `u32` row pointer per state-action pair, a loop of the row's length.
@@ -92,6 +93,10 @@ pub enum RowLayout {
     /// ELLPACK: a padded copy of every row at a fixed width of 4 or 8 (rows of at most 8
     /// successors only); no data-dependent loop exit, but the padding is read every sweep.
     Padded,
+    /// [`RowLayout::Padded`] with each state's actions taken four at a time and their rows
+    /// interleaved entry by entry (the k-th entries of actions a..a+4 side by side), so that
+    /// four row sums advance together in SIMD lanes; each row is still summed in its own order.
+    Interleaved,
     /// CSR without padding, walked at a fixed width of 4 or 8 with the entries past the row's end
     /// masked to probability 0 (rows of at most 8 successors only): the padded layout's
     /// branch-free loop at the CSR layout's bytes, with a `u8` length per row and a `u32` offset
@@ -146,6 +151,8 @@ fn row_width(row_ptr: &[u32]) -> Option<usize> {
 #[derive(Debug, Clone, PartialEq)]
 struct FixedWidthRows<P: Probability> {
     width: usize,
+    /// 1, or [`LANES`] for [`RowLayout::Interleaved`].
+    lanes: usize,
     successors: Vec<u32>,
     probabilities: Vec<P>,
 }
@@ -328,8 +335,13 @@ impl SweepSolution {
 /// balance two to a few dozen threads.
 const STATES_PER_TASK: usize = 1024;
 
-/// The layout the constructors pick (see [`RowLayout`]).
-const DEFAULT_LAYOUT: RowLayout = RowLayout::Masked;
+/// Rows summed side by side in [`RowLayout::Interleaved`].
+const LANES: usize = 4;
+
+/// The layout the constructors pick (see [`RowLayout`]): on the benchmark's S = 1e5, A = 96
+/// model the padded walk took the least CPU time per sweep (docs/benchmarks.md); masked reads 22%
+/// fewer bytes but costs more instructions, and the sweep is not limited by bytes alone.
+const DEFAULT_LAYOUT: RowLayout = RowLayout::Padded;
 
 impl PackedMdp<f64> {
     /// Builds a packed model from state-major CSR parts, checking every invariant.
@@ -549,7 +561,10 @@ impl<P: Probability> PackedMdp<P> {
     pub fn with_layout(mut self, layout: RowLayout) -> Self {
         self.layout = match layout {
             RowLayout::Csr => Layout::Csr,
-            RowLayout::Padded => FixedWidthRows::build(&self.row_ptr, &self.successors, &self.probabilities).map_or(Layout::Csr, Layout::Padded),
+            RowLayout::Padded => FixedWidthRows::build(&self.row_ptr, &self.successors, &self.probabilities, self.n_actions, 1).map_or(Layout::Csr, Layout::Padded),
+            RowLayout::Interleaved => {
+                FixedWidthRows::build(&self.row_ptr, &self.successors, &self.probabilities, self.n_actions, LANES).map_or(Layout::Csr, Layout::Padded)
+            }
             RowLayout::Masked => MaskedRows::build(&self.row_ptr, self.n_actions).map_or(Layout::Csr, Layout::Masked),
         };
         self
@@ -558,9 +573,10 @@ impl<P: Probability> PackedMdp<P> {
     /// The row walk [`PackedMdp::sweep`] uses.
     #[must_use]
     pub fn row_layout(&self) -> RowLayout {
-        match self.layout {
+        match &self.layout {
             Layout::Csr => RowLayout::Csr,
-            Layout::Padded(_) => RowLayout::Padded,
+            Layout::Padded(fixed) if fixed.lanes == 1 => RowLayout::Padded,
+            Layout::Padded(_) => RowLayout::Interleaved,
             Layout::Masked(_) => RowLayout::Masked,
         }
     }
@@ -708,12 +724,79 @@ impl<P: Probability> PackedMdp<P> {
 
     fn sweep_block<V: Probability>(&self, first_state: usize, gather: &[V], values: &[f64], next: &mut [f64], policy: &mut [u32]) -> SweepDelta {
         match &self.layout {
+            Layout::Padded(fixed) if fixed.lanes == LANES && fixed.width == 4 => self.sweep_block_interleaved::<4, V>(fixed, first_state, gather, values, next, policy),
+            Layout::Padded(fixed) if fixed.lanes == LANES => self.sweep_block_interleaved::<8, V>(fixed, first_state, gather, values, next, policy),
             Layout::Padded(fixed) if fixed.width == 4 => self.sweep_block_fixed::<4, V>(fixed, first_state, gather, values, next, policy),
             Layout::Padded(fixed) => self.sweep_block_fixed::<8, V>(fixed, first_state, gather, values, next, policy),
             Layout::Masked(masked) if masked.width == 4 => self.sweep_block_masked::<4, V>(masked, first_state, gather, values, next, policy),
             Layout::Masked(masked) => self.sweep_block_masked::<8, V>(masked, first_state, gather, values, next, policy),
             Layout::Csr => self.sweep_block_csr(first_state, gather, values, next, policy),
         }
+    }
+
+    /// [`PackedMdp::sweep_block_fixed`] over rows interleaved [`LANES`] at a time: lane `j` of
+    /// `acc` sums row `a + j` in its own entry order, so every sum equals the CSR layout's.
+    fn sweep_block_interleaved<const W: usize, V: Probability>(
+        &self,
+        fixed: &FixedWidthRows<P>,
+        first_state: usize,
+        gather: &[V],
+        values: &[f64],
+        next: &mut [f64],
+        policy: &mut [u32],
+    ) -> SweepDelta {
+        let n_actions = self.n_actions;
+        let gamma = self.discount;
+        let full = n_actions / LANES * LANES;
+        let mut max_delta = f64::NEG_INFINITY;
+        let mut min_delta = f64::INFINITY;
+        let first_row = first_state * n_actions;
+        let last_row = first_row + next.len() * n_actions;
+        let successors = &fixed.successors[first_row * W..last_row * W];
+        let probabilities = &fixed.probabilities[first_row * W..last_row * W];
+        let rewards = &self.rewards[first_row..last_row];
+        let state_len = n_actions * W;
+        let blocks = successors.chunks_exact(state_len).zip(probabilities.chunks_exact(state_len)).zip(rewards.chunks_exact(n_actions));
+        for (local, (((cols, probs), state_rewards), (next_value, best_action))) in blocks.zip(next.iter_mut().zip(policy.iter_mut())).enumerate() {
+            let mut best = f64::NEG_INFINITY;
+            let mut best_idx = 0u32;
+            let (group_cols, rest_cols) = cols.split_at(full * W);
+            let (group_probs, rest_probs) = probs.split_at(full * W);
+            for (group, ((gc, gp), gr)) in
+                group_cols.chunks_exact(LANES * W).zip(group_probs.chunks_exact(LANES * W)).zip(state_rewards[..full].chunks_exact(LANES)).enumerate()
+            {
+                let mut acc = [0.0f64; LANES];
+                for (kc, kp) in gc.chunks_exact(LANES).zip(gp.chunks_exact(LANES)) {
+                    for j in 0..LANES {
+                        acc[j] += kp[j].to_f64() * gather[kc[j] as usize].to_f64();
+                    }
+                }
+                for j in 0..LANES {
+                    let q = gr[j] + gamma * acc[j];
+                    if q > best {
+                        best = q;
+                        best_idx = (group * LANES + j) as u32;
+                    }
+                }
+            }
+            for (offset, ((row_cols, row_probs), reward)) in rest_cols.chunks_exact(W).zip(rest_probs.chunks_exact(W)).zip(&state_rewards[full..]).enumerate() {
+                let mut acc = 0.0;
+                for k in 0..W {
+                    acc += row_probs[k].to_f64() * gather[row_cols[k] as usize].to_f64();
+                }
+                let q = reward + gamma * acc;
+                if q > best {
+                    best = q;
+                    best_idx = (full + offset) as u32;
+                }
+            }
+            let change = best - values[first_state + local];
+            max_delta = max_delta.max(change);
+            min_delta = min_delta.min(change);
+            *next_value = best;
+            *best_action = best_idx;
+        }
+        SweepDelta { max: max_delta, min: min_delta }
     }
 
     /// [`PackedMdp::sweep_block_csr`] reading `W` entries from each row's start, the ones past
@@ -862,18 +945,30 @@ impl<P: Probability> PackedMdp<P> {
 }
 
 impl<P: Probability> FixedWidthRows<P> {
-    /// The padded copy of the rows, or `None` when some row has more than 8 entries.
-    fn build(row_ptr: &[u32], successors: &[u32], probabilities: &[P]) -> Option<Self> {
+    /// The padded copy of the rows, or `None` when some row has more than 8 entries. With
+    /// `lanes > 1` each state's first `n_actions / lanes * lanes` rows are stored in groups of
+    /// `lanes`, entry `k` of row `j` of a group at `k * lanes + j`; the rest as with `lanes = 1`.
+    fn build(row_ptr: &[u32], successors: &[u32], probabilities: &[P], n_actions: usize, lanes: usize) -> Option<Self> {
         let width = row_width(row_ptr)?;
         let n_rows = row_ptr.len() - 1;
+        let full = n_actions / lanes * lanes;
         let mut padded_successors = vec![0u32; n_rows * width];
         let mut padded_probabilities = vec![P::from_f64(0.0); n_rows * width];
-        for (row, (cols_out, probs_out)) in padded_successors.chunks_exact_mut(width).zip(padded_probabilities.chunks_exact_mut(width)).enumerate() {
+        for row in 0..n_rows {
+            let (state, action) = (row / n_actions, row % n_actions);
+            let base = state * n_actions * width;
+            let (start, stride) = if action < full {
+                (base + (action / lanes) * lanes * width + action % lanes, lanes)
+            } else {
+                (base + action * width, 1)
+            };
             let (lo, hi) = (row_ptr[row] as usize, row_ptr[row + 1] as usize);
-            cols_out[..hi - lo].copy_from_slice(&successors[lo..hi]);
-            probs_out[..hi - lo].copy_from_slice(&probabilities[lo..hi]);
+            for (k, entry) in (lo..hi).enumerate() {
+                padded_successors[start + k * stride] = successors[entry];
+                padded_probabilities[start + k * stride] = probabilities[entry];
+            }
         }
-        Some(FixedWidthRows { width, successors: padded_successors, probabilities: padded_probabilities })
+        Some(FixedWidthRows { width, lanes, successors: padded_successors, probabilities: padded_probabilities })
     }
 }
 
@@ -1031,7 +1126,8 @@ mod tests {
         for (lo, hi, width) in [(1, 4, Some(4)), (5, 8, Some(8)), (6, 12, None)] {
             let model = PackedMdp::random(&RandomMdpConfig {
                 n_states: 40,
-                n_actions: 4,
+                // 6 actions: one interleaved group of 4 and 2 plain rows per state.
+                n_actions: 6,
                 min_successors: lo,
                 max_successors: hi,
                 discount: 0.9,
@@ -1049,7 +1145,7 @@ mod tests {
             model.sweep(&values, &mut next, &mut policy).unwrap();
             assert_eq!(next, expected, "successors {lo}-{hi}");
             assert_eq!(policy, expected_policy, "successors {lo}-{hi}");
-            for layout in [RowLayout::Csr, RowLayout::Padded, RowLayout::Masked] {
+            for layout in [RowLayout::Csr, RowLayout::Padded, RowLayout::Masked, RowLayout::Interleaved] {
                 let other = model.clone().with_layout(layout);
                 let (mut other_next, mut other_policy) = (vec![0.0; 40], vec![0; 40]);
                 other.sweep(&values, &mut other_next, &mut other_policy).unwrap();
