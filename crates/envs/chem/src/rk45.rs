@@ -57,7 +57,7 @@ impl Default for Rk45 {
     }
 }
 
-/// The integrator's work arrays: the state, the trial state, the seven stages and the scale.
+/// The integrator's work arrays: the trial state y_new, the stage input and the seven stages.
 struct Work<'a> {
     y_new: &'a mut [f64],
     stage: &'a mut [f64],
@@ -97,8 +97,8 @@ impl Rk45 {
         let n = y.len();
         let inv_n = 1.0 / n as f64;
         let Work { y_new, stage, k } = work;
-        // scipy evaluates f(y0) once in the solver's constructor and once in
-        // `select_initial_step`; the value is the same, so it is computed once here.
+        // As in scipy, f(y0) is evaluated once: `select_initial_step` uses it, and it is the
+        // first step's k_0.
         let (h_initial, f0_evals) = scipy_initial_step(system, y, duration, tol, k[0]);
         let mut stats = IntegrationStats { evaluations: f0_evals, ..IntegrationStats::default() };
         let mut t = 0.0f64;
