@@ -49,8 +49,8 @@ pub enum LayerMode {
 /// [`Kernels::Reference`] is the plain code the fast one is checked and benchmarked against.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Kernels {
-    /// The layer image decides most pixels without `exp`; the distillation bench's Euler
-    /// sub-steps run fused.
+    /// The layer image reuses its work arrays and skips the `exp` of Gaussians that are
+    /// exactly 0; the distillation bench's Euler sub-steps run fused.
     #[default]
     Fast,
     /// [`LayerState::refresh_image_reference`] and the plain [`crate::Reactor`].
@@ -420,19 +420,10 @@ impl LayerState {
     /// proportion to its clipped Gaussian P_j = A_j/σ_j·exp(−½((x − B_j)/σ_j)²) (one `rand()`
     /// per pixel until the top layer fills the rest).
     ///
-    /// Same images, indices and draws as [`LayerState::refresh_image_reference`] (tested on
-    /// random states and along episodes), without an `exp` or a division per layer per pixel:
-    ///
-    /// * the exponent e = −½((x − B)/σ)² alone decides whether the Gaussian is clipped
-    ///   (e < ln MINP below the centre), underflows to exactly 0 (e < −746) or forces the lowest
-    ///   layer (e < ln 1e−12); with a single layer of non-zero P the pick is that layer (or layer
-    ///   0 when r < 1e−6, as the original's tolerance gives) and ln(A/σ) + e decides ΣP ≥ 1e−6;
-    /// * where several layers overlap, each Gaussian follows the pixels by the recurrence
-    ///   G_{l+1} = G_l·R_l, R_{l+1} = R_l·exp(−H²) (H = pixel spacing/σ) on the exact grid
-    ///   (l/99 − 0.019)·ΣA, corrected to the original's f32 pixel positions by a third-order
-    ///   exp(η); its relative error stays below 1e−11 over 100 pixels, and a pixel whose ΣP or
-    ///   cumulative pick r − ΣP_{≤j}/ΣP lies within 1e−9 of its threshold is redrawn with the
-    ///   reference's arithmetic. Every decision is therefore the reference's.
+    /// The arithmetic of [`LayerState::refresh_image_reference`] (same images, indices and draws,
+    /// tested on random states and along episodes) without its allocations, and without the
+    /// `exp` of Gaussians that are exactly 0: exponents below −746 (underflow) and, below a
+    /// layer's centre, below ln MINP − 1e−9 (clipped to 0 by the original).
     pub fn refresh_image(&mut self, rng: &mut LegacyRng) {
         let n_layers = self.layer_volumes.len();
         let mut image = self.image.take().unwrap_or_else(|| Vec::with_capacity(LAYER_PIXELS));
@@ -448,19 +439,13 @@ impl LayerState {
         let b = &self.positions;
         let scratch = &mut self.scratch.image;
         scratch.reset(n_layers);
-        let ImageScratch { c, inv_c, ac, ln_ac, width, b1, n, p, raw, state, rec } = scratch;
-        let total = f32r(a.iter().sum());
-        let spacing = total / (LAYER_PIXELS - 1) as f64;
+        let ImageScratch { c, width, b1, n, p, p_clip } = scratch;
         for j in 0..n_layers {
             c[j] = self.draw_variances[j].max(1e-10);
-            inv_c[j] = 1.0 / c[j];
-            ac[j] = a[j] / c[j];
-            ln_ac[j] = ac[j].ln();
             width[j] = c[j] * 3.5 / 2.0;
             b1[j] = b[j];
-            let h = spacing * inv_c[j];
-            rec[j] = Recurrence { next: usize::MAX, usable: h <= 2.0, h, q: (-h * h).exp(), f: 0.0, r: 0.0 };
         }
+        let total = f32r(a.iter().sum());
         let mut j_max = (0..n_layers).fold(0, |m, j| if b[j] > b[m] { j } else { m }) as isize;
         if (0..n_layers).filter(|&j| (b[j_max as usize] - b[j]).abs() < 1e-4).count() > 1 {
             j_max = -10;
@@ -475,21 +460,25 @@ impl LayerState {
         } else {
             n[n_layers - 1] = -count;
         }
-        let ln_minp = MINP.ln();
-        let ln_tiny = 1e-12f64.ln();
-        let ln_psum = 1e-6f64.ln();
-        // Exponents carry a relative error of a few 1e-16 (multiplication by 1/σ), values from the
-        // recurrence below 1e-11: decisions are taken only outside these margins.
-        const MARGIN: f64 = 1e-9;
-        const REL: f64 = 1e-9;
+        // exp(e) ≤ MINP for every e below this (exp is accurate to far better than 1e-9).
+        let clipped_below = MINP.ln() - 1e-9;
         for l in 0..LAYER_PIXELS {
             let xl = f64::from(layer_x(l) * total as f32);
-            let grid = (l as f64 / (LAYER_PIXELS - 1) as f64 - 0.019) * total;
-            let exact_raw = |j: usize| (-0.5 * ((xl - b[j]) / c[j]).powi(2)).exp();
             for j in 0..n_layers {
                 if n[j] == 0 {
+                    p_clip[j] = 0.0;
+                    p[j] = 0.0;
                     b1[j] += 1e9;
+                    continue;
                 }
+                let e = -0.5 * ((xl - b[j]) / c[j]).powi(2);
+                p_clip[j] = if e < -746.0 || (xl <= b[j] && e < clipped_below) {
+                    0.0
+                } else {
+                    let raw = e.exp();
+                    if raw > MINP || xl > b[j] { raw } else { 0.0 }
+                };
+                p[j] = a[j] / c[j] * p_clip[j];
             }
             let j_min = argmin((0..n_layers).map(|j| b1[j] - width[j]));
             let lowest = argmin(b1.iter().copied());
@@ -500,120 +489,15 @@ impl LayerState {
                 return;
             }
             let r = rng.rand();
-            // Classify every layer by its exponent: zero, or a value (computed lazily).
-            let mut candidates = 0usize;
-            let mut last = 0usize;
-            for j in 0..n_layers {
-                state[j] = Pixel::Zero;
-                if n[j] == 0 {
-                    continue;
-                }
-                let u = (xl - b[j]) * inv_c[j];
-                let e = -0.5 * (u * u);
-                raw[j] = e;
-                if e < -746.0 || (xl <= b[j] && e < ln_minp - MARGIN) {
-                    continue;
-                }
-                state[j] = if xl <= b[j] && e < ln_minp + MARGIN { Pixel::Exact } else { Pixel::Lazy };
-                candidates += 1;
-                last = j;
-            }
-            // The forced placement of the lowest-reaching layer above its centre.
             let mut place_jmin = false;
-            if n[j_min] > 0 && xl > b[j_min] {
-                let e = raw[j_min];
-                let below_minp = if state[j_min] == Pixel::Zero || e < ln_minp - MARGIN {
-                    true
-                } else if e > ln_minp + MARGIN {
-                    false
+            if p_clip[j_min] < MINP && n[j_min] > 0 && xl > b[j_min] {
+                if p_clip[j_min] < 1e-12 {
+                    place_jmin = true;
                 } else {
-                    exact_raw(j_min) < MINP
-                };
-                if below_minp {
-                    let tiny = if state[j_min] == Pixel::Zero || e < ln_tiny - MARGIN {
-                        true
-                    } else if e > ln_tiny + MARGIN {
-                        false
-                    } else {
-                        exact_raw(j_min) < 1e-12
-                    };
-                    if tiny {
-                        place_jmin = true;
-                    } else {
-                        state[j_min] = Pixel::Raised;
-                    }
+                    p[j_min] = a[j_min] / c[j_min] * MINP;
                 }
             }
-            let exact_p = |j: usize, state: Pixel| match state {
-                Pixel::Zero => 0.0,
-                Pixel::Raised => a[j] / c[j] * MINP,
-                Pixel::Exact | Pixel::Lazy => a[j] / c[j] * clip(exact_raw(j), xl, b[j]),
-            };
-            let chosen = if place_jmin || candidates == 0 {
-                j_min
-            } else if candidates == 1 {
-                let k = last;
-                let big_enough = match state[k] {
-                    Pixel::Raised | Pixel::Exact => exact_p(k, state[k]) >= 1e-6,
-                    Pixel::Zero | Pixel::Lazy => {
-                        let lp = ln_ac[k] + raw[k];
-                        if lp > ln_psum + MARGIN {
-                            true
-                        } else if lp < ln_psum - MARGIN {
-                            false
-                        } else {
-                            exact_p(k, state[k]) >= 1e-6
-                        }
-                    }
-                };
-                if !big_enough {
-                    j_min
-                } else if k > 0 && r < 1e-6 {
-                    0
-                } else {
-                    k
-                }
-            } else {
-                // Approximate values, then the pick with margins; the reference's arithmetic
-                // where a margin is not met.
-                for j in 0..n_layers {
-                    p[j] = match state[j] {
-                        Pixel::Zero => 0.0,
-                        Pixel::Raised => ac[j] * MINP,
-                        Pixel::Exact => exact_p(j, Pixel::Exact),
-                        Pixel::Lazy => ac[j] * rec[j].gauss(l, xl, grid, b[j], inv_c[j], raw[j]),
-                    };
-                }
-                let psum: f64 = p.iter().sum();
-                let decided = if psum < 1e-6 * (1.0 - REL) {
-                    Some(j_min)
-                } else if psum < 1e-6 * (1.0 + REL) {
-                    None
-                } else {
-                    let inv = 1.0 / psum;
-                    let mut acc = 0.0;
-                    let mut pick = Some(n_layers - 1);
-                    for (j, pj) in p.iter().enumerate() {
-                        acc += pj;
-                        let w = r - acc * inv - 1e-6;
-                        if w < -REL {
-                            pick = Some(j);
-                            break;
-                        }
-                        if w <= REL {
-                            pick = None;
-                            break;
-                        }
-                    }
-                    pick
-                };
-                decided.unwrap_or_else(|| {
-                    for j in 0..n_layers {
-                        p[j] = exact_p(j, state[j]);
-                    }
-                    reference_pick(p, r, j_min)
-                })
-            };
+            let chosen = if place_jmin { j_min } else { reference_pick(p, r, j_min) };
             image.push(self.colors[chosen]);
             self.indices.push(chosen);
             n[chosen] -= 1;
@@ -713,7 +597,20 @@ fn take_excess(n: &mut [i64], count: i64) {
 
 /// x position of pixel `l` before scaling by the volume: linspace(0, 1, 100) − 0.019 in f32.
 fn layer_x(l: usize) -> f32 {
-    (l as f64 / (LAYER_PIXELS - 1) as f64) as f32 - 1.9e-2f32
+    PIXEL_X[l]
+}
+
+/// [`layer_x`] of every pixel, computed once.
+const PIXEL_X: [f32; LAYER_PIXELS] = pixel_positions();
+
+const fn pixel_positions() -> [f32; LAYER_PIXELS] {
+    let mut x = [0.0f32; LAYER_PIXELS];
+    let mut l = 0;
+    while l < LAYER_PIXELS {
+        x[l] = (l as f64 / (LAYER_PIXELS - 1) as f64) as f32 - 1.9e-2f32;
+        l += 1;
+    }
+    x
 }
 
 /// The original's pick: the lowest-reaching layer `j_min` when ΣP < 1e−6, else the first layer
@@ -733,95 +630,26 @@ fn reference_pick(p: &[f64], r: f64, j_min: usize) -> usize {
     p.len() - 1
 }
 
-/// One layer's Gaussian followed from pixel to pixel (fast image kernel).
-#[derive(Debug, Clone, Copy, Default)]
-struct Recurrence {
-    /// Pixel whose value `f` holds (`usize::MAX`: restart).
-    next: usize,
-    /// Whether the recurrence is used (pixel spacing at most 2σ).
-    usable: bool,
-    /// Pixel spacing over σ.
-    h: f64,
-    /// exp(−h²).
-    q: f64,
-    /// exp(−½u²) at pixel `next` on the exact grid, u = (grid − B)/σ.
-    f: f64,
-    /// Ratio of the next pixel's value to this one's.
-    r: f64,
-}
-
-impl Recurrence {
-    /// exp(e) at pixel `l` (f32 position `x`, exact grid position `grid`) to a relative 1e−11,
-    /// `e` = −½((x − B)/σ)² as the caller computed it; advances to pixel l + 1.
-    fn gauss(&mut self, l: usize, x: f64, grid: f64, centre: f64, inv_c: f64, e: f64) -> f64 {
-        let u_grid = (grid - centre) * inv_c;
-        let e_grid = -0.5 * u_grid * u_grid;
-        // η = e − e_grid from the pixel's offset to the grid, without cancellation.
-        let u = (x - centre) * inv_c;
-        let eta = -0.5 * ((x - grid) * inv_c) * (u + u_grid);
-        if !self.usable || e_grid < -690.0 || eta.abs() > 1e-3 {
-            self.next = usize::MAX;
-            return e.exp();
-        }
-        if self.next != l {
-            self.f = e_grid.exp();
-            self.r = (-self.h * u_grid - 0.5 * self.h * self.h).exp();
-        }
-        let value = self.f * (1.0 + eta * (1.0 + eta * (0.5 + eta / 6.0)));
-        self.f *= self.r;
-        self.r *= self.q;
-        self.next = l + 1;
-        value
-    }
-}
-
-/// The clipped Gaussian: `raw` where it exceeds MINP or the pixel lies above the centre, else 0.
-fn clip(raw: f64, x: f64, centre: f64) -> f64 {
-    if raw > MINP || x > centre { raw } else { 0.0 }
-}
-
-/// How a layer enters one pixel's draw (fast image kernel).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-enum Pixel {
-    /// P = 0 exactly (exhausted, clipped or underflowed).
-    #[default]
-    Zero,
-    /// P from its exponent, computed only if needed.
-    Lazy,
-    /// Close to the clipping threshold: P computed with the reference's test.
-    Exact,
-    /// Raised to A/σ·MINP (the lowest-reaching layer above its centre).
-    Raised,
-}
 
 /// Per-layer work arrays of the image kernel, kept between calls to avoid allocation.
 #[derive(Debug, Clone, Default)]
 struct ImageScratch {
     c: Vec<f64>,
-    inv_c: Vec<f64>,
-    ac: Vec<f64>,
-    ln_ac: Vec<f64>,
     width: Vec<f64>,
     b1: Vec<f64>,
     n: Vec<i64>,
     p: Vec<f64>,
-    raw: Vec<f64>,
-    state: Vec<Pixel>,
-    rec: Vec<Recurrence>,
+    p_clip: Vec<f64>,
 }
 
 impl ImageScratch {
     fn reset(&mut self, n_layers: usize) {
-        self.rec.clear();
-        self.rec.resize(n_layers, Recurrence::default());
-        for v in [&mut self.c, &mut self.inv_c, &mut self.ac, &mut self.width, &mut self.b1, &mut self.p, &mut self.ln_ac, &mut self.raw] {
+        for v in [&mut self.c, &mut self.width, &mut self.b1, &mut self.p, &mut self.p_clip] {
             v.clear();
             v.resize(n_layers, 0.0);
         }
         self.n.clear();
         self.n.resize(n_layers, 0);
-        self.state.clear();
-        self.state.resize(n_layers, Pixel::Zero);
     }
 }
 
@@ -1121,38 +949,6 @@ mod tests {
         }
         // The random states exercise images with several layers, not just single-layer fills.
         assert!(placed_multi > 5_000, "{placed_multi}");
-    }
-
-    #[test]
-    fn gaussian_recurrence_stays_within_the_margin_its_decisions_assume() {
-        // The fast image takes decisions 1e-9 away from thresholds, assuming values to 1e-11.
-        use rand::SeedableRng;
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(99);
-        let mut checked = 0usize;
-        for _ in 0..2000 {
-            let total = f32r(rng.random_range(1e-3..2.0));
-            let centre = rng.random_range(-0.2..1.2) * total;
-            let c = 10f64.powf(rng.random_range(-3.0..0.5)) * total;
-            let spacing = total / (LAYER_PIXELS - 1) as f64;
-            let h = spacing / c;
-            let mut rec = Recurrence { next: usize::MAX, usable: h <= 2.0, h, q: (-h * h).exp(), f: 0.0, r: 0.0 };
-            let start = rng.random_range(0..LAYER_PIXELS);
-            for l in start..LAYER_PIXELS {
-                let x = f64::from(layer_x(l) * total as f32);
-                let grid = (l as f64 / (LAYER_PIXELS - 1) as f64 - 0.019) * total;
-                let u = (x - centre) / c;
-                let e = -0.5 * u * u;
-                if e < -746.0 {
-                    continue;
-                }
-                let exact = e.exp();
-                let fast = rec.gauss(l, x, grid, centre, 1.0 / c, -0.5 * ((x - centre) * (1.0 / c)).powi(2));
-                let rel = ((fast - exact) / exact).abs();
-                assert!(rel < 1e-11 || exact < 1e-290, "l {l} e {e} h {h}: {fast} vs {exact} ({rel:e})");
-                checked += 1;
-            }
-        }
-        assert!(checked > 50_000, "{checked}");
     }
 
     #[test]
