@@ -9,7 +9,8 @@
 //! - [`ShortestPathDag`] (Algorithm 8.2) holds all shortest paths as a DAG with exact counts;
 //!   [`PathLabeling`] gives reduced words that classify paths up to homotopy; [`flip_classes`]
 //!   (Algorithm 8.3), [`geodesic_classes`] and [`length_bounded_classes`] find the classes.
-//! - [`algorithm_8_5`] runs Algorithms 8.3–8.5 as printed or corrected (it is not TC).
+//! - [`algorithm_8_5`] runs Algorithms 8.3–8.5 as printed or corrected (it is not TC), by a bitset
+//!   search; [`algorithm_8_5_reference`] is the plain search it is tested against.
 //! - [`SeparatedPathModel`] is the abstraction of figure 3.2 as a tabular MDP.
 //! - The bounds of §3.4 ([`azar_lower_bound`], [`xi_sa`], [`q_function_bound`], ...,
 //!   [`pomdp_bound`]) and their empirical check ([`failure_probability`], ...).
@@ -62,7 +63,8 @@ pub use homotopy::{
 pub use separated_path::{RewardForm, SeparatedPathModel, gomdp_form_note};
 pub use paths::{GridPath, ShortestPathDag, UNREACHABLE, binomial};
 pub use tc_algorithm::{
-    ALG85_MAX_VERTICES, CheckVariant, PartitionResult, algorithm_8_5, count_connected_subsets, neighbour_similarity_corrected,
-    neighbour_similarity_printed, part_passes, part_passes_corrected_explicit,
+    ALG85_MAX_VERTICES_CORRECTED, ALG85_MAX_VERTICES_PRINTED, ALG85_REFERENCE_MAX_VERTICES, CheckVariant, PartitionResult,
+    algorithm_8_5, algorithm_8_5_reference, count_connected_subsets, neighbour_similarity_corrected, neighbour_similarity_printed,
+    part_passes, part_passes_corrected_explicit,
 };
 pub use topology::{BettiNumbers, Holes, HomotopyType, TcEstimate, betti_numbers, betti_numbers_mod2, estimate_tc};

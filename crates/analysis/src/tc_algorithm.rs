@@ -8,7 +8,12 @@
 //! of connected, simply connected parts. Use [`crate::estimate_tc`] for TC itself.
 //!
 //! Cost: exponential in |V| (connected partitions) times, for the printed check, the number of
-//! shortest paths (exponential in the diameter). Grids are limited to [`ALG85_MAX_VERTICES`] free cells.
+//! shortest paths (exponential in the diameter). [`algorithm_8_5_reference`] is that plain search;
+//! [`algorithm_8_5`] returns the same k from a bitset search with the closed forms of Props. A and B.
+//! Each has a size limit per variant ([`ALG85_MAX_VERTICES_PRINTED`], [`ALG85_MAX_VERTICES_CORRECTED`],
+//! [`ALG85_REFERENCE_MAX_VERTICES`]).
+
+mod vertex_set;
 
 use std::collections::{HashMap, HashSet};
 
@@ -17,12 +22,24 @@ use crate::error::{Error, Result};
 use crate::homotopy::{PathLabeling, flip_classes, geodesic_classes};
 use crate::paths::{GridPath, ShortestPathDag, UNREACHABLE};
 use crate::topology::betti_numbers;
+use vertex_set::{VertexBits, enumerate_connected, enumerate_induced_trees, select, sum_over};
 
-/// The largest number of free cells Algorithm 8.5 accepts (partition enumeration is exponential).
-pub const ALG85_MAX_VERTICES: usize = 36;
+/// The most free cells [`algorithm_8_5`] accepts with [`CheckVariant::Printed`]. The hardest
+/// inputs are full tori with an odd side, which need three parts: 3 x 11 (33 cells) takes about half
+/// a second in the dev profile, 5 x 7 (35) seven seconds and a gigabyte of candidate parts.
+pub const ALG85_MAX_VERTICES_PRINTED: usize = 34;
+
+/// The most free cells [`algorithm_8_5`] accepts with [`CheckVariant::Corrected`]. The slowest
+/// inputs found are tori, full or with a few obstacles: 5 x 8 takes about 0.3 s in the dev profile,
+/// a 6 x 7 torus with two obstacles (40 cells) about 1.4 s; without the essential-loop pruning the
+/// 3 x 11 torus took over half a minute.
+pub const ALG85_MAX_VERTICES_CORRECTED: usize = 40;
+
+/// The most free cells [`algorithm_8_5_reference`] accepts (either variant).
+pub const ALG85_REFERENCE_MAX_VERTICES: usize = 16;
 
 /// Which reading of Algorithm 8.4 a check uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CheckVariant {
     /// Algorithms 8.3 + 8.4 as printed: per ordered pair, one flip class, and every shortest path
@@ -193,104 +210,150 @@ pub struct PartitionResult {
 }
 
 /// Thesis Algorithm 8.5: the minimum k such that V splits into k connected parts each passing the
-/// checks ([`part_passes`]). Errors with [`Error::TooLarge`] above [`ALG85_MAX_VERTICES`] free cells
-/// or when a part has more than `path_limit` shortest paths between two cells.
+/// checks of [`part_passes`], found by a bitset search. Errors with [`Error::TooLarge`] above
+/// [`ALG85_MAX_VERTICES_PRINTED`] or [`ALG85_MAX_VERTICES_CORRECTED`] free cells.
+///
+/// It returns the same k as the plain search [`algorithm_8_5_reference`] (tested on every small
+/// instance that one can do) but evaluates a part's checks in closed form: as printed, a connected
+/// part passes iff it induces a tree (theory.md §6 Prop. A), corrected iff its sub-complex is simply
+/// connected, b1 = 0 by the Euler characteristic (Prop. B). The printed search enumerates only
+/// induced subtrees (a cycle stays in every superset) and, for the last two parts, drops every
+/// branch whose cells already ruled out of the current part contain a cycle (they must all fall
+/// into the last part, which must be a tree).
 ///
 /// Deviation: this is not TC (it partitions V, not V × V); see the module docs and [`crate::estimate_tc`].
-pub fn algorithm_8_5(complex: &CubicalComplex, variant: CheckVariant, path_limit: usize) -> Result<PartitionResult> {
-    let vertices = complex.vertices();
-    let n = vertices.len();
-    if n > ALG85_MAX_VERTICES {
-        return Err(Error::TooLarge { what: "number of free cells for Algorithm 8.5".into(), size: n.to_string(), limit: ALG85_MAX_VERTICES.to_string() });
-    }
-    if n == 0 {
-        return Err(Error::InvalidGrid("Algorithm 8.5 needs at least one free cell".into()));
-    }
-    let local: HashMap<usize, usize> = vertices.iter().enumerate().map(|(i, &v)| (v, i)).collect();
-    let adjacency: Vec<u64> = vertices
-        .iter()
-        .map(|&v| complex.neighbors(v).filter_map(|u| local.get(&u)).fold(0u64, |m, &i| m | (1 << i)))
-        .collect();
-    let mut search = PartitionSearch { complex, variant, path_limit, vertices: &vertices, adjacency: &adjacency, memo: HashMap::new(), failed: HashSet::new() };
-    let all: u64 = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
-    for k in 1..=n {
-        if let Some(parts) = search.find(all, k)? {
-            let parts = parts
-                .iter()
-                .map(|&mask| (0..n).filter(|i| mask & (1 << i) != 0).map(|i| complex.grid().coords(vertices[i])).collect())
-                .collect();
-            return Ok(PartitionResult { k, parts, variant });
-        }
-    }
-    // Unreachable in practice: the partition into singletons always passes.
-    Err(Error::Unsupported("no partition passes (singletons should always pass)".into()))
+pub fn algorithm_8_5(complex: &CubicalComplex, variant: CheckVariant) -> Result<PartitionResult> {
+    let limit = match variant {
+        CheckVariant::Printed => ALG85_MAX_VERTICES_PRINTED,
+        CheckVariant::Corrected => ALG85_MAX_VERTICES_CORRECTED,
+    };
+    partition_search(complex, variant, limit, PartCheck::ClosedForm)
+}
+
+/// Thesis Algorithm 8.5 as a plain search, the reference for [`algorithm_8_5`]: every connected
+/// part is checked by [`part_passes`] (for the printed variant, Algorithms 8.3 and 8.4 literally on
+/// every ordered pair, with Π(s, t) enumerated under `path_limit`). Errors with [`Error::TooLarge`]
+/// above [`ALG85_REFERENCE_MAX_VERTICES`] free cells or when a part has more than `path_limit`
+/// shortest paths between two cells.
+///
+/// Deviation: this is not TC (it partitions V, not V × V); see the module docs and [`crate::estimate_tc`].
+pub fn algorithm_8_5_reference(complex: &CubicalComplex, variant: CheckVariant, path_limit: usize) -> Result<PartitionResult> {
+    partition_search(complex, variant, ALG85_REFERENCE_MAX_VERTICES, PartCheck::Literal { path_limit, memo: HashMap::new() })
 }
 
 /// Number of connected vertex subsets containing vertex `root` (the size of the search space of
 /// Algorithm 8.5; theory.md §6: 7, 101, 5 293 for open 2 x 2, 3 x 3, 4 x 4 grids and a corner).
 pub fn count_connected_subsets(complex: &CubicalComplex, root: usize) -> Result<u64> {
-    let vertices = complex.vertices();
-    if vertices.len() > 64 {
-        return Err(Error::TooLarge { what: "number of free cells".into(), size: vertices.len().to_string(), limit: "64".into() });
-    }
-    let local: HashMap<usize, usize> = vertices.iter().enumerate().map(|(i, &v)| (v, i)).collect();
-    let Some(&r) = local.get(&root) else {
+    let bits = VertexBits::new(complex)?;
+    let Some(r) = bits.bit_of(root) else {
         let (x, y) = complex.grid().coords(root);
         return Err(Error::InvalidCell { x, y, reason: "not a free cell".into() });
     };
-    let adjacency: Vec<u64> = vertices.iter().map(|&v| complex.neighbors(v).filter_map(|u| local.get(&u)).fold(0u64, |m, &i| m | (1 << i))).collect();
     let mut count = 0u64;
-    let all = if vertices.len() == 64 { u64::MAX } else { (1u64 << vertices.len()) - 1 };
-    enumerate_connected(1 << r, adjacency[r] & all, 0, all, &adjacency, &mut |_| {
+    enumerate_connected(1 << r, bits.adjacency[r], 0, bits.all(), &bits.adjacency, &mut |_, _| {
         count += 1;
-        Ok(true)
-    })?;
+        true
+    });
     Ok(count)
+}
+
+fn partition_search(complex: &CubicalComplex, variant: CheckVariant, limit: usize, check: PartCheck) -> Result<PartitionResult> {
+    let n = complex.grid().n_free();
+    if n > limit {
+        let what = format!("number of free cells for Algorithm 8.5 ({}, {variant:?})", if matches!(check, PartCheck::ClosedForm) { "bitset search" } else { "reference search" });
+        return Err(Error::TooLarge { what, size: n.to_string(), limit: limit.to_string() });
+    }
+    if n == 0 {
+        return Err(Error::InvalidGrid("Algorithm 8.5 needs at least one free cell".into()));
+    }
+    let (bits, parts) = match check {
+        PartCheck::ClosedForm => {
+            let bits = VertexBits::with_homology(complex)?;
+            // Parts are connected, so each lies in one component of G: solve them one by one.
+            let mut parts = Vec::new();
+            for component in bits.component_masks(bits.all()) {
+                parts.extend(minimum_closed_form(complex, variant, &bits, component)?);
+            }
+            (bits, parts)
+        }
+        PartCheck::Literal { .. } => {
+            let bits = VertexBits::new(complex)?;
+            let mut search = PartitionSearch { complex, variant, bits: &bits, check, failed: HashSet::new() };
+            let parts = search.minimum(bits.all(), n)?.ok_or_else(no_partition)?;
+            (bits, parts)
+        }
+    };
+    let k = parts.len();
+    let parts = parts.iter().map(|&mask| bits.cells(mask).map(|v| complex.grid().coords(v)).collect()).collect();
+    Ok(PartitionResult { k, parts, variant })
+}
+
+/// The fewest connected parts of the connected vertex set `component` that pass the closed-form
+/// check of `variant`.
+fn minimum_closed_form(complex: &CubicalComplex, variant: CheckVariant, bits: &VertexBits, component: u64) -> Result<Vec<u64>> {
+    let n = component.count_ones() as usize;
+    // An induced tree is simply connected (no cycle, so no face: χ = 1), so a partition into at most
+    // two induced trees (quick to find or to rule out) bounds the corrected answer.
+    let (upper, fallback) = if variant == CheckVariant::Corrected {
+        let mut printed = PartitionSearch { complex, variant: CheckVariant::Printed, bits, check: PartCheck::ClosedForm, failed: HashSet::new() };
+        let parts = printed.minimum(component, 2)?;
+        (parts.as_ref().map_or(n, |p| p.len() - 1), parts)
+    } else {
+        (n, None)
+    };
+    let mut search = PartitionSearch { complex, variant, bits, check: PartCheck::ClosedForm, failed: HashSet::new() };
+    search.minimum(component, upper)?.or(fallback).ok_or_else(no_partition)
+}
+
+/// Unreachable in practice: the partition into singletons always passes.
+fn no_partition() -> Error {
+    Error::Unsupported("no partition passes (singletons should always pass)".into())
+}
+
+/// How a part's checks are evaluated.
+enum PartCheck {
+    /// [`part_passes`] on the induced sub-complex, memoised per part.
+    Literal { path_limit: usize, memo: HashMap<u64, bool> },
+    /// Prop. A (induced tree) or Prop. B (χ = 1) on bitsets.
+    ClosedForm,
 }
 
 struct PartitionSearch<'a> {
     complex: &'a CubicalComplex,
     variant: CheckVariant,
-    path_limit: usize,
-    vertices: &'a [usize],
-    adjacency: &'a [u64],
-    memo: HashMap<u64, bool>,
+    bits: &'a VertexBits,
+    check: PartCheck,
+    /// (remaining cells, parts left) known to have no partition.
     failed: HashSet<(u64, usize)>,
 }
 
 impl PartitionSearch<'_> {
     fn passes(&mut self, mask: u64) -> Result<bool> {
-        if let Some(&ok) = self.memo.get(&mask) {
-            return Ok(ok);
-        }
-        let mut part = vec![false; self.complex.n_cells()];
-        for (i, &v) in self.vertices.iter().enumerate() {
-            if mask & (1 << i) != 0 {
-                part[v] = true;
+        match &mut self.check {
+            PartCheck::ClosedForm => Ok(match self.variant {
+                CheckVariant::Printed => self.bits.is_induced_tree(mask),
+                CheckVariant::Corrected => self.bits.is_simply_connected(mask),
+            }),
+            PartCheck::Literal { path_limit, memo } => {
+                if let Some(&ok) = memo.get(&mask) {
+                    return Ok(ok);
+                }
+                let ok = part_passes(self.complex, &self.bits.cell_mask(mask, self.complex.n_cells()), self.variant, *path_limit)?;
+                memo.insert(mask, ok);
+                Ok(ok)
             }
         }
-        let ok = part_passes(self.complex, &part, self.variant, self.path_limit)?;
-        self.memo.insert(mask, ok);
-        Ok(ok)
     }
 
-    fn components(&self, mask: u64) -> usize {
-        let mut left = mask;
-        let mut count = 0;
-        while left != 0 {
-            count += 1;
-            let mut frontier = left & left.wrapping_neg();
-            let mut comp = frontier;
-            while frontier != 0 {
-                let i = frontier.trailing_zeros() as usize;
-                frontier &= frontier - 1;
-                let new = self.adjacency[i] & mask & !comp;
-                comp |= new;
-                frontier |= new;
+    /// A partition of `within` into the fewest connected passing parts, if there is one with at
+    /// most `most` parts.
+    fn minimum(&mut self, within: u64, most: usize) -> Result<Option<Vec<u64>>> {
+        for k in 1..=most {
+            if let Some(parts) = self.find(within, k)? {
+                return Ok(Some(parts));
             }
-            left &= !comp;
         }
-        count
+        Ok(None)
     }
 
     /// A partition of `remaining` into at most `parts_left` connected passing parts.
@@ -298,26 +361,31 @@ impl PartitionSearch<'_> {
         if remaining == 0 {
             return Ok(Some(Vec::new()));
         }
-        if parts_left == 0 || self.components(remaining) > parts_left || self.failed.contains(&(remaining, parts_left)) {
+        if parts_left == 0 || self.bits.components(remaining) > parts_left || self.failed.contains(&(remaining, parts_left)) {
             return Ok(None);
         }
-        // One part left: the rest must itself be a passing connected part.
-        if parts_left == 1 {
-            return Ok(if self.components(remaining) == 1 && self.passes(remaining)? { Some(vec![remaining]) } else { None });
+        // As many parts as components: each component must be a part.
+        if self.bits.components(remaining) == parts_left {
+            let parts = self.bits.component_masks(remaining);
+            for &part in &parts {
+                if !self.passes(part)? {
+                    return Ok(None);
+                }
+            }
+            return Ok(Some(parts));
         }
-        let root = remaining.trailing_zeros() as usize;
-        let mut candidates = Vec::new();
-        let adjacency = self.adjacency;
-        enumerate_connected(1 << root, adjacency[root] & remaining, 0, remaining, adjacency, &mut |set| {
-            candidates.push(set);
-            Ok(true)
-        })?;
+        if parts_left == 2 && matches!(self.check, PartCheck::ClosedForm) {
+            let found = self.find_two_closed_form(remaining);
+            if found.is_none() {
+                self.failed.insert((remaining, parts_left));
+            }
+            return Ok(found);
+        }
         // Larger parts first: fewer parts remain to be found.
-        candidates.sort_by_key(|s| std::cmp::Reverse(s.count_ones()));
-        for set in candidates {
+        for set in self.first_parts(remaining) {
             let rest = remaining & !set;
             // Cheap necessary condition before the expensive checks.
-            if self.components(rest) > parts_left - 1 || !self.passes(set)? {
+            if self.bits.components(rest) > parts_left - 1 || !self.passes(set)? {
                 continue;
             }
             if let Some(mut rest) = self.find(rest, parts_left - 1)? {
@@ -328,24 +396,86 @@ impl PartitionSearch<'_> {
         self.failed.insert((remaining, parts_left));
         Ok(None)
     }
-}
 
-/// Calls `report` once for every connected subset of `allowed` that contains `set` and is reached by
-/// adding vertices of `ext` (not of `excluded`); each subset exactly once.
-fn enumerate_connected(set: u64, ext: u64, excluded: u64, allowed: u64, adjacency: &[u64], report: &mut dyn FnMut(u64) -> Result<bool>) -> Result<()> {
-    report(set)?;
-    let mut ext_left = ext;
-    let mut excl = excluded;
-    while ext_left != 0 {
-        let v = ext_left & ext_left.wrapping_neg();
-        ext_left &= !v;
-        let i = v.trailing_zeros() as usize;
-        let new_set = set | v;
-        let new_ext = (ext_left | (adjacency[i] & allowed)) & !new_set & !excl;
-        enumerate_connected(new_set, new_ext, excl, allowed, adjacency, report)?;
-        excl |= v;
+    /// The candidate parts containing the lowest vertex of `remaining`, largest first: the connected
+    /// subsets, or with the printed closed-form check only the induced subtrees (the others fail).
+    fn first_parts(&self, remaining: u64) -> Vec<u64> {
+        let root = remaining.trailing_zeros() as usize;
+        let adjacency = &self.bits.adjacency;
+        // Bucketed by size: a sort of this list dominated the search on 30-odd cells.
+        let mut by_size: Vec<Vec<u64>> = vec![Vec::new(); remaining.count_ones() as usize + 1];
+        if matches!(self.check, PartCheck::ClosedForm) && self.variant == CheckVariant::Printed {
+            enumerate_induced_trees(1 << root, adjacency[root] & remaining, 0, remaining, adjacency, &mut |set, _| {
+                by_size[set.count_ones() as usize].push(set);
+                true
+            });
+        } else {
+            // With the closed-form corrected check, an essential loop rules out every superset.
+            let closed_form = matches!(self.check, PartCheck::ClosedForm);
+            enumerate_connected(1 << root, adjacency[root] & remaining, 0, remaining, adjacency, &mut |set, _| {
+                if closed_form && self.bits.has_essential_loop(set) {
+                    return false;
+                }
+                by_size[set.count_ones() as usize].push(set);
+                true
+            });
+        }
+        by_size.into_iter().rev().flatten().collect()
     }
-    Ok(())
+
+    /// A partition of `remaining` into exactly two passing parts, closed-form checks.
+    fn find_two_closed_form(&self, remaining: u64) -> Option<Vec<u64>> {
+        let bits = self.bits;
+        let root = remaining.trailing_zeros() as usize;
+        let adjacency = &bits.adjacency;
+        let mut found = None;
+        match self.variant {
+            CheckVariant::Printed => {
+                // Degree count: Σ_{v ∈ T} (deg_R(v) − 2) = |E_R| − |R| for the part T (module docs).
+                let weight = |set: u64| sum_over(set, |i| i64::from((adjacency[i] & remaining).count_ones()) - 2);
+                let target = i64::from(bits.n_edges(remaining)) - i64::from(remaining.count_ones());
+                let degree_one = select(remaining, |i| (adjacency[i] & remaining).count_ones() == 1);
+                if target % 2 != 0 && select(remaining, |i| (adjacency[i] & remaining).count_ones() % 2 == 1) == 0 {
+                    return None;
+                }
+                enumerate_induced_trees(1 << root, adjacency[root] & remaining, 0, remaining, adjacency, &mut |set, excluded| {
+                    if found.is_some() {
+                        return false;
+                    }
+                    let rest = remaining & !set;
+                    let w = weight(set);
+                    if w == target && rest != 0 && bits.is_induced_tree(rest) {
+                        found = Some(vec![rest, set]);
+                        return false;
+                    }
+                    // Only degree-one cells (weight −1) lower the weight as the part grows.
+                    if w - i64::from((degree_one & rest).count_ones()) > target {
+                        return false;
+                    }
+                    // Cells ruled out of this part (excluded, or closing a cycle with it) end in
+                    // the other part, a tree: a cycle among them rules out the whole branch.
+                    let ruled_out = (excluded | bits.touching_twice(set)) & rest;
+                    bits.is_induced_forest(ruled_out)
+                });
+            }
+            CheckVariant::Corrected => {
+                enumerate_connected(1 << root, adjacency[root] & remaining, 0, remaining, adjacency, &mut |set, excluded| {
+                    // A loop around a hole or the torus, in this part or among the cells ruled out
+                    // of it (they end in the other part), stays in that part: no superset passes.
+                    if found.is_some() || bits.has_essential_loop(set) || bits.has_essential_loop(excluded) {
+                        return false;
+                    }
+                    let rest = remaining & !set;
+                    if rest != 0 && bits.is_simply_connected(set) && bits.is_simply_connected(rest) {
+                        found = Some(vec![rest, set]);
+                        return false;
+                    }
+                    true
+                });
+            }
+        }
+        found
+    }
 }
 
 #[cfg(test)]

@@ -91,21 +91,18 @@ fn topology_table() -> Result<Table> {
         ("torus 6x6, blocked row (cylinder)", grid_with(6, 6, &row)?, Boundary::Periodic),
         ("torus 3x3", OccupancyGrid::open(3, 3).map_err(err)?, Boundary::Periodic),
         ("torus 4x4", OccupancyGrid::open(4, 4).map_err(err)?, Boundary::Periodic),
+        ("torus 5x5", OccupancyGrid::open(5, 5).map_err(err)?, Boundary::Periodic),
     ];
     let mut rows = Vec::new();
     for (name, grid, boundary) in domains {
         let k = CubicalComplex::new(grid, boundary).map_err(err)?;
         let est = estimate_tc(&k);
         let holes = if boundary == Boundary::Planar { Holes::of(&k).map_err(err)?.count().to_string() } else { "-".into() };
-        // Algorithm 8.5 is exponential in |V|: run it on the small domains only.
-        let alg85 = |v| {
-            if k.grid().n_free() > 16 {
-                return "skipped (|V| > 16)".to_string();
-            }
-            match algorithm_8_5(&k, v, 100_000) {
-                Ok(r) => r.k.to_string(),
-                Err(e) => e.to_string(),
-            }
+        // Algorithm 8.5 is exponential in |V|: it runs up to its documented size limits.
+        let alg85 = |v| match algorithm_8_5(&k, v) {
+            Ok(r) => r.k.to_string(),
+            Err(gomdp_analysis::Error::TooLarge { size, limit, .. }) => format!("skipped (|V| = {size} > {limit})"),
+            Err(e) => e.to_string(),
         };
         rows.push(vec![
             name.to_string(),

@@ -10,7 +10,7 @@ use indicatif::ProgressBar;
 
 use gomdp_analysis::{
     Boundary, CheckVariant, Constants, CubicalComplex, OccupancyGrid, PathClass, PathLabeling, PolicyRule, RewardForm, SeparatedPathModel,
-    ShortestPathDag, UNREACHABLE, algorithm_8_5, azar_lower_bound, empirical_sample_size, estimate_tc, failure_probability, first_violation,
+    ShortestPathDag, UNREACHABLE, algorithm_8_5, algorithm_8_5_reference, azar_lower_bound, empirical_sample_size, estimate_tc, failure_probability, first_violation,
     geodesic_classes, length_bounded_classes, policy_bound, policy_bound_known_distribution, pomdp_bound, q_function_bound,
     q_function_bound_known_distribution, value_function_bound, value_function_bound_known_distribution, visit_threshold, xi_sa, zeta,
 };
@@ -136,7 +136,15 @@ pub struct PathsArgs {
 pub struct PartitionArgs {
     #[command(flatten)]
     source: GridSource,
-    /// Most shortest paths per pair (printed check).
+    /// Run the plain search with the literal checks (small grids only).
+    ///
+    /// By default Algorithm 8.5 runs as a bitset search that evaluates each part's checks in closed
+    /// form (printed: the part induces a tree; corrected: it is simply connected) and returns the
+    /// same k. With this flag every part is checked by running Algorithms 8.3 and 8.4 on all its
+    /// pairs, which is exponential in the grid's diameter and limited to 16 free cells.
+    #[arg(long)]
+    reference: bool,
+    /// Most shortest paths per pair (the reference search's printed check).
     #[arg(long, value_name = "N", default_value_t = 100_000)]
     limit: usize,
 }
@@ -528,7 +536,7 @@ fn run_partition(args: PartitionArgs) -> anyhow::Result<()> {
     println!("TC estimate (theory.md §7) = {}", est.tc.map_or("undefined".into(), |t| t.to_string()));
     for variant in [CheckVariant::Printed, CheckVariant::Corrected] {
         let bar = spinner(&format!("Algorithm 8.5 ({variant:?})"));
-        let res = algorithm_8_5(&complex, variant, args.limit);
+        let res = if args.reference { algorithm_8_5_reference(&complex, variant, args.limit) } else { algorithm_8_5(&complex, variant) };
         bar.finish_and_clear();
         let res = res?;
         println!("Algorithm 8.5 {variant:?}: k_min = {} (not TC: it partitions V, not V x V)", res.k);
