@@ -5,8 +5,8 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use gomdp_nav::sweep::{CellSummary, SweepConfig, run_sweep, summarize, summary_csv, sweep_starts};
-use gomdp_nav::{CurrentModel, Navigator, NavigatorConfig, Scenario, Sea, ValueFunction, Voyage, sail};
+use gomdp_nav::sweep::{CellSummary, EpisodeRecord, SweepConfig, compare_densities, run_sweep, summarize, summary_csv, sweep_starts};
+use gomdp_nav::{CurrentModel, NavOutcome, Navigator, NavigatorConfig, Scenario, Sea, ValueFunction, Voyage, sail};
 
 use crate::error::Result;
 use crate::plot::{Axes, Grid, Series, heatmap};
@@ -67,7 +67,7 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
         section.figures.push(Figure { path: Path::new("nav").join("value-still.png"), caption: "Figure 5.2(b, e) analogue: converged value function for W = 0 (eq. 5.2, Algorithm 8.6, gamma 0.9, 152 x 152 grid) with the true current as sky-blue arrows; grey is land.".into() });
         section.figures.push(Figure { path: Path::new("nav").join("value-true-current.png"), caption: format!("Figure 5.2(f) analogue: the same chart's value function when the true current (w_max {w_max}) is known.") });
     }
-    section.body = body(&config, &cells, records.len(), elapsed, &csv_path);
+    section.body = body(&config, &cells, &records, elapsed, &csv_path);
     Ok(section)
 }
 
@@ -277,7 +277,8 @@ fn mean(cells: &[CellSummary], f: impl Fn(&CellSummary) -> bool, pick: fn(&CellS
     if sel.is_empty() { f64::NAN } else { sel.iter().map(|c| pick(c)).sum::<f64>() / sel.len() as f64 }
 }
 
-fn body(config: &SweepConfig, cells: &[CellSummary], n: usize, elapsed: f64, csv: &Path) -> String {
+fn body(config: &SweepConfig, cells: &[CellSummary], records: &[EpisodeRecord], elapsed: f64, csv: &Path) -> String {
+    let n = records.len();
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -306,7 +307,31 @@ fn body(config: &SweepConfig, cells: &[CellSummary], n: usize, elapsed: f64, csv
         let _ = write!(s, "{}growth {g:.2}: {cost:.2}", if g == config.growth[0] { "- Measurement cost per action (thesis: ~0.2 / 0.3 / 0.45 for growth < 0.25 / 0.25-0.45 / > 0.45): " } else { ", " });
     }
     let _ = writeln!(s, ".\n");
-    let _ = writeln!(s, "Crash rates at growth 0 rise with island density as in the thesis; the thesis's fall of success with density is at most weak here, because open water carries the strongest current (|W| = w_max (1 - |w|/c)) so low-density charts time out more. See docs/nav.md for every choice made where the thesis is silent.");
+    if config.densities.iter().any(|d| d.name == "low") && config.densities.iter().any(|d| d.name == "high") {
+        let moving = |r: &EpisodeRecord| r.w_max > 0.0;
+        for outcome in [NavOutcome::Success, NavOutcome::Crash] {
+            let d = compare_densities(records, "low", "high", outcome, &moving);
+            let (lo, hi) = d.interval(1.96);
+            let verdict = if lo > 0.0 {
+                "lower on dense charts"
+            } else if hi < 0.0 {
+                "higher on dense charts"
+            } else {
+                "not resolved at this scale"
+            };
+            let _ = writeln!(
+                s,
+                "- {} rate over w_max > 0, low vs high density, charts as units: {:.3} vs {:.3}, difference {:+.3} (95 % interval [{lo:+.3}, {hi:+.3}], {} + {} charts): {verdict}.",
+                outcome.label(),
+                d.first,
+                d.second,
+                d.difference,
+                d.charts.0,
+                d.charts.1
+            );
+        }
+    }
+    let _ = writeln!(s, "\nThe thesis's fall of success with island density needs about 20 charts per class to resolve (per-chart success rates vary by about 0.12); at thesis scale it is clear (docs/nav.md). See docs/nav.md for every choice made where the thesis is silent.");
     s
 }
 
@@ -356,6 +381,9 @@ mod tests {
         assert_eq!(section.tables.len(), 6);
         assert!(section.figures.len() >= 8);
         assert!(dir.join("nav/summary.csv").exists());
+        for outcome in ["success", "crash"] {
+            assert!(section.body.contains(&format!("- {outcome} rate over w_max > 0, low vs high density, charts as units")), "{}", section.body);
+        }
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

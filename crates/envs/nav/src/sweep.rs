@@ -118,10 +118,11 @@ impl SweepConfig {
     /// currents: 40 low- and 40 high-density charts x 10 starts, w_max in {0.1, 0.2, 0.3},
     /// growth 0 (2400 episodes, no medium class).
     ///
-    /// Sized from the thesis-scale sweep (docs/nav.md): per-chart success rates there have a
-    /// standard deviation of about 0.2 in both classes and differ by about 0.18, so 40 charts
-    /// per class give an expected Welch z of about 4, and z > 1.96 with about 98 % probability.
-    /// The default sweep's 8 charts per class cannot resolve a difference of this size.
+    /// Sized from the seed-0 thesis-scale sweep (docs/nav.md): on this slice per-chart success
+    /// rates have a standard deviation of 0.19 in both classes and low - high = 0.20, so 18
+    /// charts per class detect it (z > 1.645) with 95 % probability; 40 per class give an
+    /// expected Welch z of 4.9, and z > 1.96 with about 99.8 % probability. The default
+    /// sweep's 8 charts per class cannot resolve differences of this size.
     #[must_use]
     pub fn density_trend(seed: u64) -> Self {
         let mut densities = densities(40, 0, 40);
