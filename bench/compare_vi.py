@@ -56,6 +56,9 @@ def parse_args():
     p.add_argument("--gs-max-pairs", type=int, default=4000,
                    help="run Gauss-Seidel (gomdp's, and hiive's ValueIterationGS: a Python loop over states and actions "
                         "on dense matrices) only up to this many state-action pairs (default: %(default)s)")
+    p.add_argument("--mpi-max-states", type=int, default=10000,
+                   help="run hiive's PolicyIterationModified only up to this many states: its policy evaluation "
+                        "builds a dense S x S matrix (default: %(default)s)")
     p.add_argument("--skip-layouts", action="store_true", help="skip vi_bench's per-layout sweep timings")
     return p.parse_args()
 
@@ -209,8 +212,14 @@ def main():
             assert check["max_iter"] == hiive["max_iter"], (check["max_iter"], hiive["max_iter"])
             print(f"fast _boundIter agrees with the original: max_iter {hiive['max_iter']} "
                   f"(original set-up {hiive['setup_s']:.2f} s, fast {check['setup_s']:.2f} s)")
-        extra = [run_toolbox("hiive MPI", hiive_mdp.PolicyIterationModified, transitions, rewards, discount,
-                             args.epsilon, False, args.repeats, skip_check=True)]
+        extra = []
+        if n <= args.mpi_max_states:
+            # hiive's policy evaluation builds a dense S x S matrix (80 GB at S = 1e5).
+            extra.append(run_toolbox("hiive MPI", hiive_mdp.PolicyIterationModified, transitions, rewards, discount,
+                                     args.epsilon, False, args.repeats, skip_check=True))
+        else:
+            print(f"note: hiive PolicyIterationModified skipped at S={n} (> {args.mpi_max_states}): it builds a dense "
+                  f"S x S policy matrix ({8 * n * n / 1e9:.0f} GB)")
         if n * m <= args.gs_max_pairs:
             # hiive's ValueIterationGS fails on scipy sparse rows (float() of a 1-element array): dense P.
             dense = tuple(t.toarray() for t in transitions)
@@ -272,9 +281,8 @@ def main():
         for key, label in [("compact_f32_gather", "gomdp f32 VI+gather"), ("compact", "gomdp f32 VI"), ("mpi", "gomdp MPI")]:
             if key in gomdp.get("solvers", {}):
                 print(f"hiive VI / {label}: {ratio(hiive['run_s'], gomdp['solvers'][key]['seconds']):.2f}")
-        hiive_mpi = extra[0]
-        if "mpi" in gomdp.get("solvers", {}):
-            print(f"hiive MPI / gomdp MPI: {ratio(hiive_mpi['run_s'], gomdp['solvers']['mpi']['seconds']):.2f}")
+        if extra and extra[0]["tool"] == "hiive MPI" and "mpi" in gomdp.get("solvers", {}):
+            print(f"hiive MPI / gomdp MPI: {ratio(extra[0]['run_s'], gomdp['solvers']['mpi']['seconds']):.2f}")
         print(f"hiive VI / gomdp VI (the headline): {ratio(hiive['run_s'], g_run):.2f}")
         for layout in gomdp.get("layouts", []):
             print(f"  sweep layout {layout['layout']:<7} {layout['precision']:<15} {1e3 * layout['sweep_best_s']:>8.2f} ms "

@@ -13,6 +13,7 @@ use gomdp_mdp::{
     EvaluationMethod, FileSyntax, PolicyIterationConfig, Solution, TabularModel, ValueIterationConfig, backward_induction, check_model_path,
     gomdp_report, policy_iteration, read_header, read_model, value_iteration,
 };
+use gomdp_mdp::sweep::{CompactModel, GatherPrecision, PackedMdp, StoppingRule, SweepConfig};
 
 /// Arguments of `gomdp solve`.
 #[derive(Debug, Args)]
@@ -24,7 +25,10 @@ pub struct SolveArgs {
     ///
     /// `backward` is backward induction (thesis eq. 2.15) and the default for finite-horizon
     /// models; `vi` is value iteration (eqs. 2.19-2.21) and the default for discounted models;
-    /// `pi` is policy iteration with exact policy evaluation (iterative above 3000 states).
+    /// `gs` is Gauss-Seidel value iteration and `mpi` modified policy iteration (pymdptoolbox's
+    /// ValueIterationGS and PolicyIterationModified), both stopped by the `vi` rule on an exact
+    /// Bellman sweep so that their residual and bound mean the same; `pi` is policy iteration
+    /// with exact policy evaluation (iterative above 3000 states).
     #[arg(long, value_enum, value_name = "METHOD")]
     method: Option<Method>,
     /// Stopping tolerance of value iteration.
@@ -39,6 +43,17 @@ pub struct SolveArgs {
     /// A run stopped by this limit still reports a valid bound, with "converged": false.
     #[arg(long, value_name = "N", default_value_t = 1_000_000)]
     max_iterations: usize,
+    /// Policy-evaluation sweeps between two improvement steps of `mpi` (pymdptoolbox's default).
+    #[arg(long, value_name = "M", default_value_t = 10)]
+    evaluation_sweeps: usize,
+    /// `vi` only: run the sweeps on a copy of the model with f32 probabilities (and f32 successor
+    /// values) until the stopping rule is near, then exact sweeps until one meets it.
+    ///
+    /// The reported values, residual, bound and policy are those of the last, exact sweep of the
+    /// model as given; the iterate before it carries the f32 rounding. Faster only on models
+    /// whose sweep is limited by memory traffic (millions of transitions).
+    #[arg(long)]
+    compact: bool,
     /// Write the solution JSON to this file instead of standard output.
     #[arg(long, value_name = "PATH")]
     out: Option<PathBuf>,
@@ -61,6 +76,10 @@ pub struct CheckArgs {
 enum Method {
     /// Value iteration (discounted models).
     Vi,
+    /// Gauss-Seidel value iteration (discounted models).
+    Gs,
+    /// Modified policy iteration (discounted models).
+    Mpi,
     /// Policy iteration (discounted models).
     Pi,
     /// Backward induction (finite-horizon models).
@@ -103,10 +122,27 @@ pub fn run_solve(args: SolveArgs) -> anyhow::Result<()> {
     let file = match &document.model {
         TabularModel::Discounted(mdp) => {
             let method = args.method.unwrap_or(Method::Vi);
+            if args.compact && method != Method::Vi {
+                anyhow::bail!("--compact applies to vi only, not {method:?}");
+            }
+            let sweep_config = SweepConfig { stopping: StoppingRule::SupNorm { epsilon: args.epsilon }, max_iterations: args.max_iterations };
             let (solution, method_name, epsilon): (Solution, &'static str, Option<f64>) = match method {
+                Method::Vi if args.compact => {
+                    let packed = PackedMdp::from_discounted(mdp).context("--compact needs a model that fits u32 indices")?;
+                    let compact = CompactModel::new(&packed);
+                    (packed.value_iteration_compact(&compact, GatherPrecision::F32, &sweep_config)?.into_solution(), "vi", Some(args.epsilon))
+                }
                 Method::Vi => {
                     let config = ValueIterationConfig { epsilon: args.epsilon, max_iterations: args.max_iterations };
                     (value_iteration(mdp, &config, &|n, r| progress.update(n, &format!("residual {r:.3e}")))?, "vi", Some(args.epsilon))
+                }
+                Method::Gs => {
+                    let packed = PackedMdp::from_discounted(mdp).context("gs needs a model that fits u32 indices")?;
+                    (packed.gauss_seidel(&sweep_config)?.into_solution(), "gs", Some(args.epsilon))
+                }
+                Method::Mpi => {
+                    let packed = PackedMdp::from_discounted(mdp).context("mpi needs a model that fits u32 indices")?;
+                    (packed.modified_policy_iteration(&sweep_config, args.evaluation_sweeps)?.into_solution(), "mpi", Some(args.epsilon))
                 }
                 Method::Pi => {
                     let config = PolicyIterationConfig { evaluation: EvaluationMethod::for_size(mdp.n_states(), args.epsilon), max_iterations: args.max_iterations };
@@ -137,7 +173,12 @@ pub fn run_solve(args: SolveArgs) -> anyhow::Result<()> {
                 Method::Backward => {}
                 other => anyhow::bail!(
                     "{} needs a discounted model; {model_name} has a finite horizon (use backward)",
-                    if other == Method::Vi { "value iteration" } else { "policy iteration" }
+                    match other {
+                        Method::Vi => "value iteration",
+                        Method::Gs => "Gauss-Seidel value iteration",
+                        Method::Mpi => "modified policy iteration",
+                        _ => "policy iteration",
+                    }
                 ),
             }
             let solution = backward_induction(mdp, &|n, _| progress.update(n, &format!("of {} backups", mdp.horizon())));
@@ -275,4 +316,47 @@ fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
     std::fs::write(&tmp, text).with_context(|| format!("cannot write {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn solve_to_json(method: Method, compact: bool, dir: &Path) -> serde_json::Value {
+        let out = dir.join(format!("{method:?}-{compact}.json"));
+        let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/separated_path.json");
+        let args = SolveArgs { model, method: Some(method), epsilon: 1e-10, max_iterations: 1_000_000, evaluation_sweeps: 10, compact, out: Some(out.clone()) };
+        run_solve(args).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap()
+    }
+
+    /// Every discounted solver finds policy iteration's optimal policy on the separated-path
+    /// MDP of thesis §3.4, and its values lie within its own bound of policy iteration's.
+    #[test]
+    fn every_discounted_method_finds_the_policy_iteration_optimum() {
+        let dir = std::env::temp_dir().join(format!("gomdp-solve-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let pi = solve_to_json(Method::Pi, false, &dir);
+        let exact: Vec<f64> = serde_json::from_value(pi["values"].clone()).unwrap();
+        for (method, compact) in [(Method::Vi, false), (Method::Vi, true), (Method::Gs, false), (Method::Mpi, false)] {
+            let sol = solve_to_json(method, compact, &dir);
+            assert_eq!(sol["policy"], pi["policy"], "{method:?} compact {compact}");
+            assert_eq!(sol["converged"], true);
+            let values: Vec<f64> = serde_json::from_value(sol["values"].clone()).unwrap();
+            let bound = sol["bound"].as_f64().unwrap();
+            let err = values.iter().zip(&exact).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(err <= bound + 1e-9, "{method:?}: error {err} above bound {bound}");
+        }
+        let args = SolveArgs {
+            model: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/separated_path.json"),
+            method: Some(Method::Gs),
+            epsilon: 1e-6,
+            max_iterations: 10,
+            evaluation_sweeps: 10,
+            compact: true,
+            out: Some(dir.join("bad.json")),
+        };
+        assert_eq!(run_solve(args).unwrap_err().to_string(), "--compact applies to vi only, not Gs");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -116,7 +116,7 @@ impl PackedMdp<f64> {
                 break;
             }
         }
-        let bound = gamma / (1.0 - gamma) * delta.sup_norm();
+        let bound = delta.sup_norm() * gamma / (1.0 - gamma);
         Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma, compact_sweeps, evaluation_sweeps: 0 })
     }
 
@@ -161,7 +161,7 @@ impl PackedMdp<f64> {
                 }
             }
         }
-        let bound = gamma / (1.0 - gamma) * delta.sup_norm();
+        let bound = delta.sup_norm() * gamma / (1.0 - gamma);
         Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma, compact_sweeps: 0, evaluation_sweeps: 0 })
     }
 
@@ -199,16 +199,19 @@ impl PackedMdp<f64> {
             if converged || iterations == config.max_iterations {
                 break;
             }
-            for _ in 0..evaluation_sweeps {
-                let change = self.evaluation_sweep(&policy, &values, &mut next);
-                std::mem::swap(&mut values, &mut next);
-                evaluations += 1;
-                if change < evaluation_tolerance {
-                    break;
+            if evaluation_sweeps > 0 {
+                let rows = self.policy_rows(&policy);
+                for _ in 0..evaluation_sweeps {
+                    let change = rows.evaluation_sweep(gamma, &values, &mut next);
+                    std::mem::swap(&mut values, &mut next);
+                    evaluations += 1;
+                    if change < evaluation_tolerance {
+                        break;
+                    }
                 }
             }
         }
-        let bound = gamma / (1.0 - gamma) * delta.sup_norm();
+        let bound = delta.sup_norm() * gamma / (1.0 - gamma);
         Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma, compact_sweeps: 0, evaluation_sweeps: evaluations })
     }
 
@@ -249,9 +252,38 @@ impl PackedMdp<f64> {
         self.rewards[row] + self.discount * super::row_sum(&self.successors[lo..hi], &self.probabilities[lo..hi], values)
     }
 
-    /// `next = r_π + γ P_π values` for the fixed policy π (thesis eq. (2.18)); returns
+    /// The rows of `policy`'s actions, copied into one contiguous CSR matrix so that the
+    /// evaluation sweeps stream them instead of seeking one row per state.
+    fn policy_rows(&self, policy: &[u32]) -> PolicyRows {
+        let mut row_ptr = Vec::with_capacity(self.n_states + 1);
+        row_ptr.push(0usize);
+        let mut successors = Vec::with_capacity(self.n_states * 8);
+        let mut probabilities = Vec::with_capacity(self.n_states * 8);
+        let mut rewards = Vec::with_capacity(self.n_states);
+        for (state, action) in policy.iter().enumerate() {
+            let row = state * self.n_actions + *action as usize;
+            let (lo, hi) = (self.row_ptr[row] as usize, self.row_ptr[row + 1] as usize);
+            successors.extend_from_slice(&self.successors[lo..hi]);
+            probabilities.extend_from_slice(&self.probabilities[lo..hi]);
+            rewards.push(self.rewards[row]);
+            row_ptr.push(successors.len());
+        }
+        PolicyRows { row_ptr, successors, probabilities, rewards }
+    }
+}
+
+/// The transition rows and rewards of one policy, `P_π` and `r_π` (thesis eq. (2.18)).
+struct PolicyRows {
+    row_ptr: Vec<usize>,
+    successors: Vec<u32>,
+    probabilities: Vec<f64>,
+    rewards: Vec<f64>,
+}
+
+impl PolicyRows {
+    /// `next = r_π + γ P_π values`, each row summed in storage order as the sweeps do; returns
     /// `max_s |next(s) - values(s)|`. Parallel over blocks of states, deterministic.
-    fn evaluation_sweep(&self, policy: &[u32], values: &[f64], next: &mut [f64]) -> f64 {
+    fn evaluation_sweep(&self, gamma: f64, values: &[f64], next: &mut [f64]) -> f64 {
         next.par_chunks_mut(STATES_PER_TASK)
             .enumerate()
             .map(|(block, chunk)| {
@@ -259,7 +291,8 @@ impl PackedMdp<f64> {
                 let mut change = 0.0f64;
                 for (local, out) in chunk.iter_mut().enumerate() {
                     let state = first + local;
-                    *out = self.q_value(state, policy[state] as usize, values);
+                    let (lo, hi) = (self.row_ptr[state], self.row_ptr[state + 1]);
+                    *out = self.rewards[state] + gamma * super::row_sum(&self.successors[lo..hi], &self.probabilities[lo..hi], values);
                     change = change.max((*out - values[state]).abs());
                 }
                 change
