@@ -101,9 +101,11 @@ const FUSED_SPECIES: usize = 16;
 ///
 /// The arithmetic is the reference's operation for operation, so amounts agree bit for bit
 /// (tested against [`Reactor::react`] on random vessels and along episodes). One shortcut: the
-/// step-size ratio max_i(−Δc_i/(c_i + 1e−6)) skips species no reaction changes, whose term
-/// is −0, which cannot change either of the control's comparisons (ratio·factor against 5e−4
-/// and 0.1) when another term is negative and equals it otherwise.
+/// species no reaction changes (the solvents) are clipped once instead of every sub-step and
+/// left out of the sub-step's updates, which add exactly 0 to them, and of the step-size ratio
+/// max_i(−Δc_i/(c_i + 1e−6)), where their term is −0: that cannot change either of the
+/// control's comparisons (ratio·factor against 5e−4 and 0.1) when another term is negative,
+/// and equals it otherwise.
 #[derive(Debug, Clone)]
 pub(crate) struct EulerReactor {
     pub(crate) reference: Reactor,
@@ -153,7 +155,7 @@ impl EulerReactor {
     /// Lets the vessel react for `dt` s, as [`Reactor::react`] with [`AdaptiveEuler`] does:
     /// concentrations n/V over the filled volume V, Euler sub-steps, amounts ≤ 1e−12 mol set to 0.
     pub(crate) fn react(&self, vessel: &mut Vessel, dt: f64) -> Result<IntegrationStats> {
-        if !self.fused || !(dt.is_finite() && dt >= 0.0) {
+        if !(self.fused && dt.is_finite() && dt >= 0.0) {
             return self.reference.react(vessel, dt);
         }
         let n_species = self.species.len();
@@ -195,12 +197,18 @@ impl EulerReactor {
         let mut d = [0.0f64; FUSED_SPECIES];
         let d = &mut d[..y.len()];
         let mut stats = IntegrationStats::default();
+        // Species no reaction changes keep their (clipped) value: clip them once, and run the
+        // per-sub-step updates (which add exactly 0 to them in the reference) over the others.
+        let changing = &self.changing;
+        y.iter_mut().for_each(|c| *c = c.max(0.0));
         while left > 0.0 {
             if stats.accepted >= self.euler.max_iterations {
                 return Err(Error::Integration(format!("adaptive Euler exceeded {} sub-steps", self.euler.max_iterations)));
             }
-            y.iter_mut().for_each(|c| *c = c.max(0.0));
-            d.iter_mut().for_each(|x| *x = 0.0);
+            for &i in changing {
+                y[i] = y[i].max(0.0);
+                d[i] = 0.0;
+            }
             for ((kr, factors), changes) in k.iter().zip(&self.factors).zip(&self.changes) {
                 let mut r = *kr;
                 for &(j, order) in factors {
@@ -218,8 +226,10 @@ impl EulerReactor {
                 }
             }
             stats.evaluations += 1;
-            d.iter_mut().for_each(|x| *x *= ddt);
-            let ratio = self.changing.iter().map(|&i| -d[i] / (y[i] + 1e-6)).fold(f64::NEG_INFINITY, f64::max);
+            for &i in changing {
+                d[i] *= ddt;
+            }
+            let ratio = changing.iter().map(|&i| -d[i] / (y[i] + 1e-6)).fold(f64::NEG_INFINITY, f64::max);
             while ratio * factor < 5e-4 && factor < 10.0 {
                 factor *= 2.0;
             }
@@ -231,8 +241,8 @@ impl EulerReactor {
                 left = 0.0;
             }
             left -= factor * ddt;
-            for (c, di) in y.iter_mut().zip(d.iter()) {
-                *c += di * factor;
+            for &i in changing {
+                y[i] += d[i] * factor;
             }
             stats.accepted += 1;
         }
