@@ -536,15 +536,17 @@ pub fn belief_entropy(rho: &[f64]) -> f64 {
 }
 
 fn check_p(p: f64) -> Result<()> {
-    if !(p > 0.5 && p < 1.0) {
-        return Err(domain(format!("p must lie in (0.5, 1), got {p}")));
-    }
-    Ok(())
+    check_open_interval("p", p, 0.5, 1.0)
 }
 
 fn check_gamma(gamma: f64) -> Result<()> {
-    if !(gamma > 0.0 && gamma < 1.0) {
-        return Err(domain(format!("gamma must lie in (0, 1), got {gamma}")));
+    check_open_interval("gamma", gamma, 0.0, 1.0)
+}
+
+/// `Error::Domain` naming `name` unless `lo < value < hi` (NaN fails too).
+fn check_open_interval(name: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
+    if !(value > lo && value < hi) {
+        return Err(domain(format!("{name} must lie in ({lo}, {hi}), got {value}")));
     }
     Ok(())
 }
@@ -557,10 +559,7 @@ fn check_eps(eps: f64) -> Result<()> {
 }
 
 fn check_delta(delta: f64) -> Result<()> {
-    if !(delta > 0.0 && delta < 1.0) {
-        return Err(domain(format!("delta must lie in (0, 1), got {delta}")));
-    }
-    Ok(())
+    check_open_interval("delta", delta, 0.0, 1.0)
 }
 
 fn check_matrix(p: &[Vec<f64>]) -> Result<(usize, usize)> {

@@ -22,7 +22,7 @@ use crate::error::{Error, Result};
 use crate::homotopy::{PathLabeling, flip_classes, geodesic_classes};
 use crate::paths::{GridPath, ShortestPathDag, UNREACHABLE};
 use crate::topology::betti_numbers;
-use vertex_set::{VertexBits, enumerate_connected, enumerate_induced_trees, select, sum_over};
+use vertex_set::{Growth, VertexBits, enumerate_parts, select, sum_over};
 
 /// The most free cells [`algorithm_8_5`] accepts with [`CheckVariant::Printed`]. The hardest
 /// inputs are full tori with an odd side, which need three parts: 3 x 11 (33 cells) takes about half
@@ -64,15 +64,8 @@ pub fn neighbour_similarity_printed(complex: &CubicalComplex, s: usize, t: usize
         let delta = i64::from(from_t.distance(s_prime)) - i64::from(from_t.distance(s));
         let sigma = ShortestPathDag::new(complex, s_prime)?.enumerate(t, path_limit)?;
         for path in &sigma {
-            let drophead: GridPath = path[1..].to_vec();
-            let mut prepend = vec![s];
-            prepend.extend_from_slice(path);
-            let hit = match delta {
-                1 => base.contains(&drophead),
-                -1 => base.contains(&prepend),
-                _ => base.contains(&drophead) || base.contains(&prepend),
-            };
-            if !hit {
+            let prepend: GridPath = std::iter::once(s).chain(path.iter().copied()).collect();
+            if !reduces_into(&base, delta, &path[1..], &prepend) {
                 return Ok(false);
             }
         }
@@ -82,20 +75,24 @@ pub fn neighbour_similarity_printed(complex: &CubicalComplex, s: usize, t: usize
         let delta = i64::from(from_s.distance(t_prime)) - i64::from(from_s.distance(t));
         let sigma = from_s.enumerate(t_prime, path_limit)?;
         for path in &sigma {
-            let droptail: GridPath = path[..path.len() - 1].to_vec();
-            let mut append = path.clone();
-            append.push(t);
-            let hit = match delta {
-                1 => base.contains(&droptail),
-                -1 => base.contains(&append),
-                _ => base.contains(&droptail) || base.contains(&append),
-            };
-            if !hit {
+            let append: GridPath = path.iter().copied().chain(std::iter::once(t)).collect();
+            if !reduces_into(&base, delta, &path[..path.len() - 1], &append) {
                 return Ok(false);
             }
         }
     }
     Ok(true)
+}
+
+/// The membership test of Algorithm 8.4 (lines 27–33 and 44–50): a neighbour's path, shortened
+/// (DROPHEAD / DROPTAIL) when the neighbour is farther (Δ = +1), extended (PREPEND / APPEND) when it
+/// is nearer (Δ = −1), either when Δ = 0, must lie in Π(s, t) = `base`.
+fn reduces_into(base: &HashSet<GridPath>, delta: i64, shortened: &[usize], extended: &[usize]) -> bool {
+    match delta {
+        1 => base.contains(shortened),
+        -1 => base.contains(extended),
+        _ => base.contains(shortened) || base.contains(extended),
+    }
 }
 
 /// Algorithm 8.4 corrected, for one pair: every neighbour's geodesic classes, extended by the edge
@@ -250,7 +247,7 @@ pub fn count_connected_subsets(complex: &CubicalComplex, root: usize) -> Result<
         return Err(Error::InvalidCell { x, y, reason: "not a free cell".into() });
     };
     let mut count = 0u64;
-    enumerate_connected(1 << r, bits.adjacency[r], 0, bits.all(), &bits.adjacency, &mut |_, _| {
+    enumerate_parts(Growth::Connected, 1 << r, bits.adjacency[r], 0, bits.all(), &bits.adjacency, &mut |_, _| {
         count += 1;
         true
     });
@@ -404,22 +401,17 @@ impl PartitionSearch<'_> {
         let adjacency = &self.bits.adjacency;
         // Bucketed by size: a sort of this list dominated the search on 30-odd cells.
         let mut by_size: Vec<Vec<u64>> = vec![Vec::new(); remaining.count_ones() as usize + 1];
-        if matches!(self.check, PartCheck::ClosedForm) && self.variant == CheckVariant::Printed {
-            enumerate_induced_trees(1 << root, adjacency[root] & remaining, 0, remaining, adjacency, &mut |set, _| {
-                by_size[set.count_ones() as usize].push(set);
-                true
-            });
-        } else {
+        let closed_form = matches!(self.check, PartCheck::ClosedForm);
+        let growth = if closed_form && self.variant == CheckVariant::Printed { Growth::InducedTree } else { Growth::Connected };
+        let corrected_closed_form = closed_form && self.variant == CheckVariant::Corrected;
+        enumerate_parts(growth, 1 << root, adjacency[root] & remaining, 0, remaining, adjacency, &mut |set, _| {
             // With the closed-form corrected check, an essential loop rules out every superset.
-            let closed_form = matches!(self.check, PartCheck::ClosedForm);
-            enumerate_connected(1 << root, adjacency[root] & remaining, 0, remaining, adjacency, &mut |set, _| {
-                if closed_form && self.bits.has_essential_loop(set) {
-                    return false;
-                }
-                by_size[set.count_ones() as usize].push(set);
-                true
-            });
-        }
+            if corrected_closed_form && self.bits.has_essential_loop(set) {
+                return false;
+            }
+            by_size[set.count_ones() as usize].push(set);
+            true
+        });
         by_size.into_iter().rev().flatten().collect()
     }
 
@@ -438,7 +430,7 @@ impl PartitionSearch<'_> {
                 if target % 2 != 0 && select(remaining, |i| (adjacency[i] & remaining).count_ones() % 2 == 1) == 0 {
                     return None;
                 }
-                enumerate_induced_trees(1 << root, adjacency[root] & remaining, 0, remaining, adjacency, &mut |set, excluded| {
+                enumerate_parts(Growth::InducedTree, 1 << root, adjacency[root] & remaining, 0, remaining, adjacency, &mut |set, excluded| {
                     if found.is_some() {
                         return false;
                     }
@@ -459,7 +451,7 @@ impl PartitionSearch<'_> {
                 });
             }
             CheckVariant::Corrected => {
-                enumerate_connected(1 << root, adjacency[root] & remaining, 0, remaining, adjacency, &mut |set, excluded| {
+                enumerate_parts(Growth::Connected, 1 << root, adjacency[root] & remaining, 0, remaining, adjacency, &mut |set, excluded| {
                     // A loop around a hole or the torus, in this part or among the cells ruled out
                     // of it (they end in the other part), stays in that part: no superset passes.
                     if found.is_some() || bits.has_essential_loop(set) || bits.has_essential_loop(excluded) {

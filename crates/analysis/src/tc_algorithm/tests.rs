@@ -89,7 +89,7 @@ fn torus_5x5_has_no_bipartition_into_two_induced_trees() {
     let bits = vertex_set::VertexBits::new(&k).unwrap();
     let (adjacency, all) = (&bits.adjacency, bits.all());
     let (mut n_connected, mut n_tree_pairs) = (0u64, 0u64);
-    vertex_set::enumerate_connected(1, adjacency[0], 0, all, adjacency, &mut |set, _| {
+    vertex_set::enumerate_parts(vertex_set::Growth::Connected, 1, adjacency[0], 0, all, adjacency, &mut |set, _| {
         n_connected += 1;
         if set != all && bits.is_induced_tree(set) && bits.is_induced_tree(all & !set) {
             n_tree_pairs += 1;
@@ -272,12 +272,12 @@ fn enumerations_are_exact() {
         let bits = vertex_set::VertexBits::new(&k).unwrap();
         let (adjacency, all) = (&bits.adjacency, bits.all());
         let mut trees = Vec::new();
-        vertex_set::enumerate_induced_trees(1, adjacency[0], 0, all, adjacency, &mut |set, _| {
+        vertex_set::enumerate_parts(vertex_set::Growth::InducedTree, 1, adjacency[0], 0, all, adjacency, &mut |set, _| {
             trees.push(set);
             true
         });
         let mut connected = Vec::new();
-        vertex_set::enumerate_connected(1, adjacency[0], 0, all, adjacency, &mut |set, _| {
+        vertex_set::enumerate_parts(vertex_set::Growth::Connected, 1, adjacency[0], 0, all, adjacency, &mut |set, _| {
             connected.push(set);
             true
         });

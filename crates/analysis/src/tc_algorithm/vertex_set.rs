@@ -226,36 +226,23 @@ pub(crate) fn sum_over(mask: u64, weight: impl Fn(usize) -> i64) -> i64 {
     bits_iter(mask).map(weight).sum()
 }
 
-/// Calls `report` once for every connected subset of `allowed` that contains `set` and is reached by
-/// adding vertices of `ext` (not of `excluded`); each subset exactly once. `report(set, excluded)`
-/// also gets what the branch has ruled out; when it returns false the supersets reached from the
-/// reported set are skipped.
-pub(crate) fn enumerate_connected(set: u64, ext: u64, excluded: u64, allowed: u64, adjacency: &[u64], report: &mut dyn FnMut(u64, u64) -> bool) {
-    if !report(set, excluded) {
-        return;
-    }
-    let mut ext_left = ext;
-    let mut excl = excluded;
-    while ext_left != 0 {
-        let v = ext_left & ext_left.wrapping_neg();
-        ext_left &= !v;
-        let i = v.trailing_zeros() as usize;
-        let new_set = set | v;
-        let new_ext = (ext_left | (adjacency[i] & allowed)) & !new_set & !excl;
-        enumerate_connected(new_set, new_ext, excl, allowed, adjacency, report);
-        excl |= v;
-    }
+/// Which vertex sets [`enumerate_parts`] reports.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Growth {
+    /// Every connected set.
+    Connected,
+    /// Only the sets that induce a tree: a vertex is added only with exactly one neighbour in the
+    /// set. The pruning is exact: a vertex with two neighbours in a connected set closes a cycle,
+    /// and a cycle of an induced graph stays in the graph induced by every superset.
+    InducedTree,
 }
 
-/// Calls `report(tree, excluded)` once for every subset of `allowed` that contains the induced tree
-/// `set`, induces a tree itself and is reached by adding vertices of `ext` (each with exactly one
-/// neighbour in `set`) but none of `excluded`. `excluded` is what the branch has ruled out, so
-/// the reported tree's vertices outside it never join it in this branch. When `report` returns
-/// false the branch below the reported tree is skipped.
-///
-/// The pruning is exact: a vertex with two neighbours in a connected set closes a cycle, and a
-/// cycle of an induced graph stays in the graph induced by every superset.
-pub(crate) fn enumerate_induced_trees(set: u64, ext: u64, excluded: u64, allowed: u64, adjacency: &[u64], report: &mut dyn FnMut(u64, u64) -> bool) {
+/// Calls `report(set', excluded')` once for every subset `set'` of `allowed` of the kind `growth`
+/// that contains `set` and is reached by adding vertices of `ext` (the candidates adjacent to
+/// `set`) but none of `excluded`; each subset exactly once. `excluded'` is what the branch has ruled
+/// out: those vertices never join `set'` below it. When `report` returns false the supersets
+/// reached from `set'` are skipped.
+pub(crate) fn enumerate_parts(growth: Growth, set: u64, ext: u64, excluded: u64, allowed: u64, adjacency: &[u64], report: &mut dyn FnMut(u64, u64) -> bool) {
     if !report(set, excluded) {
         return;
     }
@@ -266,11 +253,16 @@ pub(crate) fn enumerate_induced_trees(set: u64, ext: u64, excluded: u64, allowed
         ext_left &= !v;
         let i = v.trailing_zeros() as usize;
         let new_set = set | v;
-        // Candidates that already touch `set` now touch it twice: drop them (not into `excl`:
-        // they can never be added below, and the tree enumeration stays the same).
-        let fresh = select(adjacency[i] & allowed & !new_set & !excl & !ext_left, |u| (adjacency[u] & new_set).count_ones() == 1);
-        let new_ext = (ext_left & !adjacency[i]) | fresh;
-        enumerate_induced_trees(new_set, new_ext, excl, allowed, adjacency, report);
+        let new_ext = match growth {
+            Growth::Connected => (ext_left | (adjacency[i] & allowed)) & !new_set & !excl,
+            // Candidates that already touch `set` now touch it twice: drop them (not into `excl`:
+            // they can never be added below, and the enumeration stays the same).
+            Growth::InducedTree => {
+                let fresh = select(adjacency[i] & allowed & !new_set & !excl & !ext_left, |u| (adjacency[u] & new_set).count_ones() == 1);
+                (ext_left & !adjacency[i]) | fresh
+            }
+        };
+        enumerate_parts(growth, new_set, new_ext, excl, allowed, adjacency, report);
         excl |= v;
     }
 }
