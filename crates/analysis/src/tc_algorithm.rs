@@ -149,25 +149,10 @@ pub fn part_passes(complex: &CubicalComplex, part: &[bool], variant: CheckVarian
             let b = betti_numbers(&sub);
             Ok(b.b0 == 1 && b.b1 == 0 && b.b2 == 0)
         }
-        CheckVariant::Printed => {
-            let vertices = sub.vertices();
-            for &s in &vertices {
-                let dag = ShortestPathDag::new(&sub, s)?;
-                for &t in &vertices {
-                    if t == s {
-                        continue;
-                    }
-                    if dag.distance(t) == UNREACHABLE {
-                        return Ok(false);
-                    }
-                    let paths = dag.enumerate(t, path_limit)?;
-                    if flip_classes(&sub, &paths).len() != 1 || !neighbour_similarity_printed(&sub, s, t, path_limit)? {
-                        return Ok(false);
-                    }
-                }
-            }
-            Ok(!vertices.is_empty())
-        }
+        CheckVariant::Printed => every_ordered_pair(&sub, |dag, s, t| {
+            let paths = dag.enumerate(t, path_limit)?;
+            Ok(flip_classes(&sub, &paths).len() == 1 && neighbour_similarity_printed(&sub, s, t, path_limit)?)
+        }),
     }
 }
 
@@ -179,14 +164,17 @@ pub fn part_passes_corrected_explicit(complex: &CubicalComplex, part: &[bool], w
         return Ok(false);
     }
     let labeling = PathLabeling::with_convention(&sub, crate::homotopy::WordConvention::Collapse)?;
+    every_ordered_pair(&sub, |_, s, t| neighbour_similarity_corrected(&sub, &labeling, s, t, word_limit))
+}
+
+/// Lines 6–13 of Algorithm 8.5 on the part's complex `sub`: it is non-empty, and for every ordered
+/// pair s ≠ t a path exists and `check(dag_from_s, s, t)` holds.
+fn every_ordered_pair(sub: &CubicalComplex, mut check: impl FnMut(&ShortestPathDag, usize, usize) -> Result<bool>) -> Result<bool> {
     let vertices = sub.vertices();
     for &s in &vertices {
-        let dag = ShortestPathDag::new(&sub, s)?;
+        let dag = ShortestPathDag::new(sub, s)?;
         for &t in &vertices {
-            if t == s {
-                continue;
-            }
-            if dag.distance(t) == UNREACHABLE || !neighbour_similarity_corrected(&sub, &labeling, s, t, word_limit)? {
+            if t != s && (dag.distance(t) == UNREACHABLE || !check(&dag, s, t)?) {
                 return Ok(false);
             }
         }
