@@ -25,8 +25,8 @@ use crate::topology::betti_numbers;
 use vertex_set::{Growth, VertexBits, enumerate_parts, select, sum_over};
 
 /// The most free cells [`algorithm_8_5`] accepts with [`CheckVariant::Printed`]. The hardest
-/// inputs are full tori with an odd side, which need three parts: 3 x 11 (33 cells) takes about half
-/// a second in the dev profile, 5 x 7 (35) seven seconds and a gigabyte of candidate parts.
+/// inputs found are full tori with |V| odd, which need three parts: 3 x 11 (33 cells) takes about
+/// half a second in the dev profile, 5 x 7 (35) seven seconds and a gigabyte of candidate parts.
 pub const ALG85_MAX_VERTICES_PRINTED: usize = 34;
 
 /// The most free cells [`algorithm_8_5`] accepts with [`CheckVariant::Corrected`]. The slowest
@@ -201,10 +201,18 @@ pub struct PartitionResult {
 /// It returns the same k as the plain search [`algorithm_8_5_reference`] (tested on every small
 /// instance that one can do) but evaluates a part's checks in closed form: as printed, a connected
 /// part passes iff it induces a tree (theory.md §6 Prop. A), corrected iff its sub-complex is simply
-/// connected, b1 = 0 by the Euler characteristic (Prop. B). The printed search enumerates only
-/// induced subtrees (a cycle stays in every superset) and, for the last two parts, drops every
-/// branch whose cells already ruled out of the current part contain a cycle (they must all fall
-/// into the last part, which must be a tree).
+/// connected, b1 = 0 by the Euler characteristic (Prop. B). Its pruning keeps the answer:
+///
+/// 1. Components of G are solved one by one (parts are connected).
+/// 2. Printed: only induced subtrees are enumerated (a cycle stays in every superset). For the
+///    last two parts T, R \ T it uses the degree count Σ_{v ∈ T} (deg_R(v) − 2) = |E_R| − |R|
+///    (sum the degrees of each tree: 2(|T| − 1) + cut), so a 4-regular R with |R| odd, such as the
+///    5 x 5 torus, has no such bipartition, and it drops branches whose cells ruled out of T (all
+///    of which fall into R \ T) contain a cycle.
+/// 3. Corrected: a part, or a set of cells ruled out of the first of the last two parts, that holds
+///    a loop with non-zero class in H₁(K) is dropped with all its supersets (the loop stays
+///    non-trivial in every sub-complex containing it), and a partition into two induced trees
+///    (which are simply connected) bounds k.
 ///
 /// Deviation: this is not TC (it partitions V, not V × V); see the module docs and [`crate::estimate_tc`].
 pub fn algorithm_8_5(complex: &CubicalComplex, variant: CheckVariant) -> Result<PartitionResult> {

@@ -99,6 +99,37 @@ fn torus_5x5_has_no_bipartition_into_two_induced_trees() {
     assert_eq!((n_connected, n_tree_pairs), (7_223_087, 0));
 }
 
+/// Prop. A on the 5 x 5 torus itself, where the plain search is too slow: on an evenly spaced
+/// sample of its connected bipartitions, the literal checks of Algorithms 8.3-8.4 accept a side iff
+/// it induces a tree, and never accept both sides.
+#[test]
+fn torus_5x5_sampled_bipartitions_fail_the_literal_checks() {
+    let k = grid(5, 5, &[], Boundary::Periodic);
+    let bits = vertex_set::VertexBits::new(&k).unwrap();
+    let (adjacency, all) = (&bits.adjacency, bits.all());
+    let mut bipartitions = Vec::new();
+    vertex_set::enumerate_parts(vertex_set::Growth::Connected, 1, adjacency[0], 0, all, adjacency, &mut |set, _| {
+        if set != all && bits.is_connected(all & !set) {
+            bipartitions.push(set);
+        }
+        true
+    });
+    let stride = bipartitions.len() / 150;
+    let (mut sides, mut trees) = (0, 0);
+    for &set in bipartitions.iter().step_by(stride) {
+        let mut both = true;
+        for side in [set, all & !set] {
+            let literal = part_passes(&k, &bits.cell_mask(side, k.n_cells()), CheckVariant::Printed, 100_000).unwrap();
+            assert_eq!(literal, bits.is_induced_tree(side), "{side:025b}");
+            both &= literal;
+            sides += 1;
+            trees += usize::from(literal);
+        }
+        assert!(!both);
+    }
+    assert!(sides >= 300 && trees > 0, "{sides} sides, {trees} trees");
+}
+
 /// Two independent searches, one answer: the bitset search (closed-form checks, pruned
 /// enumeration) and the plain search with the literal checks of Algorithms 8.3-8.4, on every small
 /// planar and periodic complex of a seeded family (random obstacles, up to the reference's limit).

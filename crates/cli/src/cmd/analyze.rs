@@ -35,7 +35,7 @@ pub enum AnalyzeCommand {
     /// Thesis Algorithm 8.5 (partition search) as printed and as corrected, on a small grid.
     ///
     /// This is not TC (it partitions V, not V x V): it reports k_min and one partition.
-    /// Grids are limited to 36 free cells.
+    /// Grids are limited to 34 free cells as printed and 40 corrected (16 with --reference).
     Partition(PartitionArgs),
     /// Sample-complexity lower bounds of thesis §3.4, one subcommand per equation.
     ///
@@ -141,7 +141,7 @@ pub struct PartitionArgs {
     /// By default Algorithm 8.5 runs as a bitset search that evaluates each part's checks in closed
     /// form (printed: the part induces a tree; corrected: it is simply connected) and returns the
     /// same k. With this flag every part is checked by running Algorithms 8.3 and 8.4 on all its
-    /// pairs, which is exponential in the grid's diameter and limited to 16 free cells.
+    /// pairs, which is exponential in the grid's diameter.
     #[arg(long)]
     reference: bool,
     /// Most shortest paths per pair (the reference search's printed check).
