@@ -245,9 +245,9 @@ impl<'a> Navigator<'a> {
 
     /// Eq. 5.4's last line at the estimates for every action.
     fn point_values(&self, b: &Belief) -> Vec<f64> {
-        (0..self.scenario.config().n_moves())
-            .map(|a| self.scenario.action_value(b.position, b.current, a, self.config.interpolation))
-            .collect()
+        let mut q = vec![0.0; self.scenario.config().n_moves()];
+        self.scenario.action_values(b.position, b.current, self.config.interpolation, &mut q);
+        q
     }
 
     /// Expected loss from uncertainty, with the best action: the value of the best action if the

@@ -197,9 +197,69 @@ impl Scenario {
 
     /// Q of movement action `a` from `p` under an assumed constant current `w` over the action:
     /// r_f(a) + (crash reward | target reward | gamma V(p + M + w)) (eqs. 5.1-5.2, 5.4 last line).
+    ///
+    /// An action that does not move the submarine (M + w = 0: zero throttle in still water) leaves
+    /// the state unchanged, so its value is r_f(a) + gamma V(p) with V(p) the best that is really
+    /// reachable from p: the largest Q of the moving actions, each with its crash check along the
+    /// continuous path, or 0 (never moving) if that is larger (see [`Scenario::stay_value`]).
+    ///
+    /// Deviation: eq. 5.2 reads V at the end point for every action; for an action that stays
+    /// put that is V interpolated at p from grid neighbours whose own moves may be blocked from p,
+    /// which can outvalue every feasible move there and stall the agent (issue 4, docs/nav.md).
     #[inline]
     #[must_use]
     pub fn action_value(&self, p: [f64; 2], w: [f64; 2], a: usize, interp: Interpolation) -> f64 {
+        let (m, fuel) = self.moves[a];
+        let v = [m[0] + w[0], m[1] + w[1]];
+        if v == [0.0, 0.0] {
+            let best_move = (0..self.moves.len())
+                .filter(|&b| !self.stays(b, w))
+                .map(|b| self.moving_value(p, w, b, interp))
+                .fold(f64::NEG_INFINITY, f64::max);
+            return self.stay_value(fuel, best_move);
+        }
+        self.moving_value(p, w, a, interp)
+    }
+
+    /// [`Scenario::action_value`] of every movement action into `q`, the moving ones evaluated
+    /// once and each staying one derived from their maximum.
+    pub fn action_values(&self, p: [f64; 2], w: [f64; 2], interp: Interpolation, q: &mut [f64]) {
+        let mut best_move = f64::NEG_INFINITY;
+        for (a, qa) in q.iter_mut().enumerate() {
+            if !self.stays(a, w) {
+                *qa = self.moving_value(p, w, a, interp);
+                best_move = best_move.max(*qa);
+            }
+        }
+        for (a, qa) in q.iter_mut().enumerate() {
+            if self.stays(a, w) {
+                *qa = self.stay_value(self.moves[a].1, best_move);
+            }
+        }
+    }
+
+    /// Q of an action that leaves the submarine where it is: r_f + gamma max(0, `best_move`),
+    /// the discounted value of the best real move later (`best_move`, the largest Q of the moving
+    /// actions) or of never moving (0, the floor the grid DP's V_0 = 0 start gives every water
+    /// cell). At a grid point with nearest-cell V this is what Algorithm 8.6's fixed point gives
+    /// the stay action (gamma V(c) with V(c) = max(Q_moves, gamma V(c)) = max(Q_moves, 0)), and
+    /// whenever some move has a positive value the move beats staying.
+    #[inline]
+    fn stay_value(&self, fuel: f64, best_move: f64) -> f64 {
+        fuel + self.config.discount * best_move.max(0.0)
+    }
+
+    /// Whether action `a` under current `w` does not move the submarine (M + w = 0).
+    #[inline]
+    fn stays(&self, a: usize, w: [f64; 2]) -> bool {
+        let m = self.moves[a].0;
+        [m[0] + w[0], m[1] + w[1]] == [0.0, 0.0]
+    }
+
+    /// Eq. 5.2's Q of an action that moves: crash check along the straight path, then the target
+    /// or gamma V at the end point.
+    #[inline]
+    fn moving_value(&self, p: [f64; 2], w: [f64; 2], a: usize, interp: Interpolation) -> f64 {
         let (m, fuel) = self.moves[a];
         let v = [m[0] + w[0], m[1] + w[1]];
         if !self.path_is_clear(p, v) {
@@ -216,11 +276,12 @@ impl Scenario {
     /// maximiser on ties), and its value.
     #[must_use]
     pub fn dp_action(&self, p: [f64; 2], interp: Interpolation) -> (usize, f64) {
+        let mut q = vec![0.0; self.moves.len()];
+        self.action_values(p, [0.0, 0.0], interp, &mut q);
         let mut best = (0, f64::NEG_INFINITY);
-        for a in 0..self.config.n_moves() {
-            let q = self.action_value(p, [0.0, 0.0], a, interp);
-            if q > best.1 {
-                best = (a, q);
+        for (a, &qa) in q.iter().enumerate() {
+            if qa > best.1 {
+                best = (a, qa);
             }
         }
         best

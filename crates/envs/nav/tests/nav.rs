@@ -34,6 +34,74 @@ fn without_current_every_reachable_start_succeeds() {
     }
 }
 
+/// Regression for issue 4 (item 7, <https://github.com/gomdp/gomdp/issues/4>): on these
+/// thesis-scale charts (`SweepConfig::thesis(0)`, high density) the W = 0 policy used to reach a
+/// point off a cell centre beside a narrow passage where every useful move crosses land, value
+/// zero throttle as gamma V(p) and stay there until the 25-move limit. Zero throttle is now
+/// valued by the best move really reachable from p, so the episodes succeed.
+#[test]
+fn issue_4_zero_current_never_stalls_beside_a_narrow_passage() {
+    let sweep = SweepConfig::thesis(0);
+    let high = sweep.densities.iter().position(|d| d.name == "high").unwrap();
+    for (chart, start_idx) in [(34, 6), (195, 3)] {
+        let (stream, n_islands) = sweep.chart_identity(high, chart);
+        let scn = Scenario::sample(&sweep.nav, stream, n_islands).unwrap();
+        let start = gomdp_nav::sweep::sweep_starts(&scn, stream, sweep.starts_per_chart).unwrap()[start_idx];
+        assert!(scn.is_reachable(start));
+        let (cfg, grid, hazard) = (scn.config(), *scn.grid(), scn.hazard());
+        for growth in [0.0, 1.0] {
+            let nav = Navigator::new(&scn, nav_config(growth, 0.0));
+            let v = sail(&Sea::new(&scn, 0.0), &nav, start);
+            assert_eq!(v.outcome, NavOutcome::Success, "high chart {chart} start {start_idx} growth {growth}");
+            assert!(v.moves <= 12, "{} moves", v.moves);
+            assert!(v.waypoints.iter().all(|wp| cfg.speed(wp.action) > 0.0));
+        }
+        // The trap is on this path: at some waypoint eq. 5.2 read literally (zero throttle worth
+        // gamma V(p), bilinear) beats every move, so the old policy stopped there.
+        let nav = Navigator::new(&scn, nav_config(0.0, 0.0));
+        let v = sail(&Sea::new(&scn, 0.0), &nav, start);
+        let trapped = v.waypoints.iter().any(|wp| {
+            let mut q = vec![0.0; cfg.n_moves()];
+            scn.action_values(wp.position, [0.0, 0.0], Interpolation::Bilinear, &mut q);
+            let best_move = (0..cfg.n_moves()).filter(|&a| cfg.speed(a) > 0.0).map(|a| q[a]).fold(f64::NEG_INFINITY, f64::max);
+            cfg.discount * scn.value().at(&grid, hazard, wp.position, Interpolation::Bilinear) > best_move
+        });
+        assert!(trapped, "high chart {chart} start {start_idx}: no waypoint where staying used to win");
+    }
+}
+
+/// Zero throttle in still water is worth gamma max(0, best move's Q), from the bulk and the
+/// single-action evaluations alike; with a current it is a drift valued like any move.
+#[test]
+fn zero_throttle_is_valued_by_the_best_reachable_move() {
+    for scn in scenarios() {
+        let cfg = scn.config();
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut q = vec![0.0; cfg.n_moves()];
+        for _ in 0..20 {
+            let p = scn.sample_start(&mut rng).unwrap();
+            scn.action_values(p, [0.0, 0.0], Interpolation::Bilinear, &mut q);
+            let best_move = (0..cfg.n_moves()).filter(|&a| cfg.speed(a) > 0.0).map(|a| q[a]).fold(f64::NEG_INFINITY, f64::max);
+            for a in 0..cfg.n_moves() {
+                assert_eq!(q[a], scn.action_value(p, [0.0, 0.0], a, Interpolation::Bilinear), "action {a}");
+                if cfg.speed(a) == 0.0 {
+                    assert_eq!(q[a], cfg.discount * best_move.max(0.0));
+                }
+            }
+            // A reachable start has a move of positive value, and the DP policy takes it.
+            assert!(best_move > 0.0);
+            assert!(cfg.speed(scn.dp_action(p, Interpolation::Bilinear).0) > 0.0);
+            // With a current, zero throttle drifts: eq. 5.2 at the drifted end point.
+            let w = [0.05, -0.03];
+            let drift = scn.action_value(p, w, 0, Interpolation::Bilinear);
+            let end = [p[0] + w[0], p[1] + w[1]];
+            if scn.path_is_clear(p, w) && !scn.in_target(end) {
+                assert_eq!(drift, cfg.discount * scn.value().at(scn.grid(), scn.hazard(), end, Interpolation::Bilinear));
+            }
+        }
+    }
+}
+
 #[test]
 fn growth_zero_is_the_still_water_dp_policy() {
     for scn in scenarios() {

@@ -1,0 +1,46 @@
+//! The zero-current slice of the thesis-scale sweep (issue 4, item 7): every chart x start of
+//! `SweepConfig::thesis(seed)` at w_max = 0 for each growth rate, printing the episodes that do
+//! not succeed: `cargo run --release -p gomdp-nav --example zero_current -- [SEED]`.
+use gomdp_nav::sweep::{SweepConfig, sweep_starts};
+use gomdp_nav::{NavOutcome, Navigator, NavigatorConfig, Scenario, Sea, sail};
+use rayon::prelude::*;
+
+fn main() {
+    let seed = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(0);
+    let cfg = SweepConfig::thesis(seed);
+    let t = std::time::Instant::now();
+    let shards: Vec<(usize, usize)> =
+        cfg.densities.iter().enumerate().flat_map(|(d, dens)| (0..dens.charts).map(move |c| (d, c))).collect();
+    let results: Vec<(usize, Vec<String>)> = shards
+        .par_iter()
+        .map(|&(d, c)| {
+            let (stream, n_islands) = cfg.chart_identity(d, c);
+            let scn = Scenario::sample(&cfg.nav, stream, n_islands).expect("thesis chart samples");
+            let starts = sweep_starts(&scn, stream, cfg.starts_per_chart).expect("thesis starts sample");
+            let mut failures = Vec::new();
+            let mut episodes = 0;
+            for (s, start) in starts.iter().enumerate() {
+                for &growth in &cfg.growth {
+                    let nav = Navigator::new(&scn, NavigatorConfig { growth, w_max: 0.0, rule: cfg.rule, interpolation: cfg.interpolation });
+                    let v = sail(&Sea::new(&scn, 0.0), &nav, *start);
+                    episodes += 1;
+                    if v.outcome != NavOutcome::Success {
+                        failures.push(format!(
+                            "{} chart {c} (seed {stream}, N {n_islands}) start {s} {start:?} growth {growth}: {} after {} moves",
+                            cfg.densities[d].name,
+                            v.outcome.label(),
+                            v.moves
+                        ));
+                    }
+                }
+            }
+            (episodes, failures)
+        })
+        .collect();
+    let episodes: usize = results.iter().map(|r| r.0).sum();
+    let failures: Vec<&String> = results.iter().flat_map(|r| &r.1).collect();
+    for f in &failures {
+        println!("{f}");
+    }
+    println!("{} of {episodes} zero-current episodes fail ({} charts, seed {seed}) in {:?}", failures.len(), shards.len(), t.elapsed());
+}
