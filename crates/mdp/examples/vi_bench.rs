@@ -268,31 +268,46 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
     let compact_setup_s = t.elapsed().as_secs_f64();
     let mut others = serde_json::Map::new();
     let write_policy = |name: &str, policy: &[u32]| write_npy(&out_dir.join(format!("policy_{name}.npy")), &Npy::I32(policy.iter().map(|a| *a as i32).collect()), &[n]);
-    let solvers: [(&str, usize, &dyn Fn() -> gomdp_mdp::Result<SweepSolution>); 4] = [
-        ("compact", repeats, &|| model.value_iteration_compact(&compact, GatherPrecision::F64, &span_config)),
-        ("compact_f32_gather", repeats, &|| model.value_iteration_compact(&compact, GatherPrecision::F32, &span_config)),
-        ("mpi", repeats, &|| model.modified_policy_iteration(&span_config, 10)),
-        ("gs", if skip_gs { 0 } else { 1 }, &|| model.gauss_seidel(&span_config)),
+    // Round-robin: every solver (plain VI again too) runs once per round, so that each one's
+    // best time is taken over the same stretch of a shared machine's load.
+    let solvers: [(&str, bool, &dyn Fn() -> gomdp_mdp::Result<SweepSolution>); 5] = [
+        ("vi", true, &|| model.value_iteration(&span_config)),
+        ("compact", true, &|| model.value_iteration_compact(&compact, GatherPrecision::F64, &span_config)),
+        ("compact_f32_gather", true, &|| model.value_iteration_compact(&compact, GatherPrecision::F32, &span_config)),
+        ("mpi", true, &|| model.modified_policy_iteration(&span_config, 10)),
+        ("gs", !skip_gs, &|| model.gauss_seidel(&span_config)),
     ];
-    for (name, reps, solver) in solvers {
-        if reps == 0 {
-            continue;
-        }
-        let mut best = f64::INFINITY;
-        let mut sol = solver()?;
-        for _ in 0..reps {
+    let mut best = [f64::INFINITY; 5];
+    let mut solutions: Vec<Option<SweepSolution>> = vec![None, None, None, None, None];
+    for round in 0..repeats.max(1) {
+        for (k, (name, run, solver)) in solvers.iter().enumerate() {
+            // Gauss-Seidel (one thread, hundreds of sweeps) runs in the first round only.
+            if !*run || (*name == "gs" && round > 0) {
+                continue;
+            }
             let t = Instant::now();
-            sol = solver()?;
-            best = best.min(t.elapsed().as_secs_f64());
+            let sol = solver()?;
+            best[k] = best[k].min(t.elapsed().as_secs_f64());
+            solutions[k] = Some(sol);
+        }
+    }
+    for (k, ((name, _, _), sol)) in solvers.iter().zip(solutions).enumerate() {
+        let Some(sol) = sol else { continue };
+        let best = best[k];
+        if *name == "vi" {
+            println!("gomdp VI again, round-robin with the solvers below: {best:.3} s best of {repeats}");
+            span_s = span_s.min(best);
+            continue;
         }
         let vs_vi = sol.policy.iter().zip(&span.policy).filter(|(a, b)| a != b).count();
         let (vs_star, gap) = star_q_gap(&sol.policy);
         println!(
-            "gomdp {name}: {best:.3} s best of {reps}; {} sweeps ({} on f32, {} evaluation sweeps); converged {}; policy differs from VI's in {vs_vi}, from V*'s in {vs_star} states (largest Q*-gap {gap:.2e}); bound {:.3e}",
+            "gomdp {name}: {best:.3} s best of {}; {} sweeps ({} on f32, {} evaluation sweeps); converged {}; policy differs from VI's in {vs_vi}, from V*'s in {vs_star} states (largest Q*-gap {gap:.2e}); bound {:.3e}",
+            if *name == "gs" { 1 } else { repeats },
             sol.iterations, sol.compact_sweeps, sol.evaluation_sweeps, sol.converged, sol.bound
         );
         write_policy(name, &sol.policy)?;
-        others.insert(name.into(), serde_json::json!({"seconds": best, "iterations": sol.iterations, "compact_sweeps": sol.compact_sweeps,
+        others.insert((*name).into(), serde_json::json!({"seconds": best, "iterations": sol.iterations, "compact_sweeps": sol.compact_sweeps,
             "evaluation_sweeps": sol.evaluation_sweeps, "converged": sol.converged, "bound": sol.bound,
             "policy_disagreements_vs_vi": vs_vi, "policy_disagreements_vs_star": vs_star, "max_q_gap_vs_star": gap}));
     }
