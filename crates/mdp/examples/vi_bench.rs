@@ -34,6 +34,9 @@ use gomdp_mdp::sweep::{CompactModel, GatherPrecision, PackedMdp, Probability, Ra
 
 type BoxError = Box<dyn std::error::Error>;
 
+/// One timed solver run of `solve`.
+type Solver<'a> = dyn Fn() -> gomdp_mdp::Result<SweepSolution> + 'a;
+
 fn main() {
     if let Err(err) = run() {
         eprintln!("error: {err}");
@@ -270,7 +273,7 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
     let write_policy = |name: &str, policy: &[u32]| write_npy(&out_dir.join(format!("policy_{name}.npy")), &Npy::I32(policy.iter().map(|a| *a as i32).collect()), &[n]);
     // Round-robin: every solver (plain VI again too) runs once per round, so that each one's
     // best time is taken over the same stretch of a shared machine's load.
-    let solvers: [(&str, bool, &dyn Fn() -> gomdp_mdp::Result<SweepSolution>); 5] = [
+    let solvers: [(&str, bool, &Solver); 5] = [
         ("vi", true, &|| model.value_iteration(&span_config)),
         ("compact", true, &|| model.value_iteration_compact(&compact, GatherPrecision::F64, &span_config)),
         ("compact_f32_gather", true, &|| model.value_iteration_compact(&compact, GatherPrecision::F32, &span_config)),
