@@ -14,6 +14,10 @@
 //!   at w_max = 0 the growth rate changes nothing (§5.5).
 //! - **Growth 0.** The agent "assumes there does not exist any water current" (§5.5): Ŵ = 0 and
 //!   sigma = 0 throughout, so the policy is exactly the W = 0 DP policy at the dead-reckoned position.
+//! - **Zero throttle in still water.** Where an action does not move the submarine (M + w = 0),
+//!   each sample values it by the best move really reachable from the sample's start
+//!   ([`Scenario::action_value`]), not by gamma V read at the same point, which could stall the
+//!   agent beside a narrow passage (issue 4). The plain DP policy uses the same rule.
 //! - **Measurement test.** Alg. 8.7 compares the "minimal value" V_min with the measurement costs;
 //!   we read V_min as the expected loss from uncertainty, Q(p̂, 0, Ŵ, 0, a*) - max_a Q(p̂, sigma_p,
 //!   Ŵ, sigma_w, a) + sigma_p + sigma_w (what a perfect measurement could recover this step, plus

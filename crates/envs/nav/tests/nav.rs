@@ -82,10 +82,10 @@ fn zero_throttle_is_valued_by_the_best_reachable_move() {
             let p = scn.sample_start(&mut rng).unwrap();
             scn.action_values(p, [0.0, 0.0], Interpolation::Bilinear, &mut q);
             let best_move = (0..cfg.n_moves()).filter(|&a| cfg.speed(a) > 0.0).map(|a| q[a]).fold(f64::NEG_INFINITY, f64::max);
-            for a in 0..cfg.n_moves() {
-                assert_eq!(q[a], scn.action_value(p, [0.0, 0.0], a, Interpolation::Bilinear), "action {a}");
+            for (a, &qa) in q.iter().enumerate() {
+                assert_eq!(qa, scn.action_value(p, [0.0, 0.0], a, Interpolation::Bilinear), "action {a}");
                 if cfg.speed(a) == 0.0 {
-                    assert_eq!(q[a], cfg.discount * best_move.max(0.0));
+                    assert_eq!(qa, cfg.discount * best_move.max(0.0));
                 }
             }
             // A reachable start has a move of positive value, and the DP policy takes it.
