@@ -51,6 +51,8 @@ pub struct VecEnv {
     truncated: Vec<bool>,
     infos: Vec<Info>,
     needs_reset: Vec<bool>,
+    /// Fewest sub-environments one rayon task steps (see [`VecEnv::with_min_envs_per_task`]).
+    min_envs_per_task: usize,
 }
 
 impl VecEnv {
@@ -82,7 +84,21 @@ impl VecEnv {
             truncated: vec![false; n],
             infos: vec![Info::new(); n],
             needs_reset: vec![true; n],
+            min_envs_per_task: 1,
         })
+    }
+
+    /// Steps at least `k` sub-environments per rayon task (default 1: every environment may run
+    /// on its own thread).
+    ///
+    /// Waking rayon's idle threads costs about 10 us per step call, more than a whole step of a
+    /// microsecond-scale environment: with `k` at least `num_envs / 2` a batch runs on the calling
+    /// thread alone. Results do not depend on `k` (each environment owns its row and its RNG).
+    /// Measured in `cargo bench -p gomdp-chem --bench rxn` (`vec-step`, docs/chem.md).
+    #[must_use]
+    pub fn with_min_envs_per_task(mut self, k: usize) -> Self {
+        self.min_envs_per_task = k.max(1);
+        self
     }
 
     /// Number of sub-environments.
@@ -117,6 +133,7 @@ impl VecEnv {
             .par_iter_mut()
             .zip(self.observations.par_chunks_mut(dim.max(1)))
             .enumerate()
+            .with_min_len(self.min_envs_per_task)
             .map(|(i, (env, obs))| env.reset_into(seed.map(|s| derive_seed(s, i as u64)), &mut obs[..dim]))
             .collect();
         for (i, r) in results.into_iter().enumerate() {
@@ -148,6 +165,7 @@ impl VecEnv {
             .zip(self.infos.par_iter_mut())
             .zip(self.needs_reset.par_iter_mut())
             .zip(actions.par_iter())
+            .with_min_len(self.min_envs_per_task)
             .map(|((((((((env, obs), final_obs), reward), term), trunc), info), needs_reset), action)| {
                 let obs = &mut obs[..dim];
                 let mut run = || -> Result<()> {

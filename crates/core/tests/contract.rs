@@ -119,9 +119,13 @@ fn vec_env(n: usize, mode: AutoresetMode) -> VecEnv {
 }
 
 fn trace(n: usize, mode: AutoresetMode, threads: usize) -> Vec<f32> {
+    trace_tasks(n, mode, threads, 1)
+}
+
+fn trace_tasks(n: usize, mode: AutoresetMode, threads: usize, min_envs_per_task: usize) -> Vec<f32> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
-        let mut venv = vec_env(n, mode);
+        let mut venv = vec_env(n, mode).with_min_envs_per_task(min_envs_per_task);
         let mut out = venv.reset(Some(123)).unwrap().to_vec();
         let actions: Vec<Action> = (0..n).map(|i| Action::Discrete(i % 2)).collect();
         for _ in 0..200 {
@@ -139,6 +143,10 @@ fn vec_env_is_bitwise_reproducible_across_thread_counts() {
     for mode in [AutoresetMode::NextStep, AutoresetMode::SameStep] {
         assert_eq!(trace(16, mode, 1), trace(16, mode, 2));
         assert_eq!(trace(16, mode, 1), trace(16, mode, 4));
+        // Batching environments into tasks (8 per task: two tasks; 16: the calling thread alone)
+        // changes who steps a row, never what it holds.
+        assert_eq!(trace(16, mode, 1), trace_tasks(16, mode, 2, 8));
+        assert_eq!(trace(16, mode, 1), trace_tasks(16, mode, 4, 16));
     }
 }
 

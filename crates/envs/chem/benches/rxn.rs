@@ -82,13 +82,15 @@ fn bench_steps(c: &mut Criterion) {
 fn bench_vec_env(c: &mut Criterion) {
     let mut reg = Registry::new();
     gomdp_chem::register(&mut reg);
-    for n_envs in [1usize, 2, 8] {
+    // (envs, fewest envs per rayon task): task size 1 is the default; n/2 gives one task per
+    // core on this 2-core machine; n runs the batch on the calling thread (the sequential base).
+    for (n_envs, per_task) in [(1usize, 1usize), (2, 1), (2, 2), (8, 1), (8, 4), (8, 8), (64, 1), (64, 32), (64, 64), (256, 1), (256, 256)] {
         let envs = (0..n_envs).map(|_| reg.make("gomdp/GenWurtzReact-v2", &EnvOptions::new()).unwrap()).collect();
-        let mut vec_env = VecEnv::new(envs, AutoresetMode::SameStep).unwrap();
+        let mut vec_env = VecEnv::new(envs, AutoresetMode::SameStep).unwrap().with_min_envs_per_task(per_task);
         vec_env.reset(Some(0)).unwrap();
         let mut policy = ReactionPolicy::random(5, 3);
         let actions: Vec<Action> = (0..n_envs).map(|_| policy.act(&[])).collect();
-        c.bench_function(&format!("rxn/GenWurtzReact-v2/vec-step/envs-{n_envs}"), |b| {
+        c.bench_function(&format!("rxn/GenWurtzReact-v2/vec-step/envs-{n_envs}/per-task-{per_task}"), |b| {
             b.iter(|| vec_env.step(black_box(&actions)).unwrap());
         });
     }
