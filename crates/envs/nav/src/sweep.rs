@@ -321,7 +321,10 @@ impl ShardSelection {
 
     /// The selection `index` of `count`, checked.
     pub fn new(index: usize, count: usize) -> Result<Self> {
-        if count == 0 || index >= count {
+        if count == 0 {
+            return Err(Error::Config("shard count must be at least 1, got 0".into()));
+        }
+        if index >= count {
             return Err(Error::Config(format!("shard index {index} is not in 0..{count}")));
         }
         Ok(ShardSelection { index, count })
@@ -646,7 +649,10 @@ mod tests {
         for s in 0..cfg.n_shards() {
             assert_eq!(sel.iter().filter(|x| x.contains(s)).count(), 1);
         }
-        assert!(ShardSelection::new(0, 0).is_err() && ShardSelection::all().is_all());
+        let zero = ShardSelection::new(0, 0).unwrap_err().to_string();
+        assert!(zero.contains("shard count must be at least 1"), "{zero}");
+        assert!(ShardSelection::new(3, 3).unwrap_err().to_string().contains("shard index 3 is not in 0..3"));
+        assert!(ShardSelection::all().is_all());
         // One tenth of the thesis sweep keeps its 100 / 150 / 250 proportions.
         let tenth = ShardSelection::new(0, 10).unwrap();
         let per_class: Vec<usize> = (0..3)
