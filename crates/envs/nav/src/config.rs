@@ -20,6 +20,8 @@ use crate::error::{Error, Result};
 /// | `discount` | 0.9 | 0.9 | discount of the value function |
 /// | `grid` | 152 | 152 | value-function grid points per side |
 /// | `substeps` | 40 | 5 | Euler sub-steps of the true motion per action |
+/// | `crash_check` | whole cell (Alg. 8.6: cell centre) | whole cell | where the W = 0 value function's crash check starts from ([`CrashCheck`]) |
+/// | `still_lookahead` | capped (eq. 5.2: one step) | capped | how a still-water decision values an end point ([`StillLookahead`]) |
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct NavConfig {
     /// The distribution of charts.
@@ -49,6 +51,78 @@ pub struct NavConfig {
     /// Euler sub-steps integrating the true motion d' = M + W(d) over one action (eq. 5.1), each
     /// checked for a crash.
     pub substeps: usize,
+    /// Which points of a grid cell the W = 0 value function's crash check starts from
+    /// ([`CrashCheck`]; default [`CrashCheck::WholeCell`]). A configuration stored without this
+    /// field (written before it existed) reads as [`CrashCheck::CellCentre`], the rule it ran with.
+    #[serde(default = "CrashCheck::cell_centre")]
+    pub crash_check: CrashCheck,
+    /// How a decision in still water (a point belief with assumed current 0: growth 0, or
+    /// w_max = 0) values the end point of a move ([`StillLookahead`]; default
+    /// [`StillLookahead::Capped`]). A configuration stored without this field reads as
+    /// [`StillLookahead::OneStep`], the rule it ran with.
+    #[serde(default = "StillLookahead::one_step")]
+    pub still_lookahead: StillLookahead,
+}
+
+/// How a still-water decision (eq. 5.2 at a point belief with assumed current 0) values the end
+/// point e = p + M of a move that neither crashes nor ends in the target.
+///
+/// V read at e (bilinearly, between grid points) can exceed everything that is reachable from e:
+/// the grid DP's cells are valued by the moves of their centres, and beside a coast a move that
+/// lands a little off the centre's end point can fall into much worse cells. The one-step
+/// lookahead then hops between two points that each see the other's inflated V, until the move
+/// limit (issue 4: seeds 1 and 2 of `SweepConfig::thesis`, docs/nav.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum StillLookahead {
+    /// r_f + gamma V(e), eq. 5.2 as printed (with the zero-throttle rule of
+    /// [`crate::Scenario::action_value`]).
+    OneStep,
+    /// r_f + gamma min(V(e), max(0, Q*(e))), with Q*(e) the largest one-step value of the moves
+    /// from e, each with its crash check along the real path: V at e is never credited above what
+    /// the same lookahead can realise from e (0: staying there). This is one Bellman backup of
+    /// the interpolated V at e, the rule the zero-throttle action already follows at e = p. At a
+    /// point where V(e) is reachable it changes nothing; it only lowers inflated end points.
+    ///
+    /// Deviation: eq. 5.2 reads V(e) directly.
+    Capped,
+}
+
+impl StillLookahead {
+    /// [`StillLookahead::OneStep`], the rule of configurations stored before the field existed.
+    #[must_use]
+    pub fn one_step() -> Self {
+        StillLookahead::OneStep
+    }
+}
+
+/// Where the crash check of the W = 0 value function's successors (Algorithm 8.6) starts.
+///
+/// The policy acts from continuous points and checks its own moves from there; the grid DP values
+/// each cell by the moves of one representative point. With [`CrashCheck::CellCentre`] a cell can be
+/// valued by a move that is blocked from most of the cell (a path past a coast that only the
+/// centre clears), and the policy, reading that value beside the centre, can be drawn to points
+/// from which the move does not exist and cycle between them (issue 4: high chart 144 start 9 of
+/// `SweepConfig::thesis(0)`, docs/nav.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum CrashCheck {
+    /// From the cell centre only: the grid point of Algorithm 8.6 as written.
+    CellCentre,
+    /// From every point of the cell: a move is feasible for the cell only if the square the cell
+    /// sweeps along the move misses every hazard cell, so a cell's value is built from moves that
+    /// exist from anywhere in it. The successor is still the cell of the centre's end point.
+    ///
+    /// Deviation: Algorithm 8.6 checks its grid points only; this is a conservative crash check
+    /// (a move feasible from the centre can be infeasible for the cell). It changes no cell of a
+    /// chart without islands.
+    WholeCell,
+}
+
+impl CrashCheck {
+    /// [`CrashCheck::CellCentre`], the rule of configurations stored before the field existed.
+    #[must_use]
+    pub fn cell_centre() -> Self {
+        CrashCheck::CellCentre
+    }
 }
 
 impl NavConfig {
@@ -69,6 +143,8 @@ impl NavConfig {
             discount: 0.9,
             grid: 152,
             substeps: 40,
+            crash_check: CrashCheck::WholeCell,
+            still_lookahead: StillLookahead::Capped,
         }
     }
 

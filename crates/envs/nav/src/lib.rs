@@ -46,7 +46,7 @@ mod value;
 mod voyage;
 
 pub use chart::{CURRENT_SCALE_RESOLUTION, Chart, ChartParams, Island, Target, torus_delta, wrap};
-pub use config::NavConfig;
+pub use config::{CrashCheck, NavConfig, StillLookahead};
 pub use current::{max_norm_signed_sum, max_norm_signs};
 pub use env::{NAUTICAL_NAV_ID, NauticalNav, NauticalNavConfig, OBS_HEADER, OBS_PER_ISLAND, register};
 pub use error::{Error, Result};

@@ -18,6 +18,11 @@
 //!   each sample values it by the best move really reachable from the sample's start
 //!   ([`Scenario::action_value`]), not by gamma V read at the same point, which could stall the
 //!   agent beside a narrow passage (issue 4). The plain DP policy uses the same rule.
+//! - **Still-water end points.** In still water (w = 0: every decision at growth 0 or w_max = 0)
+//!   a move's end point e is credited with min(V(e), best real move from e) rather than V(e)
+//!   ([`crate::StillLookahead::Capped`], [`Scenario::action_values`]), so the lookahead cannot
+//!   hop between two points that each see the other's inflated V (issue 4). The plain DP policy
+//!   uses the same rule.
 //! - **Measurement test.** Alg. 8.7 compares the "minimal value" V_min with the measurement costs;
 //!   we read V_min as the expected loss from uncertainty, Q(p̂, 0, Ŵ, 0, a*) - max_a Q(p̂, sigma_p,
 //!   Ŵ, sigma_w, a) + sigma_p + sigma_w (what a perfect measurement could recover this step, plus

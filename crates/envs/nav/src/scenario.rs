@@ -6,7 +6,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::chart::{Chart, Target, wrap};
-use crate::config::NavConfig;
+use crate::config::{NavConfig, StillLookahead};
 use crate::error::{Error, Result};
 use crate::value::{CurrentModel, Interpolation, ValueFunction};
 
@@ -203,14 +203,26 @@ impl Scenario {
     /// reachable from p: the largest Q of the moving actions, each with its crash check along the
     /// continuous path, or 0 (never moving) if that is larger (see [`Scenario::stay_value`]).
     ///
+    /// In still water (w = 0) with [`StillLookahead::Capped`] (the default) a move that neither
+    /// crashes nor reaches the target is worth r_f(a) + gamma min(V(e), max(0, Q*(e))) instead,
+    /// Q*(e) the largest one-step Q of the moves from its end point e ([`StillLookahead`]), and
+    /// staying is valued by the best such move.
+    ///
     /// Deviation: eq. 5.2 reads V at the end point for every action; for an action that stays
     /// put that is V interpolated at p from grid neighbours whose own moves may be blocked from p,
     /// which can outvalue every feasible move there and stall the agent (issue 4, docs/nav.md).
-    #[inline]
     #[must_use]
     pub fn action_value(&self, p: [f64; 2], w: [f64; 2], a: usize, interp: Interpolation) -> f64 {
         let (m, fuel) = self.moves[a];
         let v = [m[0] + w[0], m[1] + w[1]];
+        if self.capped(w) {
+            if v == [0.0, 0.0] {
+                let mut q = vec![0.0; self.moves.len()];
+                self.action_values(p, w, interp, &mut q);
+                return q[a];
+            }
+            return self.capped_value(p, a, interp);
+        }
         if v == [0.0, 0.0] {
             let best_move = (0..self.moves.len())
                 .filter(|&b| !self.stays(b, w))
@@ -223,6 +235,14 @@ impl Scenario {
 
     /// [`Scenario::action_value`] of every movement action into `q`, the moving ones evaluated
     /// once and each staying one derived from their maximum.
+    ///
+    /// With the still-water cap ([`StillLookahead::Capped`], w = 0) only the moves that can be
+    /// the maximiser are capped: moves are taken in descending one-step value (ties by index) and
+    /// capped until the next one-step value falls below the best capped value so far. Every
+    /// other move keeps its one-step value, an upper bound of its capped value and below the
+    /// maximum, so the maximum and the first maximiser of `q` are those of the capped values
+    /// (and every staying action's value is exact). This costs a few times the one-step values
+    /// instead of the 80 times that capping every move would.
     pub fn action_values(&self, p: [f64; 2], w: [f64; 2], interp: Interpolation, q: &mut [f64]) {
         let mut best_move = f64::NEG_INFINITY;
         for (a, qa) in q.iter_mut().enumerate() {
@@ -231,11 +251,50 @@ impl Scenario {
                 best_move = best_move.max(*qa);
             }
         }
+        if self.capped(w) {
+            let mut order: Vec<usize> = (0..q.len()).filter(|&a| !self.stays(a, w)).collect();
+            order.sort_by(|&x, &y| q[y].total_cmp(&q[x]).then(x.cmp(&y)));
+            best_move = f64::NEG_INFINITY;
+            for a in order {
+                if q[a] < best_move {
+                    break;
+                }
+                q[a] = self.capped_value(p, a, interp);
+                best_move = best_move.max(q[a]);
+            }
+        }
         for (a, qa) in q.iter_mut().enumerate() {
             if self.stays(a, w) {
                 *qa = self.stay_value(self.moves[a].1, best_move);
             }
         }
+    }
+
+    /// Whether a decision under assumed current `w` caps its end-point values
+    /// ([`StillLookahead::Capped`] in still water).
+    #[inline]
+    fn capped(&self, w: [f64; 2]) -> bool {
+        w == [0.0, 0.0] && self.config.still_lookahead == StillLookahead::Capped
+    }
+
+    /// The still-water value of moving action `a` from `p` under [`StillLookahead::Capped`]:
+    /// a crash or the target as in eq. 5.2, else r_f + gamma min(V(e), max(0, Q*(e))) with Q*(e)
+    /// the largest one-step Q ([`Scenario::moving_value`]) of the moves from the end point e.
+    fn capped_value(&self, p: [f64; 2], a: usize, interp: Interpolation) -> f64 {
+        let still = [0.0, 0.0];
+        let (m, fuel) = self.moves[a];
+        if !self.path_is_clear(p, m) {
+            return fuel + self.config.crash_reward;
+        }
+        let e = [p[0] + m[0], p[1] + m[1]];
+        if self.target.contains(e[0], e[1], self.chart.size()) {
+            return fuel + self.config.target_reward;
+        }
+        let onward = (0..self.moves.len())
+            .filter(|&b| !self.stays(b, still))
+            .map(|b| self.moving_value(e, still, b, interp))
+            .fold(0.0, f64::max);
+        fuel + self.config.discount * self.value.at(&self.grid, &self.hazard, e, interp).min(onward)
     }
 
     /// Q of an action that leaves the submarine where it is: r_f + gamma max(0, `best_move`),

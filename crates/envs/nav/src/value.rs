@@ -4,7 +4,7 @@
 use rayon::prelude::*;
 
 use crate::chart::{Chart, Target};
-use crate::config::NavConfig;
+use crate::config::{CrashCheck, NavConfig};
 use crate::error::{Error, Result};
 use crate::scenario::{CORNER_TIE, Grid, path_is_clear, wrap_index};
 
@@ -161,7 +161,7 @@ impl Successors {
                 }
                 let p = grid.centre(c);
                 for (a, code) in row.iter_mut().enumerate() {
-                    *code = match euler_path(grid, hazard, w, p, moves[a], ORACLE_SUBSTEPS) {
+                    *code = match euler_path(grid, hazard, w, p, moves[a], ORACLE_SUBSTEPS, config.crash_check) {
                         None => CRASH,
                         Some(e) if target.contains(e[0], e[1], size) => TARGET,
                         Some(e) => grid.cell(e[0], e[1]) as u32,
@@ -291,25 +291,33 @@ impl Successors {
     }
 }
 
-/// Successors for W = 0. From a cell centre, the cells a straight path crosses are the same
-/// offsets for every cell, and along one heading a slower action's path is a prefix of the
-/// fastest one's: so per heading we walk the fastest path's offsets once per cell (in a padded
-/// copy of the raster, no wrapping) and read every speed's crash test off the first hazard.
-/// Identical to [`path_is_clear`] from the cell centre.
+/// Successors for W = 0. The cells a straight move's crash check visits are the same offsets for
+/// every cell, and along one heading a slower action's are a prefix of the fastest one's: so per
+/// heading we walk the fastest move's offsets once per cell (in a padded copy of the raster, no
+/// wrapping) and read every speed's crash test off the first hazard. With
+/// [`CrashCheck::CellCentre`] the offsets are those of the path from the cell centre (identical to
+/// [`path_is_clear`] from the centre); with [`CrashCheck::WholeCell`] those of the square the cell
+/// sweeps ([`swept_cells`]).
 fn still_successors(config: &NavConfig, target: &Target, grid: &Grid, hazard: &[bool], codes: &mut [u32]) {
     let n = grid.n as i64;
     let n_moves = config.n_moves();
     let size = grid.size;
     let s_max = config.speeds.iter().copied().fold(0.0, f64::max);
-    // Relative offsets (dx, dy) of the fastest path per heading, with the path parameter at which
-    // each cell is entered (as a fraction of the fastest path).
+    // Relative offsets (dx, dy) of the fastest move per heading, ascending in the path parameter
+    // (a fraction of the fastest move) at which each cell is entered: a speed of fraction f
+    // crashes when a hazard is entered at t <= f (cell centre) or at some t < f (whole cell, whose
+    // square overlaps a cell on an open interval of t).
     let heading_paths: Vec<Vec<(i64, i64, f64)>> = (0..config.headings)
         .map(|k| {
             let m = config.movement((config.speeds.len() - 1) * config.headings + k);
-            let unit = if s_max > 0.0 { [m[0] / s_max, m[1] / s_max] } else { [0.0, 0.0] };
-            relative_cells([unit[0] * s_max / grid.h, unit[1] * s_max / grid.h])
+            let d = [m[0] / grid.h, m[1] / grid.h];
+            match config.crash_check {
+                CrashCheck::CellCentre => relative_cells(d),
+                CrashCheck::WholeCell => swept_cells(d),
+            }
         })
         .collect();
+    let strict = config.crash_check == CrashCheck::WholeCell;
     let pad = heading_paths.iter().flatten().map(|&(dx, dy, _)| dx.abs().max(dy.abs())).max().unwrap_or(0) + 1;
     let width = n + 2 * pad;
     let padded: Vec<bool> = (0..width * width)
@@ -348,7 +356,8 @@ fn still_successors(config: &NavConfig, target: &Target, grid: &Grid, hazard: &[
                 .map_or(f64::INFINITY, |&(_, _, t)| t);
             for (l, &frac) in fractions.iter().enumerate() {
                 let a = l * config.headings + k;
-                row[a] = if first_hazard <= frac {
+                let crashes = if strict { first_hazard < frac } else { first_hazard <= frac };
+                row[a] = if crashes {
                     CRASH
                 } else {
                     let (ex, ey) = end_offsets[a];
@@ -404,15 +413,59 @@ fn relative_cells(d: [f64; 2]) -> Vec<(i64, i64, f64)> {
     out
 }
 
-/// End of the path p' = M + W(cell(p)) from `p` over one time unit, by `substeps` Euler steps each
-/// checked against the hazard raster; `None` on a crash.
-fn euler_path(grid: &Grid, hazard: &[bool], w: &[[f64; 2]], p: [f64; 2], m: [f64; 2], substeps: usize) -> Option<[f64; 2]> {
+/// The cells (relative to the start cell [0, 1)^2, in cell units) that the start cell overlaps
+/// while it is translated by t d, t in [0, 1], with the infimum of the t at which each is first
+/// overlapped, ascending: a move of fraction f of `d` passes, from some point of the start cell,
+/// through exactly the cells entered at some t < f (for f > 0; the start cell itself at every t).
+///
+/// The translated half-open square [t dx, t dx + 1) x [t dy, t dy + 1) overlaps cell (i, j) when
+/// |t dx - i| < 1 and |t dy - j| < 1, an open interval of t per axis. Overlaps thinner than
+/// [`CORNER_TIE`] cells are ignored, so a heading whose sine or cosine is a rounding error (north:
+/// cos(pi/2) = 6e-17) does not touch the next column.
+fn swept_cells(d: [f64; 2]) -> Vec<(i64, i64, f64)> {
+    let reach = |u: f64| u.abs().ceil() as i64 + 1;
+    let mut out = Vec::new();
+    for j in -reach(d[1])..=reach(d[1]) {
+        let Some((ly, hy)) = overlap_interval(0.0, d[1], j) else { continue };
+        for i in -reach(d[0])..=reach(d[0]) {
+            let Some((lx, hx)) = overlap_interval(0.0, d[0], i) else { continue };
+            let (lo, hi) = (lx.max(ly).max(0.0), hx.min(hy).min(1.0));
+            // Overlapped at some t in [0, 1]: the start cell from t = 0 on, others from t > lo.
+            if (i, j) == (0, 0) {
+                out.push((0, 0, f64::NEG_INFINITY));
+            } else if lo < hi {
+                out.push((i, j, lo));
+            }
+        }
+    }
+    out.sort_by(|a, b| a.2.total_cmp(&b.2));
+    out
+}
+
+/// End of the path p' = M + W(cell(p)) from the centre `p` of a cell over one time unit, by
+/// `substeps` Euler steps each checked against the hazard raster; `None` on a crash. With
+/// [`CrashCheck::WholeCell`] each step checks the square of side h around the path point (the
+/// cell, carried along: under this integration every point of the cell moves with the centre's
+/// current), with the cell-centre rule the path point alone.
+fn euler_path(
+    grid: &Grid,
+    hazard: &[bool],
+    w: &[[f64; 2]],
+    p: [f64; 2],
+    m: [f64; 2],
+    substeps: usize,
+    check: CrashCheck,
+) -> Option<[f64; 2]> {
     let dt = 1.0 / substeps as f64;
     let mut x = p;
     for _ in 0..substeps {
         let wc = w[grid.cell(x[0], x[1])];
         let v = [(m[0] + wc[0]) * dt, (m[1] + wc[1]) * dt];
-        if !path_is_clear(grid, hazard, x, v) {
+        let clear = match check {
+            CrashCheck::CellCentre => path_is_clear(grid, hazard, x, v),
+            CrashCheck::WholeCell => square_path_is_clear(grid, hazard, [x[0] / grid.h - 0.5, x[1] / grid.h - 0.5], [v[0] / grid.h, v[1] / grid.h]),
+        };
+        if !clear {
             return None;
         }
         x = [x[0] + v[0], x[1] + v[1]];
@@ -420,15 +473,50 @@ fn euler_path(grid: &Grid, hazard: &[bool], w: &[[f64; 2]], p: [f64; 2], m: [f64
     Some(x)
 }
 
+/// The open interval of t over which the unit interval [o + t u, o + t u + 1) overlaps the cell
+/// interval [k, k + 1) by more than [`CORNER_TIE`] (|o + t u - k| < 1 - tie), or `None`.
+#[inline]
+fn overlap_interval(o: f64, u: f64, k: i64) -> Option<(f64, f64)> {
+    let w = 1.0 - CORNER_TIE;
+    let k = k as f64 - o;
+    if u == 0.0 {
+        return (k.abs() < w).then_some((f64::NEG_INFINITY, f64::INFINITY));
+    }
+    let (a, b) = ((k - w) / u, (k + w) / u);
+    Some(if u > 0.0 { (a, b) } else { (b, a) })
+}
+
+/// Whether the square [x, x + 1) x [y, y + 1) (lower corner `corner`, in cell units) misses
+/// every hazard cell while it is translated by t d, t in [0, 1] (the whole-cell crash check of
+/// one straight segment, periodic).
+fn square_path_is_clear(grid: &Grid, hazard: &[bool], corner: [f64; 2], d: [f64; 2]) -> bool {
+    let n = grid.n as i64;
+    let range = |o: f64, u: f64| ((o + u.min(0.0)).floor() as i64 - 1, (o + u.max(0.0)).ceil() as i64 + 1);
+    let (jlo, jhi) = range(corner[1], d[1]);
+    let (ilo, ihi) = range(corner[0], d[0]);
+    for j in jlo..=jhi {
+        let Some((ly, hy)) = overlap_interval(corner[1], d[1], j) else { continue };
+        for i in ilo..=ihi {
+            let Some((lx, hx)) = overlap_interval(corner[0], d[0], i) else { continue };
+            let (lo, hi) = (lx.max(ly).max(0.0), hx.min(hy).min(1.0));
+            if lo < hi && hazard[(wrap_index(j, n) * n + wrap_index(i, n)) as usize] {
+                return false;
+            }
+        }
+    }
+    true
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::scenario::{Scenario, hazard_raster};
 
-    /// The offset-table successors equal a direct cell-by-cell path test from every cell centre.
+    /// With the cell-centre rule the offset-table successors equal a direct cell-by-cell path test
+    /// from every cell centre.
     #[test]
     fn still_successors_equal_direct_path_tests() {
-        let config = NavConfig::thesis();
+        let config = NavConfig { crash_check: CrashCheck::CellCentre, ..NavConfig::thesis() };
         let scn = Scenario::sample(&config, 21, 14).unwrap();
         let (grid, target) = (*scn.grid(), *scn.target());
         let hazard = hazard_raster(scn.chart(), &grid);
@@ -455,5 +543,77 @@ mod tests {
             }
         }
         assert_eq!(mismatches, 0);
+    }
+
+    /// The whole-cell rule against paths from points of the cell: a move crashes for the cell
+    /// exactly when the straight path from some point of the cell crosses a hazard cell. Every
+    /// move that crashes from one of 11 x 11 points spread over the cell (corners and edges
+    /// included) crashes for the cell (the rule is conservative), every move that crashes for the
+    /// cell crashes from some point of a 41 x 41 lattice or passes within a lattice spacing of a
+    /// hazard cell (the rule is tight up to the lattice), and it never allows a move that the
+    /// centre rule forbids. The successor cell and the target test stay the centre's.
+    #[test]
+    fn whole_cell_crash_check_is_the_union_over_the_cell() {
+        let config = NavConfig::thesis();
+        assert_eq!(config.crash_check, CrashCheck::WholeCell);
+        let centre_config = NavConfig { crash_check: CrashCheck::CellCentre, ..config.clone() };
+        let scn = Scenario::sample(&centre_config, 21, 14).unwrap();
+        let (grid, target) = (*scn.grid(), *scn.target());
+        let hazard = hazard_raster(scn.chart(), &grid);
+        let whole = Successors::build(&config, scn.chart(), &target, &grid, &hazard, CurrentModel::Still);
+        let centre = Successors::build(&centre_config, scn.chart(), &target, &grid, &hazard, CurrentModel::Still);
+        let n_moves = config.n_moves();
+        let h = grid.h;
+        let lattice = |k: usize| -> Vec<[f64; 2]> {
+            // Just inside the cell: a point on its lower edge could round into the neighbour.
+            let step = (1.0 - 2e-7) / (k - 1) as f64;
+            (0..k * k).map(|i| [1e-7 + (i % k) as f64 * step, 1e-7 + (i / k) as f64 * step]).collect()
+        };
+        let (coarse, fine) = (lattice(11), lattice(41));
+        let (mut crashes, mut checked) = (0, 0);
+        // Cells next to land, where the two rules differ.
+        let coastal: Vec<usize> = (0..grid.len())
+            .filter(|&c| !hazard[c] && {
+                let (ix, iy) = ((c % grid.n) as i64, (c / grid.n) as i64);
+                (-2..=2).any(|dy| (-2..=2).any(|dx| hazard[(wrap_index(iy + dy, grid.n as i64) * grid.n as i64 + wrap_index(ix + dx, grid.n as i64)) as usize]))
+            })
+            .step_by(9)
+            .collect();
+        assert!(coastal.len() > 100, "{} coastal cells", coastal.len());
+        for &c in &coastal {
+            let corner = [(c % grid.n) as f64 * h, (c / grid.n) as f64 * h];
+            let from = |q: &[f64; 2]| [corner[0] + q[0] * h, corner[1] + q[1] * h];
+            for a in 0..n_moves {
+                let m = config.movement(a);
+                let (w, ce) = (whole.codes[c * n_moves + a], centre.codes[c * n_moves + a]);
+                checked += 1;
+                // The offset table equals the direct swept-square walk (the oracle's check).
+                let direct = square_path_is_clear(&grid, &hazard, [corner[0] / h, corner[1] / h], [m[0] / h, m[1] / h]);
+                assert_eq!(w == CRASH, !direct, "cell {c} action {a}: offset table vs swept-square walk");
+                if ce == CRASH {
+                    assert_eq!(w, CRASH, "cell {c} action {a}: the centre crashes, the cell does not");
+                }
+                let some_point_crashes = coarse.iter().any(|q| !path_is_clear(&grid, &hazard, from(q), m));
+                if some_point_crashes {
+                    assert_eq!(w, CRASH, "cell {c} action {a}: a point of the cell crashes");
+                }
+                if w == CRASH {
+                    crashes += 1;
+                    // Tight: some lattice point's path, or one displaced by a lattice spacing
+                    // towards the move's sides, crosses land.
+                    let e = 1.0 / 40.0 * h;
+                    let found = fine.iter().any(|q| {
+                        let p = from(q);
+                        [[0.0, 0.0], [e, 0.0], [-e, 0.0], [0.0, e], [0.0, -e]]
+                            .iter()
+                            .any(|o| !path_is_clear(&grid, &hazard, [p[0] + o[0], p[1] + o[1]], m))
+                    });
+                    assert!(found, "cell {c} action {a}: the cell crashes but no point near it does");
+                } else {
+                    assert_eq!(w, ce, "cell {c} action {a}: a feasible move keeps the centre's successor");
+                }
+            }
+        }
+        assert!(crashes > checked / 20, "{crashes} crashes of {checked} moves");
     }
 }

@@ -38,28 +38,30 @@ fn without_current_every_reachable_start_succeeds() {
 /// thesis-scale charts (`SweepConfig::thesis(0)`, high density) the W = 0 policy used to reach a
 /// point off a cell centre beside a narrow passage where every useful move crosses land, value
 /// zero throttle as gamma V(p) and stay there until the 25-move limit. Zero throttle is now
-/// valued by the best move really reachable from p, so the episodes succeed.
+/// valued by the best move really reachable from p, so the episodes succeed: under the rules the
+/// stall was found with (cell-centre crash check, one-step lookahead), whose path passes the
+/// trap, and under the defaults.
 #[test]
 fn issue_4_zero_current_never_stalls_beside_a_narrow_passage() {
-    let sweep = SweepConfig::thesis(0);
-    let high = sweep.densities.iter().position(|d| d.name == "high").unwrap();
+    let nav = SweepConfig::thesis(0).nav;
+    let legacy = NavConfig { crash_check: CrashCheck::CellCentre, still_lookahead: StillLookahead::OneStep, ..nav.clone() };
     for (chart, start_idx) in [(34, 6), (195, 3)] {
-        let (stream, n_islands) = sweep.chart_identity(high, chart);
-        let scn = Scenario::sample(&sweep.nav, stream, n_islands).unwrap();
-        let start = gomdp_nav::sweep::sweep_starts(&scn, stream, sweep.starts_per_chart).unwrap()[start_idx];
-        assert!(scn.is_reachable(start));
-        let (cfg, grid, hazard) = (scn.config(), *scn.grid(), scn.hazard());
-        for growth in [0.0, 1.0] {
-            let nav = Navigator::new(&scn, nav_config(growth, 0.0));
-            let v = sail(&Sea::new(&scn, 0.0), &nav, start);
-            assert_eq!(v.outcome, NavOutcome::Success, "high chart {chart} start {start_idx} growth {growth}");
-            assert!(v.moves <= 12, "{} moves", v.moves);
-            assert!(v.waypoints.iter().all(|wp| cfg.speed(wp.action) > 0.0));
+        for rules in [&legacy, &nav] {
+            let (scn, start) = thesis_start(0, chart, start_idx, rules);
+            assert!(scn.is_reachable(start));
+            let cfg = scn.config();
+            for growth in [0.0, 1.0] {
+                let v = sail(&Sea::new(&scn, 0.0), &Navigator::new(&scn, nav_config(growth, 0.0)), start);
+                assert_eq!(v.outcome, NavOutcome::Success, "high chart {chart} start {start_idx} growth {growth} {:?}", rules.crash_check);
+                assert!(v.moves <= 12, "{} moves", v.moves);
+                assert!(v.waypoints.iter().all(|wp| cfg.speed(wp.action) > 0.0));
+            }
         }
         // The trap is on this path: at some waypoint eq. 5.2 read literally (zero throttle worth
         // gamma V(p), bilinear) beats every move, so the old policy stopped there.
-        let nav = Navigator::new(&scn, nav_config(0.0, 0.0));
-        let v = sail(&Sea::new(&scn, 0.0), &nav, start);
+        let (scn, start) = thesis_start(0, chart, start_idx, &legacy);
+        let (cfg, grid, hazard) = (scn.config(), *scn.grid(), scn.hazard());
+        let v = sail(&Sea::new(&scn, 0.0), &Navigator::new(&scn, nav_config(0.0, 0.0)), start);
         let trapped = v.waypoints.iter().any(|wp| {
             let mut q = vec![0.0; cfg.n_moves()];
             scn.action_values(wp.position, [0.0, 0.0], Interpolation::Bilinear, &mut q);
@@ -70,24 +72,134 @@ fn issue_4_zero_current_never_stalls_beside_a_narrow_passage() {
     }
 }
 
+/// The last two waypoints of a voyage that alternates between two points until the move limit.
+fn alternating_pair(v: &Voyage) -> [[f64; 2]; 2] {
+    let n = v.waypoints.len();
+    assert_eq!(v.outcome, NavOutcome::Timeout);
+    let (a, b) = (v.waypoints[n - 2].position, v.waypoints[n - 1].position);
+    for k in (n - 8)..n {
+        let want = if (n - 1 - k) % 2 == 0 { b } else { a };
+        let p = v.waypoints[k].position;
+        assert!((p[0] - want[0]).hypot(p[1] - want[1]) < 1e-9, "waypoint {k} {p:?} is not on the 2-cycle {a:?} <-> {b:?}");
+    }
+    assert!((a[0] - b[0]).hypot(a[1] - b[1]) > 0.1);
+    [a, b]
+}
+
+/// High-density chart `chart` of `SweepConfig::thesis(seed)` under `nav` and its sweep start `k`.
+fn thesis_start(seed: u64, chart: usize, k: usize, nav: &NavConfig) -> (Scenario, [f64; 2]) {
+    let sweep = SweepConfig::thesis(seed);
+    let high = sweep.densities.iter().position(|d| d.name == "high").unwrap();
+    let (stream, n_islands) = sweep.chart_identity(high, chart);
+    let scn = Scenario::sample(nav, stream, n_islands).unwrap();
+    let start = gomdp_nav::sweep::sweep_starts(&scn, stream, sweep.starts_per_chart).unwrap()[k];
+    (scn, start)
+}
+
+/// Regression for issue 4 (item 7): high chart 144 start 9 of `SweepConfig::thesis(0)`, the last
+/// zero-current failure of the seed-0 thesis sweep. With the cell-centre crash check the grid DP
+/// put the cells of two points one move from the target although every move from the points
+/// themselves into the target clips a hazard cell, and the W = 0 policy alternated between them
+/// for all 25 moves (at every growth rate). The whole-cell check values those cells by moves
+/// that exist from anywhere in them, and the episode succeeds.
+#[test]
+fn issue_4_zero_current_never_cycles_on_cells_valued_from_their_centre() {
+    let nav = SweepConfig::thesis(0).nav;
+    assert_eq!((nav.crash_check, nav.still_lookahead), (CrashCheck::WholeCell, StillLookahead::Capped));
+    let old_nav = NavConfig { crash_check: CrashCheck::CellCentre, still_lookahead: StillLookahead::OneStep, ..nav.clone() };
+    let (old, start) = thesis_start(0, 144, 9, &old_nav);
+    let v = sail(&Sea::new(&old, 0.0), &Navigator::new(&old, nav_config(0.0, 0.0)), start);
+    let traps = alternating_pair(&v);
+    let cfg = old.config();
+    for trap in traps {
+        let c = old.grid().cell(trap[0], trap[1]);
+        assert_eq!(old.value().steps()[c], 1, "trap {trap:?}");
+        // From the centre some move ends in the target; from the trap point every such move crashes.
+        let into_target = |p: [f64; 2]| -> Vec<usize> {
+            (0..cfg.n_moves())
+                .filter(|&a| {
+                    let m = cfg.movement(a);
+                    old.in_target([p[0] + m[0], p[1] + m[1]])
+                })
+                .collect()
+        };
+        let centre = old.grid().centre(c);
+        assert!(into_target(centre).iter().any(|&a| old.path_is_clear(centre, cfg.movement(a))));
+        let from_trap = into_target(trap);
+        assert!(!from_trap.is_empty() && from_trap.iter().all(|&a| !old.path_is_clear(trap, cfg.movement(a))), "trap {trap:?}");
+    }
+    // The same start under the default rules: the trap cells are farther than one move, and
+    // the episode succeeds at every growth rate.
+    let (new, new_start) = thesis_start(0, 144, 9, &nav);
+    assert_eq!((new.target(), new_start), (old.target(), start));
+    assert!(new.is_reachable(start));
+    for trap in traps {
+        assert!(new.value().steps()[new.grid().cell(trap[0], trap[1])] > 1, "trap {trap:?}");
+    }
+    for growth in [0.0, 0.4, 1.0] {
+        let v = sail(&Sea::new(&new, 0.0), &Navigator::new(&new, nav_config(growth, 0.0)), start);
+        assert_eq!(v.outcome, NavOutcome::Success, "growth {growth}");
+        assert!(v.moves <= 12, "{} moves", v.moves);
+    }
+}
+
+/// Regression for issue 4 (item 7): high chart 27 start 5 of `SweepConfig::thesis(2)`. With the
+/// one-step lookahead the W = 0 policy hops between two points at speed 0.2: V read bilinearly
+/// at each is well above every real move from it (a neighbouring cell's better value), so each
+/// looks like the way forward from the other. Capping the end point's V by the best real move
+/// from it ([`StillLookahead::Capped`]) makes the episode succeed.
+#[test]
+fn issue_4_zero_current_never_hops_between_inflated_end_points() {
+    let nav = SweepConfig::thesis(2).nav;
+    let one_step = NavConfig { still_lookahead: StillLookahead::OneStep, ..nav.clone() };
+    let (old, start) = thesis_start(2, 27, 5, &one_step);
+    let v = sail(&Sea::new(&old, 0.0), &Navigator::new(&old, nav_config(0.0, 0.0)), start);
+    let (cfg, grid, hazard) = (old.config(), *old.grid(), old.hazard());
+    for p in alternating_pair(&v) {
+        let mut q = vec![0.0; cfg.n_moves()];
+        old.action_values(p, [0.0, 0.0], Interpolation::Bilinear, &mut q);
+        let best_move = (0..cfg.n_moves()).filter(|&a| cfg.speed(a) > 0.0).map(|a| q[a]).fold(f64::NEG_INFINITY, f64::max);
+        let v_p = old.value().at(&grid, hazard, p, Interpolation::Bilinear);
+        assert!(v_p > best_move + 0.05, "{p:?}: V {v_p} vs best move {best_move}");
+    }
+    // The Capped rule changes only decisions, not the value function or the starts.
+    let (new, new_start) = thesis_start(2, 27, 5, &nav);
+    assert_eq!((new.value(), new_start), (old.value(), start));
+    for growth in [0.0, 1.0] {
+        let v = sail(&Sea::new(&new, 0.0), &Navigator::new(&new, nav_config(growth, 0.0)), start);
+        assert_eq!(v.outcome, NavOutcome::Success, "growth {growth}");
+    }
+}
+
 /// Zero throttle in still water is worth gamma max(0, best move's Q), from the bulk and the
 /// single-action evaluations alike; with a current it is a drift valued like any move.
 #[test]
 fn zero_throttle_is_valued_by_the_best_reachable_move() {
     for scn in scenarios() {
         let cfg = scn.config();
+        let one_step = Scenario::new(&NavConfig { still_lookahead: StillLookahead::OneStep, ..cfg.clone() }, scn.chart().clone(), *scn.target()).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let mut q = vec![0.0; cfg.n_moves()];
         for _ in 0..20 {
             let p = scn.sample_start(&mut rng).unwrap();
             scn.action_values(p, [0.0, 0.0], Interpolation::Bilinear, &mut q);
             let best_move = (0..cfg.n_moves()).filter(|&a| cfg.speed(a) > 0.0).map(|a| q[a]).fold(f64::NEG_INFINITY, f64::max);
+            // Capped still-water values (the default): every staying action and every move
+            // that can win are exact; the others keep an upper bound below the maximum.
+            let exact: Vec<f64> = (0..cfg.n_moves()).map(|a| scn.action_value(p, [0.0, 0.0], a, Interpolation::Bilinear)).collect();
+            let mut q1 = vec![0.0; cfg.n_moves()];
+            one_step.action_values(p, [0.0, 0.0], Interpolation::Bilinear, &mut q1);
             for (a, &qa) in q.iter().enumerate() {
-                assert_eq!(qa, scn.action_value(p, [0.0, 0.0], a, Interpolation::Bilinear), "action {a}");
+                assert_eq!(q1[a], one_step.action_value(p, [0.0, 0.0], a, Interpolation::Bilinear), "one-step action {a}");
                 if cfg.speed(a) == 0.0 {
                     assert_eq!(qa, cfg.discount * best_move.max(0.0));
+                    assert_eq!(qa, exact[a], "action {a}");
+                } else {
+                    assert!(exact[a] <= q1[a], "action {a}: the cap raised {} to {}", q1[a], exact[a]);
+                    assert!(qa == exact[a] || (qa == q1[a] && qa < best_move), "action {a}: {qa} vs exact {}", exact[a]);
                 }
             }
+            assert_eq!(best_move, (0..cfg.n_moves()).filter(|&a| cfg.speed(a) > 0.0).map(|a| exact[a]).fold(f64::NEG_INFINITY, f64::max));
             // A reachable start has a move of positive value, and the DP policy takes it.
             assert!(best_move > 0.0);
             assert!(cfg.speed(scn.dp_action(p, Interpolation::Bilinear).0) > 0.0);
