@@ -420,11 +420,23 @@ impl LayerState {
     /// proportion to its clipped Gaussian P_j = A_j/σ_j·exp(−½((x − B_j)/σ_j)²) (one `rand()`
     /// per pixel until the top layer fills the rest).
     ///
-    /// The arithmetic of [`LayerState::refresh_image_reference`] (same images, indices and draws,
-    /// tested on random states and along episodes) without its allocations, and without the
-    /// `exp` of Gaussians that are exactly 0: exponents below −746 (underflow) and, below a
-    /// layer's centre, below ln MINP − 1e−9 (clipped to 0 by the original).
+    /// Same images, indices and draws as [`LayerState::refresh_image_reference`] (tested on
+    /// random states, on scripted rare draws and along episodes), computed with less work: the
+    /// Gaussians use a reciprocal of σ instead of a division (relative error ≈ 1e−12), the
+    /// cumulative pick compares A_j with (r − 1e−6)·S instead of dividing, the argmins are
+    /// recomputed only when their layer runs out of pixels, and nothing is allocated. Every
+    /// decision of a pixel (the clip at MINP, j_min's MINP and 1e−12 tests, ΣP against 1e−6,
+    /// the cumulative pick) is taken from these values only when it is at least a relative
+    /// 1e−8 of Σ|P| away from its threshold, 10⁴ times the worst error; otherwise the pixel is
+    /// recomputed with the reference's arithmetic. Only decisions leave the kernel (indices
+    /// and colours), so the outputs are the reference's exactly.
     pub fn refresh_image(&mut self, rng: &mut LegacyRng) {
+        self.refresh_image_margin(rng, DECISION_MARGIN);
+    }
+
+    /// [`LayerState::refresh_image`] with the relative decision margin `margin` (tests force
+    /// many exact recomputations with a large one); returns the number of recomputed pixels.
+    fn refresh_image_margin(&mut self, rng: &mut impl UnitDraw, margin: f64) -> usize {
         let n_layers = self.layer_volumes.len();
         let mut image = self.image.take().unwrap_or_else(|| Vec::with_capacity(LAYER_PIXELS));
         image.clear();
@@ -433,17 +445,23 @@ impl LayerState {
             image.resize(LAYER_PIXELS, AIR_COLOR);
             self.indices.resize(LAYER_PIXELS, 0);
             self.image = Some(image);
-            return;
+            return 0;
         }
         let a = &self.layer_volumes;
         let b = &self.positions;
         let scratch = &mut self.scratch.image;
         scratch.reset(n_layers);
-        let ImageScratch { c, width, b1, n, p, p_clip } = scratch;
+        let ImageScratch { c, width, b1, n, p, p_clip, k, inv, xs, lc, revived } = scratch;
+        let mut approximable = true;
         for j in 0..n_layers {
             c[j] = self.draw_variances[j].max(1e-10);
             width[j] = c[j] * 3.5 / 2.0;
             b1[j] = b[j];
+            // The reference's a/c·P_clip is (a/c)·P_clip: the same bits with a/c hoisted.
+            k[j] = a[j] / c[j];
+            inv[j] = 1.0 / c[j];
+            // The error bounds assume finite weights, centres and widths.
+            approximable &= k[j].is_finite() && b[j].is_finite() && inv[j].is_finite();
         }
         let total = f32r(a.iter().sum());
         let mut j_max = (0..n_layers).fold(0, |m, j| if b[j] > b[m] { j } else { m }) as isize;
@@ -460,55 +478,78 @@ impl LayerState {
         } else {
             n[n_layers - 1] = -count;
         }
-        // exp(e) ≤ MINP for every e below this (exp is accurate to far better than 1e-9).
-        let clipped_below = MINP.ln() - 1e-9;
-        for l in 0..LAYER_PIXELS {
-            let xl = f64::from(layer_x(l) * total as f32);
-            for j in 0..n_layers {
-                if n[j] == 0 {
-                    p_clip[j] = 0.0;
-                    p[j] = 0.0;
-                    b1[j] += 1e9;
-                    continue;
+        let total32 = total as f32;
+        for (x, px) in xs.iter_mut().zip(PIXEL_X.iter()) {
+            *x = f64::from(px * total32);
+        }
+        let k_abs: f64 = k.iter().map(|x| x.abs()).sum();
+        lc.clear();
+        lc.extend((0..n_layers).map(|j| (b[j], inv[j], k[j])));
+        let bounds = Margins::new(margin, k_abs);
+        let exact = Exact { a, b, c: &*c, colors: &self.colors };
+        let mut recomputed = 0;
+        *revived = 0;
+        // Argmins of b1 − width (j_min) and b1 (lowest): only exhausted layers' b1 change
+        // (they grow), so an argmin moves only when its own layer is exhausted.
+        let mut j_min = argmin((0..n_layers).map(|j| b1[j] - width[j]));
+        let mut lowest = argmin(b1.iter().copied());
+        let mut exhausted = n.iter().filter(|&&x| x == 0).count();
+        for (l, &xl) in xs.iter().enumerate() {
+            if exhausted > 0 {
+                let mut moved = false;
+                for j in 0..n_layers {
+                    if n[j] == 0 {
+                        b1[j] += 1e9;
+                        moved |= j == j_min || j == lowest;
+                    }
                 }
-                let e = -0.5 * ((xl - b[j]) / c[j]).powi(2);
-                p_clip[j] = if e < -746.0 || (xl <= b[j] && e < clipped_below) {
-                    0.0
-                } else {
-                    let raw = e.exp();
-                    if raw > MINP || xl > b[j] { raw } else { 0.0 }
-                };
-                p[j] = a[j] / c[j] * p_clip[j];
+                if moved {
+                    j_min = argmin((0..n_layers).map(|j| b1[j] - width[j]));
+                    lowest = argmin(b1.iter().copied());
+                }
             }
-            let j_min = argmin((0..n_layers).map(|j| b1[j] - width[j]));
-            let lowest = argmin(b1.iter().copied());
             if lowest as isize == j_max && n[lowest] > 0 {
                 image.resize(LAYER_PIXELS, self.colors[lowest]);
                 self.indices.resize(LAYER_PIXELS, lowest);
+                debug_assert_eq!(image.len(), LAYER_PIXELS, "pixel {l}");
                 self.image = Some(image);
-                return;
+                return recomputed;
             }
-            let r = rng.rand();
-            let mut place_jmin = false;
-            if p_clip[j_min] < MINP && n[j_min] > 0 && xl > b[j_min] {
-                if p_clip[j_min] < 1e-12 {
-                    place_jmin = true;
-                } else {
-                    p[j_min] = a[j_min] / c[j_min] * MINP;
+            let r = rng.draw();
+            let fast = if approximable { bounds.pick(xl, r, j_min, n, lc, p) } else { None };
+            let chosen = match fast {
+                Some(j) => j,
+                None => {
+                    recomputed += 1;
+                    exact.pick(xl, r, j_min, n, p, p_clip)
                 }
-            }
-            let chosen = if place_jmin { j_min } else { reference_pick(p, r, j_min) };
+            };
             image.push(self.colors[chosen]);
             self.indices.push(chosen);
+            if n[chosen] == 0 {
+                // The reference may pick a layer without pixels (r < 1e−6): its budget goes
+                // to −1 and it takes part again.
+                *revived += 1;
+                exhausted -= 1;
+            }
             n[chosen] -= 1;
+            if n[chosen] == 0 {
+                exhausted += 1;
+            }
         }
         self.image = Some(image);
+        recomputed
     }
 
     /// The plain `map_to_state` (one `exp` per layer per pixel, the original's loop as written):
     /// the reference [`LayerState::refresh_image`] is tested against, image for image and draw
     /// for draw.
     pub fn refresh_image_reference(&mut self, rng: &mut LegacyRng) {
+        self.refresh_image_reference_from(rng);
+    }
+
+    /// [`LayerState::refresh_image_reference`] from any source of draws in [0, 1).
+    fn refresh_image_reference_from(&mut self, rng: &mut impl UnitDraw) {
         let a = &self.layer_volumes;
         let n_layers = a.len();
         if n_layers == 0 {
@@ -562,7 +603,7 @@ impl LayerState {
                 self.indices = idx;
                 return;
             }
-            let r = rng.rand();
+            let r = rng.draw();
             let mut place_jmin = false;
             if p_clip[j_min] < MINP && n[j_min] > 0 && xl > b[j_min] {
                 if p_clip[j_min] < 1e-12 {
@@ -631,6 +672,130 @@ fn reference_pick(p: &[f64], r: f64, j_min: usize) -> usize {
 }
 
 
+/// The image's source of uniform draws (`np.random.rand()`); tests script rare values.
+trait UnitDraw {
+    fn draw(&mut self) -> f64;
+}
+
+impl UnitDraw for LegacyRng {
+    #[inline]
+    fn draw(&mut self) -> f64 {
+        self.rand()
+    }
+}
+
+/// Relative distance from a threshold beyond which the fast image kernel takes a decision from
+/// its Gaussians (their relative error is about 1e−12: a reciprocal instead of a division).
+const DECISION_MARGIN: f64 = 1e-8;
+
+/// The thresholds of the fast image kernel's decisions, widened by its relative margin.
+struct Margins {
+    margin: f64,
+    minp_tol: f64,
+    tiny_tol: f64,
+    /// Σ|a/σ|·1e−300: bounds the Gaussians below e^−700 that are taken as 0.
+    underflow: f64,
+}
+
+impl Margins {
+    fn new(margin: f64, k_abs: f64) -> Margins {
+        Margins { margin, minp_tol: MINP * margin, tiny_tol: 1e-12 * margin, underflow: k_abs * 1e-300 }
+    }
+
+    /// The layer the reference picks at `xl` with draw `r`, from Gaussians evaluated with a
+    /// reciprocal of σ (written to `p`), or `None` when a decision is too
+    /// close to its threshold for their error: the clip at MINP, j_min's MINP and 1e−12 tests,
+    /// ΣP against 1e−6 and the cumulative pick r − A_j/S < 1e−6. Partial sums are within
+    /// ε·Σ|P| of the reference's (ε ≈ 1e−12 ≪ margin), which the slack covers.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn pick(&self, xl: f64, r: f64, j_min: usize, n: &[i64], layers: &[(f64, f64, f64)], p: &mut [f64]) -> Option<usize> {
+        let (mut psum, mut pabs) = (0.0, 0.0);
+        for (j, ((&(bj, ij, kj), &nj), pj)) in layers.iter().zip(n).zip(p.iter_mut()).enumerate() {
+            if nj == 0 {
+                *pj = 0.0;
+                continue;
+            }
+            let t = (xl - bj) * ij;
+            let raw = (-0.5 * (t * t)).exp();
+            let above = xl > bj;
+            let is_min = j == j_min;
+            if (raw - MINP).abs() < self.minp_tol && (!above || is_min) {
+                return None;
+            }
+            let pc = if above || raw > MINP { raw } else { 0.0 };
+            let mut w = kj * pc;
+            if is_min && nj > 0 && above && pc < MINP {
+                if (raw - 1e-12).abs() < self.tiny_tol {
+                    return None;
+                }
+                if pc < 1e-12 {
+                    return Some(j_min);
+                }
+                w = kj * MINP;
+            }
+            *pj = w;
+            psum += w;
+            pabs += w.abs();
+        }
+        let slack = self.margin * (pabs + self.underflow);
+        let margin = self.margin;
+        if psum < 1e-6 - slack - margin * 1e-6 {
+            return Some(j_min);
+        }
+        if psum <= 1e-6 + slack + margin * 1e-6 || psum <= slack {
+            return None;
+        }
+        // r − A_j/S < 1e−6 ⇔ A_j > (r − 1e−6)·S for S > 0.
+        let thr = (r - 1e-6) * psum;
+        let (lo, hi) = (thr - slack, thr + slack);
+        let mut acc = 0.0;
+        for (j, pj) in p.iter().enumerate() {
+            acc += pj;
+            if acc > hi {
+                return Some(j);
+            }
+            if acc >= lo {
+                return None;
+            }
+        }
+        None
+    }
+}
+
+/// The reference's arithmetic for one pixel (for pixels the fast kernel cannot decide safely).
+struct Exact<'s> {
+    a: &'s [f64],
+    b: &'s [f64],
+    c: &'s [f64],
+    colors: &'s [f32],
+}
+
+impl Exact<'_> {
+    /// The layer the reference's pixel at `xl` picks with draw `r`, given the budgets `n`.
+    fn pick(&self, xl: f64, r: f64, j_min: usize, n: &[i64], p: &mut [f64], p_clip: &mut [f64]) -> usize {
+        let (a, b, c) = (self.a, self.b, self.c);
+        debug_assert_eq!(self.colors.len(), a.len());
+        for j in 0..a.len() {
+            if n[j] == 0 {
+                p_clip[j] = 0.0;
+                p[j] = 0.0;
+                continue;
+            }
+            let raw = (-0.5 * ((xl - b[j]) / c[j]).powi(2)).exp();
+            p_clip[j] = if raw > MINP || xl > b[j] { raw } else { 0.0 };
+            p[j] = a[j] / c[j] * p_clip[j];
+        }
+        if p_clip[j_min] < MINP && n[j_min] > 0 && xl > b[j_min] {
+            if p_clip[j_min] < 1e-12 {
+                return j_min;
+            }
+            p[j_min] = a[j_min] / c[j_min] * MINP;
+        }
+        reference_pick(p, r, j_min)
+    }
+}
+
 /// Per-layer work arrays of the image kernel, kept between calls to avoid allocation.
 #[derive(Debug, Clone, Default)]
 struct ImageScratch {
@@ -640,14 +805,25 @@ struct ImageScratch {
     n: Vec<i64>,
     p: Vec<f64>,
     p_clip: Vec<f64>,
+    /// a/σ and 1/σ per layer.
+    k: Vec<f64>,
+    inv: Vec<f64>,
+    /// Pixel positions x_l.
+    xs: Vec<f64>,
+    /// (B, 1/σ, a/σ) per layer.
+    lc: Vec<(f64, f64, f64)>,
+    /// Pixels of the last image given to a layer whose budget had run out (tests).
+    revived: usize,
 }
 
 impl ImageScratch {
     fn reset(&mut self, n_layers: usize) {
-        for v in [&mut self.c, &mut self.width, &mut self.b1, &mut self.p, &mut self.p_clip] {
+        for v in [&mut self.c, &mut self.width, &mut self.b1, &mut self.p, &mut self.p_clip, &mut self.k, &mut self.inv] {
             v.clear();
             v.resize(n_layers, 0.0);
         }
+        self.xs.clear();
+        self.xs.resize(LAYER_PIXELS, 0.0);
         self.n.clear();
         self.n.resize(n_layers, 0);
     }
@@ -949,6 +1125,59 @@ mod tests {
         }
         // The random states exercise images with several layers, not just single-layer fills.
         assert!(placed_multi > 5_000, "{placed_multi}");
+    }
+
+    #[test]
+    fn fast_image_equals_the_reference_when_forced_to_recompute_near_thresholds() {
+        // A margin of 0.3 sends many pixels to the exact path: both paths and their hand-over
+        // (budgets, argmins, draws) must give the reference's image.
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(77);
+        let (mut recomputed, mut pixels) = (0usize, 0usize);
+        for case in 0..5_000u64 {
+            let state = random_state(&mut rng);
+            let (mut fast, mut slow) = (state.clone(), state);
+            let (mut r_fast, mut r_slow) = (LegacyRng::new(case), LegacyRng::new(case));
+            recomputed += fast.refresh_image_margin(&mut r_fast, 0.3);
+            slow.refresh_image_reference(&mut r_slow);
+            pixels += LAYER_PIXELS;
+            assert_eq!(fast.indices, slow.indices, "case {case}: {slow:?}");
+            assert_eq!(r_fast.next_u32(), r_slow.next_u32(), "case {case}: different number of draws");
+        }
+        assert!(recomputed > pixels / 50 && recomputed < pixels, "{recomputed} of {pixels}");
+    }
+
+    /// Uniform draws with, now and then, the values at which the reference's rare branches fire:
+    /// r = 0, r below 1e−6 (a layer without pixels picked), r just below 1.
+    struct Scripted(rand_chacha::ChaCha8Rng);
+
+    impl UnitDraw for Scripted {
+        fn draw(&mut self) -> f64 {
+            match self.0.random_range(0..40) {
+                0 => 0.0,
+                1 => self.0.random_range(0.0..2e-6),
+                2 => 1.0 - self.0.random_range(1.0..1e6) * f64::EPSILON / 2.0,
+                _ => self.0.random_range(0.0..1.0),
+            }
+        }
+    }
+
+    #[test]
+    fn fast_image_equals_the_reference_on_rare_draws() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(31);
+        let mut revived = 0usize;
+        for case in 0..10_000u64 {
+            let state = random_state(&mut rng);
+            let (mut fast, mut slow) = (state.clone(), state);
+            let (mut d_fast, mut d_slow) = (Scripted(rand_chacha::ChaCha8Rng::seed_from_u64(case)), Scripted(rand_chacha::ChaCha8Rng::seed_from_u64(case)));
+            fast.refresh_image_margin(&mut d_fast, DECISION_MARGIN);
+            slow.refresh_image_reference_from(&mut d_slow);
+            assert_eq!(fast.indices, slow.indices, "case {case}: {slow:?}");
+            assert_eq!(d_fast.0.random_range(0..u32::MAX), d_slow.0.random_range(0..u32::MAX), "case {case}: different number of draws");
+            revived += fast.scratch.image.revived;
+        }
+        assert!(revived > 100, "{revived}");
     }
 
     #[test]

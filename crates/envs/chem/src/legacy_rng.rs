@@ -62,34 +62,44 @@ impl LegacyRng {
         self.initialized = end;
     }
 
-    fn twist_one(&mut self, i: usize) {
-        let y = (self.state[i] & UPPER) | (self.state[(i + 1) % N] & LOWER);
-        let mut v = self.state[(i + M) % N] ^ (y >> 1);
-        if y & 1 != 0 {
-            v ^= MATRIX_A;
+    /// Twists words `start..end` of the current block in order (the reference's in-place
+    /// twist: word i reads words i+1 and i+397 mod 624, the latter already twisted when
+    /// i ≥ 227), without the modulo: the three index ranges are separate loops.
+    fn twist_range(&mut self, start: usize, end: usize) {
+        let st = &mut *self.state;
+        let twist = |cur: u32, next: u32, far: u32| {
+            let y = (cur & UPPER) | (next & LOWER);
+            far ^ (y >> 1) ^ if y & 1 != 0 { MATRIX_A } else { 0 }
+        };
+        for i in start..end.min(N - M) {
+            st[i] = twist(st[i], st[i + 1], st[i + M]);
         }
-        self.state[i] = v;
+        for i in start.max(N - M)..end.min(N - 1) {
+            st[i] = twist(st[i], st[i + 1], st[i + M - N]);
+        }
+        if start <= N - 1 && end == N {
+            st[N - 1] = twist(st[N - 1], st[0], st[M - 1]);
+        }
     }
 
     /// Twists the next chunk of the current block (in order, so every word reads exactly the
-    /// words the reference's full twist would); the first block initialises the words it reads.
+    /// words the reference's full twist would); the first block initialises the words it reads
+    /// and is twisted a chunk at a time, later blocks at once.
     #[cold]
     fn refill(&mut self) {
         if self.idx >= N {
-            // Start a new block: twist it lazily as well.
+            // Start a new block.
             self.idx = 0;
             self.twisted = 0;
             self.first_block = false;
         }
         let start = self.twisted;
-        let end = (start + CHUNK).min(N);
+        let end = if self.first_block { (start + CHUNK).min(N) } else { N };
         if self.first_block {
             // Twisting word i reads words i+1 and i+397 of the initial generation.
             self.init_upto(end - 1 + M + 1);
         }
-        for i in start..end {
-            self.twist_one(i);
-        }
+        self.twist_range(start, end);
         self.twisted = end;
     }
 
@@ -99,13 +109,9 @@ impl LegacyRng {
         if self.idx >= self.twisted {
             self.refill();
         }
-        let mut y = self.state[self.idx];
+        let y = self.state[self.idx];
         self.idx += 1;
-        y ^= y >> 11;
-        y ^= (y << 7) & 0x9d2c_5680;
-        y ^= (y << 15) & 0xefc6_0000;
-        y ^= y >> 18;
-        y
+        temper(y)
     }
 
     /// `np.random.choice(n)` (legacy `randint(0, n)`): masked rejection sampling on 32-bit draws.
@@ -126,10 +132,25 @@ impl LegacyRng {
     /// `np.random.rand()`: a 53-bit float in [0, 1).
     #[inline]
     pub fn rand(&mut self) -> f64 {
-        let a = self.next_u32() >> 5;
-        let b = self.next_u32() >> 6;
+        let (a, b) = if self.idx + 2 <= self.twisted {
+            let (a, b) = (temper(self.state[self.idx]), temper(self.state[self.idx + 1]));
+            self.idx += 2;
+            (a, b)
+        } else {
+            (self.next_u32(), self.next_u32())
+        };
+        let (a, b) = (a >> 5, b >> 6);
         (f64::from(a) * 67_108_864.0 + f64::from(b)) / 9_007_199_254_740_992.0
     }
+}
+
+/// MT19937's output tempering.
+#[inline]
+fn temper(mut y: u32) -> u32 {
+    y ^= y >> 11;
+    y ^= (y << 7) & 0x9d2c_5680;
+    y ^= (y << 15) & 0xefc6_0000;
+    y ^ (y >> 18)
 }
 
 #[cfg(test)]
@@ -151,6 +172,19 @@ mod tests {
             let mut eager = rand_mt::Mt::new(seed);
             for k in 0..2000 {
                 assert_eq!(lazy.next_u32(), eager.next_u32(), "seed {seed} output {k}");
+            }
+        }
+        // rand()'s two-word fast path, across chunk and block boundaries and at odd offsets.
+        for (seed, skip) in [(0u32, 0), (5u32, 1), (77u32, 31), (123u32, 623)] {
+            let mut lazy = LegacyRng::new(u64::from(seed));
+            let mut eager = rand_mt::Mt::new(seed);
+            for _ in 0..skip {
+                assert_eq!(lazy.next_u32(), eager.next_u32());
+            }
+            for k in 0..1500 {
+                let (a, b) = (eager.next_u32() >> 5, eager.next_u32() >> 6);
+                let expected = (f64::from(a) * 67_108_864.0 + f64::from(b)) / 9_007_199_254_740_992.0;
+                assert_eq!(lazy.rand().to_bits(), expected.to_bits(), "seed {seed} skip {skip} draw {k}");
             }
         }
         let mut reseeded = LegacyRng::new(3);
