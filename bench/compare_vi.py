@@ -260,7 +260,7 @@ def main():
               f"gomdp iters: full sweeps, +f32 or +evaluation sweeps)")
         print(f"{'tool':<20} {'run s':>9} {'iters':>10} {'x gomdp':>8} {'pol!=gomdp':>10} {'pol!=V*':>8} {'max Q*-gap':>10}")
         result["extra"] = []
-        labels = {"compact": "gomdp f32 VI", "compact_f32_gather": "gomdp f32 VI+gather", "mpi": "gomdp MPI", "gs": "gomdp GS"}
+        labels = {"vi_ae": "gomdp VI+elim", "compact": "gomdp f32 VI", "compact_f32_gather": "gomdp f32 VI+gather", "mpi": "gomdp MPI", "gs": "gomdp GS"}
         for key, label in labels.items():
             if key not in gomdp.get("solvers", {}):
                 continue
@@ -278,7 +278,8 @@ def main():
             result["extra"].append({k: v for k, v in row.items() if k not in ("policy", "values")}
                                    | {"ratio_vs_gomdp": ratio(row["run_s"], g_run), "policy_disagreements_vs_gomdp": diff_gomdp,
                                       "policy_disagreements_vs_star": diff_star})
-        for key, label in [("compact_f32_gather", "gomdp f32 VI+gather"), ("compact", "gomdp f32 VI"), ("mpi", "gomdp MPI")]:
+        for key, label in [("vi_ae", "gomdp VI+elim"), ("compact_f32_gather", "gomdp f32 VI+gather"), ("compact", "gomdp f32 VI"),
+                           ("mpi", "gomdp MPI")]:
             if key in gomdp.get("solvers", {}):
                 print(f"hiive VI / {label}: {ratio(hiive['run_s'], gomdp['solvers'][key]['seconds']):.2f}")
         if extra and extra[0]["tool"] == "hiive MPI" and "mpi" in gomdp.get("solvers", {}):

@@ -49,7 +49,7 @@ fn run() -> Result<(), BoxError> {
     match args.first().map(String::as_str) {
         Some("gen") => generate(&args[1..]),
         Some("solve") => solve(&args[1..]),
-        _ => Err("usage: vi_bench gen --states S --actions A [--min-successors 4] [--max-successors 8] [--discount 0.99] [--seed 0] --out FILE.npz\n       vi_bench solve FILE.npz [--epsilon 0.01] [--out-dir DIR] [--repeats 3] [--skip-sup-norm] [--skip-reference] [--skip-layouts] [--skip-gs] [--layout csr|padded|masked|interleaved]".into()),
+        _ => Err("usage: vi_bench gen --states S --actions A [--min-successors 4] [--max-successors 8] [--discount 0.99] [--seed 0] --out FILE.npz\n       vi_bench solve FILE.npz [--epsilon 0.01] [--out-dir DIR] [--repeats 3] [--skip-sup-norm] [--skip-reference] [--skip-layouts] [--skip-gs] [--layout csr|padded|masked|interleaved|grouped]".into()),
     }
 }
 
@@ -144,7 +144,8 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
             "padded" => RowLayout::Padded,
             "masked" => RowLayout::Masked,
             "interleaved" => RowLayout::Interleaved,
-            other => return Err(format!("--layout: expected csr, padded or masked, got {other:?}").into()),
+            "grouped" => RowLayout::Grouped,
+            other => return Err(format!("--layout: expected csr, padded, masked, interleaved or grouped, got {other:?}").into()),
         };
         model = model.with_layout(layout);
     }
@@ -216,7 +217,7 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
     // Every row layout, f64 and f32, beside its bytes and bound.
     let mut layouts = Vec::new();
     if !skip_layouts {
-        for layout in [RowLayout::Csr, RowLayout::Padded, RowLayout::Masked, RowLayout::Interleaved] {
+        for layout in [RowLayout::Csr, RowLayout::Padded, RowLayout::Masked, RowLayout::Interleaved, RowLayout::Grouped] {
             let m64 = model.clone().with_layout(layout);
             let m32 = model32.clone().with_layout(layout);
             let rounded: Vec<f32> = values.iter().map(|v| *v as f32).collect();
@@ -273,15 +274,16 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
     let write_policy = |name: &str, policy: &[u32]| write_npy(&out_dir.join(format!("policy_{name}.npy")), &Npy::I32(policy.iter().map(|a| *a as i32).collect()), &[n]);
     // Round-robin: every solver (plain VI again too) runs once per round, so that each one's
     // best time is taken over the same stretch of a shared machine's load.
-    let solvers: [(&str, bool, &Solver); 5] = [
+    let solvers: [(&str, bool, &Solver); 6] = [
         ("vi", true, &|| model.value_iteration(&span_config)),
+        ("vi_ae", true, &|| model.value_iteration_eliminating(&span_config)),
         ("compact", true, &|| model.value_iteration_compact(&compact, GatherPrecision::F64, &span_config)),
         ("compact_f32_gather", true, &|| model.value_iteration_compact(&compact, GatherPrecision::F32, &span_config)),
         ("mpi", true, &|| model.modified_policy_iteration(&span_config, 10)),
         ("gs", !skip_gs, &|| model.gauss_seidel(&span_config)),
     ];
-    let mut best = [f64::INFINITY; 5];
-    let mut solutions: Vec<Option<SweepSolution>> = vec![None, None, None, None, None];
+    let mut best = [f64::INFINITY; 6];
+    let mut solutions: Vec<Option<SweepSolution>> = vec![None; 6];
     for round in 0..repeats.max(1) {
         for (k, (name, run, solver)) in solvers.iter().enumerate() {
             // Gauss-Seidel (one thread, hundreds of sweeps) runs in the first round only.
@@ -305,13 +307,13 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
         let vs_vi = sol.policy.iter().zip(&span.policy).filter(|(a, b)| a != b).count();
         let (vs_star, gap) = star_q_gap(&sol.policy);
         println!(
-            "gomdp {name}: {best:.3} s best of {}; {} sweeps ({} on f32, {} evaluation sweeps); converged {}; policy differs from VI's in {vs_vi}, from V*'s in {vs_star} states (largest Q*-gap {gap:.2e}); bound {:.3e}",
+            "gomdp {name}: {best:.3} s best of {}; {} sweeps ({} on f32, {} evaluation sweeps, {} pairs eliminated); converged {}; policy differs from VI's in {vs_vi}, from V*'s in {vs_star} states (largest Q*-gap {gap:.2e}); bound {:.3e}",
             if *name == "gs" { 1 } else { repeats },
-            sol.iterations, sol.compact_sweeps, sol.evaluation_sweeps, sol.converged, sol.bound
+            sol.iterations, sol.compact_sweeps, sol.evaluation_sweeps, sol.eliminated_pairs, sol.converged, sol.bound
         );
         write_policy(name, &sol.policy)?;
         others.insert((*name).into(), serde_json::json!({"seconds": best, "iterations": sol.iterations, "compact_sweeps": sol.compact_sweeps,
-            "evaluation_sweeps": sol.evaluation_sweeps, "converged": sol.converged, "bound": sol.bound,
+            "evaluation_sweeps": sol.evaluation_sweeps, "eliminated_pairs": sol.eliminated_pairs, "converged": sol.converged, "bound": sol.bound,
             "policy_disagreements_vs_vi": vs_vi, "policy_disagreements_vs_star": vs_star, "max_q_gap_vs_star": gap}));
     }
     let (span_vs_star, span_gap) = star_q_gap(&span.policy);

@@ -24,6 +24,8 @@ use crate::error::{Error, Result};
 use crate::model::{DiscountedMdp, RewardModel};
 use crate::sparse::SparseMatrix;
 
+mod elimination;
+mod grouped;
 mod solvers;
 
 pub use solvers::{CompactModel, GatherPrecision};
@@ -102,6 +104,10 @@ pub enum RowLayout {
     /// branch-free loop at the CSR layout's bytes, with a `u8` length per row and a `u32` offset
     /// per state instead of a `u32` pointer per row.
     Masked,
+    /// Each state's rows stored grouped by their number of successors (rows of at most 8
+    /// successors only), each group summed by a fixed-length unrolled loop: neither the padded
+    /// layout's padding nor CSR's data-dependent loop exits; ties still go to the lowest action.
+    Grouped,
 }
 
 /// The row walk a [`PackedMdp`] uses (see [`RowLayout`]).
@@ -110,6 +116,7 @@ enum Layout<P: Probability> {
     Csr,
     Padded(FixedWidthRows<P>),
     Masked(MaskedRows),
+    Grouped(grouped::GroupedRows<P>),
 }
 
 /// Bookkeeping of [`RowLayout::Masked`]: the first entry of each state's rows and the length of
@@ -299,6 +306,9 @@ pub struct SweepSolution {
     /// Policy-evaluation sweeps of modified policy iteration (not counted in `iterations`; each
     /// reads one row per state instead of all A).
     pub evaluation_sweeps: usize,
+    /// State-action pairs [`PackedMdp::value_iteration_eliminating`] proved suboptimal and
+    /// stopped reading (0 for the other solvers).
+    pub eliminated_pairs: u64,
 }
 
 impl SweepSolution {
@@ -555,8 +565,9 @@ impl PackedMdp<f64> {
 }
 
 impl<P: Probability> PackedMdp<P> {
-    /// The same model walked with `layout` ([`RowLayout::Padded`] and [`RowLayout::Masked`] fall
-    /// back to [`RowLayout::Csr`] when some row has more than 8 successors).
+    /// The same model walked with `layout` ([`RowLayout::Padded`], [`RowLayout::Masked`] and
+    /// [`RowLayout::Grouped`] fall back to [`RowLayout::Csr`] when some row has more than 8
+    /// successors).
     #[must_use]
     pub fn with_layout(mut self, layout: RowLayout) -> Self {
         self.layout = match layout {
@@ -566,6 +577,9 @@ impl<P: Probability> PackedMdp<P> {
                 FixedWidthRows::build(&self.row_ptr, &self.successors, &self.probabilities, self.n_actions, LANES).map_or(Layout::Csr, Layout::Padded)
             }
             RowLayout::Masked => MaskedRows::build(&self.row_ptr, self.n_actions).map_or(Layout::Csr, Layout::Masked),
+            RowLayout::Grouped => {
+                grouped::GroupedRows::build(&self.row_ptr, &self.successors, &self.probabilities, &self.rewards, self.n_actions).map_or(Layout::Csr, Layout::Grouped)
+            }
         };
         self
     }
@@ -578,6 +592,7 @@ impl<P: Probability> PackedMdp<P> {
             Layout::Padded(fixed) if fixed.lanes == 1 => RowLayout::Padded,
             Layout::Padded(_) => RowLayout::Interleaved,
             Layout::Masked(_) => RowLayout::Masked,
+            Layout::Grouped(_) => RowLayout::Grouped,
         }
     }
 
@@ -653,6 +668,8 @@ impl<P: Probability> PackedMdp<P> {
         let states = self.n_states as u64;
         let entry = 4 + std::mem::size_of::<P>() as u64;
         let transitions = match &self.layout {
+            // Rewards (and a u16 action per row) are part of the grouped copy.
+            Layout::Grouped(grouped) => return grouped.bytes_per_sweep() + states * (8 + 8 + 4),
             Layout::Padded(fixed) => rows * fixed.width as u64 * entry,
             Layout::Masked(_) => self.nnz() as u64 * entry + rows + (states + 1) * 4,
             Layout::Csr => self.nnz() as u64 * entry + (rows + 1) * 4,
@@ -709,7 +726,7 @@ impl<P: Probability> PackedMdp<P> {
         let mut iterations = 0;
         let mut converged = false;
         while iterations < config.max_iterations {
-            delta = self.sweep(&values, &mut next, &mut policy)?;
+            delta = if iterations == 0 { self.sweep_from_zero(&mut next, &mut policy) } else { self.sweep(&values, &mut next, &mut policy)? };
             std::mem::swap(&mut values, &mut next);
             iterations += 1;
             progress(iterations, &delta);
@@ -719,7 +736,38 @@ impl<P: Probability> PackedMdp<P> {
             }
         }
         let bound = delta.sup_norm() * gamma / (1.0 - gamma);
-        Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma, compact_sweeps: 0, evaluation_sweeps: 0 })
+        Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma, compact_sweeps: 0, evaluation_sweeps: 0, eliminated_pairs: 0 })
+    }
+
+    /// The first sweep from `V_0 = 0`, `V_1(s) = max_a r(s, a)`: what [`PackedMdp::sweep`] returns
+    /// for zero values bit for bit (every row sum of `p · 0.0` is `0.0`, and `r + γ · 0.0 = r`),
+    /// reading only the rewards.
+    fn sweep_from_zero(&self, next: &mut [f64], policy: &mut [u32]) -> SweepDelta {
+        let a = self.n_actions;
+        next.par_chunks_mut(STATES_PER_TASK)
+            .zip(policy.par_chunks_mut(STATES_PER_TASK))
+            .zip(self.rewards.par_chunks(STATES_PER_TASK * a))
+            .map(|((next_block, policy_block), rewards)| {
+                let mut delta = SweepDelta { max: f64::NEG_INFINITY, min: f64::INFINITY };
+                for ((out, best_action), state_rewards) in next_block.iter_mut().zip(policy_block.iter_mut()).zip(rewards.chunks_exact(a)) {
+                    let mut best = f64::NEG_INFINITY;
+                    let mut best_idx = 0u32;
+                    for (action, r) in state_rewards.iter().enumerate() {
+                        // As the sweep's `r + γ · 0.0`, which turns -0.0 into +0.0.
+                        let q = r + 0.0;
+                        if q > best {
+                            best = q;
+                            best_idx = action as u32;
+                        }
+                    }
+                    delta.max = delta.max.max(best);
+                    delta.min = delta.min.min(best);
+                    *out = best;
+                    *best_action = best_idx;
+                }
+                delta
+            })
+            .reduce(|| SweepDelta { max: f64::NEG_INFINITY, min: f64::INFINITY }, |x, y| SweepDelta { max: x.max.max(y.max), min: x.min.min(y.min) })
     }
 
     fn sweep_block<V: Probability>(&self, first_state: usize, gather: &[V], values: &[f64], next: &mut [f64], policy: &mut [u32]) -> SweepDelta {
@@ -731,6 +779,7 @@ impl<P: Probability> PackedMdp<P> {
             Layout::Masked(masked) if masked.width == 4 => self.sweep_block_masked::<4, V>(masked, first_state, gather, values, next, policy),
             Layout::Masked(masked) => self.sweep_block_masked::<8, V>(masked, first_state, gather, values, next, policy),
             Layout::Csr => self.sweep_block_csr(first_state, gather, values, next, policy),
+            Layout::Grouped(grouped) => self.sweep_block_grouped(grouped, first_state, gather, values, next, policy),
         }
     }
 
@@ -1145,7 +1194,7 @@ mod tests {
             model.sweep(&values, &mut next, &mut policy).unwrap();
             assert_eq!(next, expected, "successors {lo}-{hi}");
             assert_eq!(policy, expected_policy, "successors {lo}-{hi}");
-            for layout in [RowLayout::Csr, RowLayout::Padded, RowLayout::Masked, RowLayout::Interleaved] {
+            for layout in [RowLayout::Csr, RowLayout::Padded, RowLayout::Masked, RowLayout::Interleaved, RowLayout::Grouped] {
                 let other = model.clone().with_layout(layout);
                 let (mut other_next, mut other_policy) = (vec![0.0; 40], vec![0; 40]);
                 other.sweep(&values, &mut other_next, &mut other_policy).unwrap();

@@ -54,6 +54,14 @@ pub struct SolveArgs {
     /// whose sweep is limited by memory traffic (millions of transitions).
     #[arg(long)]
     compact: bool,
+    /// `vi` only: stop reading the state-action pairs that MacQueen's bounds prove suboptimal
+    /// (action elimination, Puterman 1994 §6.7.2).
+    ///
+    /// A pair goes once its Q value falls more than gamma^2 / (1 - gamma) times the span of the
+    /// last change below its state's best; no optimal action is ever dropped, so the values,
+    /// residual, bound and policy keep their meaning. Pays off on models with many actions.
+    #[arg(long, conflicts_with = "compact")]
+    eliminate_actions: bool,
     /// Write the solution JSON to this file instead of standard output.
     #[arg(long, value_name = "PATH")]
     out: Option<PathBuf>,
@@ -125,12 +133,19 @@ pub fn run_solve(args: SolveArgs) -> anyhow::Result<()> {
             if args.compact && method != Method::Vi {
                 anyhow::bail!("--compact applies to vi only, not {method:?}");
             }
+            if args.eliminate_actions && method != Method::Vi {
+                anyhow::bail!("--eliminate-actions applies to vi only, not {method:?}");
+            }
             let sweep_config = SweepConfig { stopping: StoppingRule::SupNorm { epsilon: args.epsilon }, max_iterations: args.max_iterations };
             let (solution, method_name, epsilon): (Solution, &'static str, Option<f64>) = match method {
                 Method::Vi if args.compact => {
                     let packed = PackedMdp::from_discounted(mdp).context("--compact needs a model that fits u32 indices")?;
                     let compact = CompactModel::new(&packed);
                     (packed.value_iteration_compact(&compact, GatherPrecision::F32, &sweep_config)?.into_solution(), "vi", Some(args.epsilon))
+                }
+                Method::Vi if args.eliminate_actions => {
+                    let packed = PackedMdp::from_discounted(mdp).context("--eliminate-actions needs a model that fits u32 indices")?;
+                    (packed.value_iteration_eliminating(&sweep_config)?.into_solution(), "vi", Some(args.epsilon))
                 }
                 Method::Vi => {
                     let config = ValueIterationConfig { epsilon: args.epsilon, max_iterations: args.max_iterations };
@@ -322,10 +337,11 @@ fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
 mod tests {
     use super::*;
 
-    fn solve_to_json(method: Method, compact: bool, dir: &Path) -> serde_json::Value {
-        let out = dir.join(format!("{method:?}-{compact}.json"));
+    fn solve_to_json(method: Method, compact: bool, eliminate_actions: bool, dir: &Path) -> serde_json::Value {
+        let out = dir.join(format!("{method:?}-{compact}-{eliminate_actions}.json"));
         let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/separated_path.json");
-        let args = SolveArgs { model, method: Some(method), epsilon: 1e-10, max_iterations: 1_000_000, evaluation_sweeps: 10, compact, out: Some(out.clone()) };
+        let args =
+            SolveArgs { model, method: Some(method), epsilon: 1e-10, max_iterations: 1_000_000, evaluation_sweeps: 10, compact, eliminate_actions, out: Some(out.clone()) };
         run_solve(args).unwrap();
         serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap()
     }
@@ -336,11 +352,13 @@ mod tests {
     fn every_discounted_method_finds_the_policy_iteration_optimum() {
         let dir = std::env::temp_dir().join(format!("gomdp-solve-test-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let pi = solve_to_json(Method::Pi, false, &dir);
+        let pi = solve_to_json(Method::Pi, false, false, &dir);
         let exact: Vec<f64> = serde_json::from_value(pi["values"].clone()).unwrap();
-        for (method, compact) in [(Method::Vi, false), (Method::Vi, true), (Method::Gs, false), (Method::Mpi, false)] {
-            let sol = solve_to_json(method, compact, &dir);
-            assert_eq!(sol["policy"], pi["policy"], "{method:?} compact {compact}");
+        for (method, compact, eliminate) in
+            [(Method::Vi, false, false), (Method::Vi, true, false), (Method::Vi, false, true), (Method::Gs, false, false), (Method::Mpi, false, false)]
+        {
+            let sol = solve_to_json(method, compact, eliminate, &dir);
+            assert_eq!(sol["policy"], pi["policy"], "{method:?} compact {compact} eliminate {eliminate}");
             assert_eq!(sol["converged"], true);
             let values: Vec<f64> = serde_json::from_value(sol["values"].clone()).unwrap();
             let bound = sol["bound"].as_f64().unwrap();
@@ -354,9 +372,21 @@ mod tests {
             max_iterations: 10,
             evaluation_sweeps: 10,
             compact: true,
+            eliminate_actions: false,
             out: Some(dir.join("bad.json")),
         };
         assert_eq!(run_solve(args).unwrap_err().to_string(), "--compact applies to vi only, not Gs");
+        let args = SolveArgs {
+            model: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/separated_path.json"),
+            method: Some(Method::Mpi),
+            epsilon: 1e-6,
+            max_iterations: 10,
+            evaluation_sweeps: 10,
+            compact: false,
+            eliminate_actions: true,
+            out: Some(dir.join("bad.json")),
+        };
+        assert_eq!(run_solve(args).unwrap_err().to_string(), "--eliminate-actions applies to vi only, not Mpi");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -117,7 +117,7 @@ impl PackedMdp<f64> {
             }
         }
         let bound = delta.sup_norm() * gamma / (1.0 - gamma);
-        Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma, compact_sweeps, evaluation_sweeps: 0 })
+        Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma, compact_sweeps, evaluation_sweeps: 0, eliminated_pairs: 0 })
     }
 
     /// Gauss-Seidel value iteration from `V_0 = 0`, as pymdptoolbox's `ValueIterationGS`: each
@@ -162,7 +162,7 @@ impl PackedMdp<f64> {
             }
         }
         let bound = delta.sup_norm() * gamma / (1.0 - gamma);
-        Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma, compact_sweeps: 0, evaluation_sweeps: 0 })
+        Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma, compact_sweeps: 0, evaluation_sweeps: 0, eliminated_pairs: 0 })
     }
 
     /// Modified policy iteration (Puterman 1994, §6.5), as pymdptoolbox's
@@ -212,7 +212,7 @@ impl PackedMdp<f64> {
             }
         }
         let bound = delta.sup_norm() * gamma / (1.0 - gamma);
-        Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma, compact_sweeps: 0, evaluation_sweeps: evaluations })
+        Ok(SweepSolution { values, policy, iterations, delta, converged, bound, discount: gamma, compact_sweeps: 0, evaluation_sweeps: evaluations, eliminated_pairs: 0 })
     }
 
     /// One in-place Gauss-Seidel sweep in state order; returns the change of each state against
@@ -356,6 +356,7 @@ mod tests {
                 let config = SweepConfig { stopping: rule, max_iterations: 100_000 };
                 let runs = [
                     ("vi", m.value_iteration(&config).unwrap()),
+                    ("vi-eliminating", m.value_iteration_eliminating(&config).unwrap()),
                     ("gs", m.gauss_seidel(&config).unwrap()),
                     ("mpi", m.modified_policy_iteration(&config, 10).unwrap()),
                     ("compact", m.value_iteration_compact(&compact, GatherPrecision::F64, &config).unwrap()),
@@ -393,6 +394,7 @@ mod tests {
             let config = SweepConfig { stopping: StoppingRule::Span { epsilon: 1e-10 }, max_iterations: 100_000 };
             let compact = CompactModel::new(&m);
             assert_eq!(m.value_iteration(&config).unwrap().policy, expected, "vi seed {seed}");
+            assert_eq!(m.value_iteration_eliminating(&config).unwrap().policy, expected, "vi-eliminating seed {seed}");
             assert_eq!(m.gauss_seidel(&config).unwrap().policy, expected, "gs seed {seed}");
             assert_eq!(m.modified_policy_iteration(&config, 10).unwrap().policy, expected, "mpi seed {seed}");
             assert_eq!(m.value_iteration_compact(&compact, GatherPrecision::F32, &config).unwrap().policy, expected, "compact seed {seed}");
