@@ -119,6 +119,43 @@ pub(crate) struct EulerReactor {
     /// Species some reaction changes (the only ones the step control reads).
     changing: Vec<usize>,
     fused: bool,
+    /// The set as fixed-size arrays when every rate law is k·c_u·c_v (two first-order factors)
+    /// and it has 4 reactions and 3 changing species (the `precipitation` set).
+    bimolecular: Option<Bimolecular<4, 3>>,
+}
+
+/// A reaction set whose rate laws are all r = (k·c_u)·c_v, unrolled: `u`/`v` index a value
+/// vector whose first `S` entries are the changing species (in `changing` order) and whose
+/// others are the constant ones; `coeff[r][s]` is reaction r's change of changing species s.
+#[derive(Debug, Clone)]
+struct Bimolecular<const R: usize, const S: usize> {
+    u: [usize; R],
+    v: [usize; R],
+    coeff: [[f64; S]; R],
+    /// Species index of each value slot beyond the changing ones.
+    constants: Vec<usize>,
+}
+
+impl<const R: usize, const S: usize> Bimolecular<R, S> {
+    fn new(factors: &[Vec<(usize, f64)>], changes: &[Vec<(usize, f64)>], changing: &[usize]) -> Option<Self> {
+        if factors.len() != R || changing.len() != S || factors.iter().any(|f| f.len() != 2 || f.iter().any(|(_, o)| *o != 1.0)) {
+            return None;
+        }
+        let mut constants: Vec<usize> = factors.iter().flatten().map(|(i, _)| *i).filter(|i| !changing.contains(i)).collect();
+        constants.sort_unstable();
+        constants.dedup();
+        let slot = |i: usize| changing.iter().position(|&c| c == i).unwrap_or_else(|| S + constants.iter().position(|&c| c == i).unwrap_or(0));
+        let mut bi = Bimolecular { u: [0; R], v: [0; R], coeff: [[0.0; S]; R], constants: constants.clone() };
+        for r in 0..R {
+            // Factors in species order, as the generic loop multiplies them.
+            bi.u[r] = slot(factors[r][0].0);
+            bi.v[r] = slot(factors[r][1].0);
+            for &(i, c) in &changes[r] {
+                bi.coeff[r][changing.iter().position(|&x| x == i)?] = c;
+            }
+        }
+        Some(bi)
+    }
 }
 
 impl EulerReactor {
@@ -132,7 +169,9 @@ impl EulerReactor {
         changing.sort_unstable();
         changing.dedup();
         let fused = set.species.len() <= FUSED_SPECIES && set.reactions.len() <= FUSED_SPECIES;
+        let bimolecular = Bimolecular::new(&factors, &changes, &changing);
         EulerReactor {
+            bimolecular,
             reference: Reactor::new(set.clone(), Arc::new(euler)),
             euler,
             species: set.species.clone(),
@@ -191,6 +230,9 @@ impl EulerReactor {
 
     /// [`AdaptiveEuler::integrate`] with the rate law inlined.
     fn integrate(&self, k: &[f64], y: &mut [f64], duration: f64) -> Result<IntegrationStats> {
+        if let Some(bi) = &self.bimolecular {
+            return self.integrate_bimolecular(bi, k, y, duration);
+        }
         let ddt = duration / self.euler.steps.max(1) as f64;
         let mut left = duration;
         let mut factor = 1.0f64;
@@ -245,6 +287,69 @@ impl EulerReactor {
                 y[i] += d[i] * factor;
             }
             stats.accepted += 1;
+        }
+        Ok(stats)
+    }
+}
+
+impl EulerReactor {
+    /// [`EulerReactor::integrate`] for a [`Bimolecular`] set: the same operations in the same
+    /// order on fixed-size arrays, so the loop is unrolled and its values stay in registers.
+    /// Adding a zero coefficient's 0·r changes nothing but the sign of a zero, which no
+    /// comparison and no result sees (amounts below the threshold become +0).
+    fn integrate_bimolecular<const R: usize, const S: usize>(&self, bi: &Bimolecular<R, S>, k: &[f64], y: &mut [f64], duration: f64) -> Result<IntegrationStats> {
+        let ddt = duration / self.euler.steps.max(1) as f64;
+        let mut left = duration;
+        let mut factor = 1.0f64;
+        let mut stats = IntegrationStats::default();
+        y.iter_mut().for_each(|c| *c = c.max(0.0));
+        let mut vals = [0.0f64; FUSED_SPECIES];
+        for (s, &i) in self.changing.iter().enumerate() {
+            vals[s] = y[i];
+        }
+        for (s, &i) in bi.constants.iter().enumerate() {
+            vals[S + s] = y[i];
+        }
+        let mut kk = [0.0f64; R];
+        kk.copy_from_slice(&k[..R]);
+        while left > 0.0 {
+            if stats.accepted >= self.euler.max_iterations {
+                return Err(Error::Integration(format!("adaptive Euler exceeded {} sub-steps", self.euler.max_iterations)));
+            }
+            let mut d = [0.0f64; S];
+            for s in 0..S {
+                vals[s] = vals[s].max(0.0);
+            }
+            for r in 0..R {
+                let rate = kk[r] * vals[bi.u[r]] * vals[bi.v[r]];
+                for s in 0..S {
+                    d[s] += bi.coeff[r][s] * rate;
+                }
+            }
+            stats.evaluations += 1;
+            let mut ratio = f64::NEG_INFINITY;
+            for s in 0..S {
+                d[s] *= ddt;
+                ratio = ratio.max(-d[s] / (vals[s] + 1e-6));
+            }
+            while ratio * factor < 5e-4 && factor < 10.0 {
+                factor *= 2.0;
+            }
+            while ratio * factor > 0.1 {
+                factor *= 0.5;
+            }
+            if factor * ddt >= left {
+                factor = left / ddt;
+                left = 0.0;
+            }
+            left -= factor * ddt;
+            for s in 0..S {
+                vals[s] += d[s] * factor;
+            }
+            stats.accepted += 1;
+        }
+        for (s, &i) in self.changing.iter().enumerate() {
+            y[i] = vals[s];
         }
         Ok(stats)
     }
@@ -574,6 +679,8 @@ mod tests {
         for data in [DataSet::ChemGymRL, DataSet::Corrected] {
             let cat = shared_catalog(data).unwrap();
             let fused = EulerReactor::new(cat.reaction_set("precipitation").unwrap().clone());
+            // The unrolled two-factor loop is the one under test.
+            assert!(fused.bimolecular.is_some());
             let mut stepped = 0;
             for case in 0..400 {
                 let mut v = Vessel::new("v", 1.0);
