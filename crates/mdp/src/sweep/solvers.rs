@@ -88,6 +88,8 @@ impl PackedMdp<f64> {
         // Keep the last allowed sweep for the exact model.
         while iterations + 1 < config.max_iterations {
             let delta = match gather {
+                // From V_0 = 0 the first sweep needs only the (exact) rewards.
+                _ if iterations == 0 => self.sweep_from_zero(&mut next, &mut policy),
                 GatherPrecision::F64 => c.sweep(&values, &mut next, &mut policy)?,
                 GatherPrecision::F32 => {
                     rounded.par_iter_mut().zip(values.par_iter()).for_each(|(r, v)| *r = *v as f32);
@@ -104,7 +106,8 @@ impl PackedMdp<f64> {
             }
             previous = measure;
         }
-        let compact_sweeps = iterations;
+        // The first of them read only the exact rewards.
+        let compact_sweeps = iterations.saturating_sub(1);
         let mut delta = SweepDelta { max: 0.0, min: 0.0 };
         let mut converged = false;
         while iterations < config.max_iterations {
