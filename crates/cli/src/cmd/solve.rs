@@ -13,7 +13,7 @@ use gomdp_mdp::{
     EvaluationMethod, FileSyntax, PolicyIterationConfig, Solution, TabularModel, ValueIterationConfig, backward_induction, check_model_path,
     gomdp_report, policy_iteration, read_header, read_model, value_iteration,
 };
-use gomdp_mdp::sweep::{CompactModel, GatherPrecision, PackedMdp, StoppingRule, SweepConfig};
+use gomdp_mdp::sweep::{CompactModel, GatherPrecision, PackedMdp, StoppingRule, SweepConfig, SweepDelta};
 
 /// Arguments of `gomdp solve`.
 #[derive(Debug, Args)]
@@ -145,7 +145,8 @@ pub fn run_solve(args: SolveArgs) -> anyhow::Result<()> {
                 }
                 Method::Vi if args.eliminate_actions => {
                     let packed = PackedMdp::from_discounted(mdp).context("--eliminate-actions needs a model that fits u32 indices")?;
-                    (packed.value_iteration_eliminating(&sweep_config)?.into_solution(), "vi", Some(args.epsilon))
+                    let progress = |n: usize, d: &SweepDelta| progress.update(n, &format!("residual {:.3e}", d.sup_norm()));
+                    (packed.value_iteration_eliminating_with_progress(&sweep_config, &progress)?.into_solution(), "vi", Some(args.epsilon))
                 }
                 Method::Vi => {
                     let config = ValueIterationConfig { epsilon: args.epsilon, max_iterations: args.max_iterations };

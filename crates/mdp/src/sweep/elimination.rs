@@ -199,29 +199,41 @@ impl PackedMdp<f64> {
     /// Deviation: not in the thesis; an option for models with many actions, where most sweeps
     /// of plain value iteration read rows that cannot matter.
     pub fn value_iteration_eliminating(&self, config: &SweepConfig) -> Result<SweepSolution> {
-        Ok(self.eliminating_run(config)?.0)
+        self.value_iteration_eliminating_with_progress(config, &|_, _| {})
+    }
+
+    /// [`PackedMdp::value_iteration_eliminating`] calling `progress(sweeps so far, change)` after
+    /// every sweep.
+    pub fn value_iteration_eliminating_with_progress(&self, config: &SweepConfig, progress: &dyn Fn(usize, &SweepDelta)) -> Result<SweepSolution> {
+        Ok(self.eliminating_run(config, progress)?.0)
     }
 
     /// [`PackedMdp::value_iteration_eliminating`] with the live pairs it ends with.
-    fn eliminating_run(&self, config: &SweepConfig) -> Result<(SweepSolution, LiveSets)> {
+    fn eliminating_run(&self, config: &SweepConfig, progress: &dyn Fn(usize, &SweepDelta)) -> Result<(SweepSolution, LiveSets)> {
         config.check()?;
         match &self.layout {
             Layout::Padded(fixed) if fixed.lanes == 1 && fixed.width == 4 => {
-                self.eliminating_run_on::<_, 4>(&PaddedRows::<4> { successors: &fixed.successors, probabilities: &fixed.probabilities }, 4, config)
+                self.eliminating_run_on::<_, 4>(&PaddedRows::<4> { successors: &fixed.successors, probabilities: &fixed.probabilities }, 4, config, progress)
             }
             Layout::Padded(fixed) if fixed.lanes == 1 && fixed.width == 8 => {
-                self.eliminating_run_on::<_, 8>(&PaddedRows::<8> { successors: &fixed.successors, probabilities: &fixed.probabilities }, 8, config)
+                self.eliminating_run_on::<_, 8>(&PaddedRows::<8> { successors: &fixed.successors, probabilities: &fixed.probabilities }, 8, config, progress)
             }
             _ => {
                 let width = self.row_ptr.windows(2).map(|w| (w[1] - w[0]) as usize).max().unwrap_or(0);
                 let rows = CsrRows { row_ptr: &self.row_ptr, successors: &self.successors, probabilities: &self.probabilities };
-                self.eliminating_run_on::<_, 0>(&rows, width, config)
+                self.eliminating_run_on::<_, 0>(&rows, width, config, progress)
             }
         }
     }
 
     /// The run over `rows`, compacting rows at `width` entries (`W`, or `width` when `W == 0`).
-    fn eliminating_run_on<R: Rows, const W: usize>(&self, rows: &R, width: usize, config: &SweepConfig) -> Result<(SweepSolution, LiveSets)> {
+    fn eliminating_run_on<R: Rows, const W: usize>(
+        &self,
+        rows: &R,
+        width: usize,
+        config: &SweepConfig,
+        progress: &dyn Fn(usize, &SweepDelta),
+    ) -> Result<(SweepSolution, LiveSets)> {
         let gamma = self.discount;
         let n = self.n_states;
         let a = self.n_actions;
@@ -242,6 +254,7 @@ impl PackedMdp<f64> {
             };
             std::mem::swap(&mut values, &mut next);
             iterations += 1;
+            progress(iterations, &delta);
             converged = config.stopping.is_met(&delta, gamma);
             if converged {
                 break;
@@ -401,7 +414,7 @@ mod tests {
             let (v_star, q_star) = q_star(&m);
             for rule in [StoppingRule::SupNorm { epsilon: 1e-6 }, StoppingRule::Span { epsilon: 1e-2 }] {
                 let config = SweepConfig { stopping: rule, max_iterations: 100_000 };
-                let (sol, live) = m.eliminating_run(&config).unwrap();
+                let (sol, live) = m.eliminating_run(&config, &|_, _| {}).unwrap();
 
                 assert!(sol.converged);
                 assert!(sol.eliminated_pairs > 0, "seed {seed}: nothing eliminated");
