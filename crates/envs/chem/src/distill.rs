@@ -412,6 +412,9 @@ pub struct DistillBench {
     obs_space: Space,
     act_space: Space,
     kernels: Kernels,
+    /// The starting vessels per (target, second material), built once ([`DistillBench::build`]
+    /// is deterministic); resets copy them into the current vessels' allocations.
+    templates: Vec<Option<Vec<LayeredVessel>>>,
 }
 
 impl DistillBench {
@@ -440,7 +443,9 @@ impl DistillBench {
             obs_space,
             act_space: Space::Discrete { n: 31 },
             kernels: Kernels::Fast,
+            templates: Vec::new(),
         };
+        bench.templates.resize(2 * bench.targets.len(), None);
         bench.reset_state(Some(0))?;
         bench.clock.started = false;
         Ok(bench)
@@ -476,7 +481,7 @@ impl DistillBench {
         v
     }
 
-    fn build(&self, target: &str, second: bool) -> Result<Vessel> {
+    pub(crate) fn build(&self, target: &str, second: bool) -> Result<Vessel> {
         let cat = &self.catalog;
         let mut bv = self.fresh("boil_vessel");
         bv.add(cat.material("C6H14")?, 4.0)?;
@@ -528,9 +533,14 @@ impl DistillBench {
         };
         let coin = self.target_rng.choice(2) == 1;
         let second = self.config.second_material.unwrap_or(coin);
-        let target = self.targets[self.target].clone();
-        let bv = self.build(&target, second)?;
-        self.vessels = vec![LayeredVessel::new(bv), LayeredVessel::new(self.fresh("Beaker 1")), LayeredVessel::new(self.fresh("Beaker 2"))];
+        let slot = 2 * self.target + usize::from(second);
+        if self.templates[slot].is_none() {
+            let bv = self.build(&self.targets[self.target], second)?;
+            self.templates[slot] = Some(vec![LayeredVessel::new(bv), LayeredVessel::new(self.fresh("Beaker 1")), LayeredVessel::new(self.fresh("Beaker 2"))]);
+        }
+        if let Some(template) = &self.templates[slot] {
+            self.vessels.clone_from(template);
+        }
         self.begin()
     }
 

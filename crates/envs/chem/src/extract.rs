@@ -101,6 +101,9 @@ pub struct ExtractBench {
     obs_space: Space,
     act_space: Space,
     kernels: Kernels,
+    /// The starting vessels of each target, built once ([`ExtractBench::build`] is
+    /// deterministic); resets copy them into the current vessels' allocations.
+    templates: Vec<Option<Vec<LayeredVessel>>>,
 }
 
 fn ion(cat: &Catalog, name: &str, charge: f64, boiling_point: Option<f64>) -> Result<(Material, Arc<Material>)> {
@@ -154,7 +157,9 @@ impl ExtractBench {
             obs_space,
             act_space: Space::Discrete { n: 41 },
             kernels: Kernels::Fast,
+            templates: Vec::new(),
         };
+        bench.templates.resize(bench.targets.len(), None);
         bench.reset_state(Some(0))?;
         bench.clock.started = false;
         Ok(bench)
@@ -271,8 +276,13 @@ impl ExtractBench {
             }
             None => self.target_rng.choice(self.targets.len()),
         };
-        let target = self.targets[self.target].clone();
-        self.vessels = self.build(&target)?;
+        if self.templates[self.target].is_none() {
+            let built = self.build(&self.targets[self.target])?;
+            self.templates[self.target] = Some(built);
+        }
+        if let Some(template) = &self.templates[self.target] {
+            self.vessels.clone_from(template);
+        }
         self.clock.begin(self.reward_value());
         Ok(())
     }
@@ -569,6 +579,41 @@ mod tests {
                 if r1.terminated {
                     break;
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn resets_from_templates_equal_freshly_built_vessels() {
+        // Resets copy a template into the previous episode's vessels: the result must be the
+        // built vessels exactly, whatever the previous episode did to them.
+        for data in [DataSet::ChemGymRL, DataSet::Corrected] {
+            for kind in [ExtractKind::WurtzV2, ExtractKind::WaterOilV0] {
+                let mut env = ExtractBench::new(kind, &ExtractConfig::new(data)).unwrap();
+                let mut obs = vec![0.0f32; env.observation_space().flat_dim()];
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+                for seed in 0..30 {
+                    env.reset_state(Some(seed)).unwrap();
+                    let built = env.build(&env.target().to_owned()).unwrap();
+                    assert_eq!(env.vessels, built, "{kind:?} seed {seed}");
+                    env.observe(&mut obs).unwrap();
+                    for _ in 0..rng.random_range(0..30) {
+                        env.step_into(&Action::Discrete(rng.random_range(0..40)), &mut obs).unwrap();
+                    }
+                }
+            }
+        }
+        let mut env = DistillBench::new(&DistillConfig::new(DataSet::ChemGymRL)).unwrap();
+        let mut obs = vec![0.0f32; env.observation_space().flat_dim()];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+        for seed in 0..40 {
+            env.reset_state(Some(seed)).unwrap();
+            let salt = env.vessels()[0].vessel.portions().len() > 2;
+            let built = env.build(&env.target().to_owned(), salt).unwrap();
+            assert_eq!(env.vessels()[0].vessel, built, "seed {seed}");
+            assert!(env.vessels()[1].vessel.portions().is_empty() && env.vessels()[2].vessel.portions().is_empty());
+            for _ in 0..rng.random_range(0..30) {
+                env.step_into(&Action::Discrete(rng.random_range(0..30)), &mut obs).unwrap();
             }
         }
     }

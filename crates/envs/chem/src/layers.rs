@@ -58,7 +58,7 @@ pub enum Kernels {
 }
 
 /// Layer state of one vessel (the original's per-vessel layer arrays).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct LayerState {
     /// Solvent names the solvent entries of `variances`/`prev_volumes` refer to.
     solvents: Vec<String>,
@@ -86,6 +86,35 @@ pub struct LayerState {
     indices: Vec<usize>,
     /// Reused work arrays.
     scratch: Scratch,
+}
+
+impl Clone for LayerState {
+    fn clone(&self) -> LayerState {
+        let mut out = LayerState::new(0.0);
+        out.clone_from(self);
+        debug_assert!(out == *self, "clone_from copies every field");
+        out
+    }
+
+    /// Copies `source` into `self` reusing `self`'s allocations; the work arrays are not copied
+    /// (they carry no state).
+    fn clone_from(&mut self, source: &LayerState) {
+        self.solvents.clone_from(&source.solvents);
+        self.positions.clone_from(&source.positions);
+        self.variances.clone_from(&source.variances);
+        self.prev_volumes.clone_from(&source.prev_volumes);
+        self.solute_variance = source.solute_variance;
+        self.layer_volumes.clone_from(&source.layer_volumes);
+        self.draw_variances.clone_from(&source.draw_variances);
+        self.colors.clone_from(&source.colors);
+        self.materials.clone_from(&source.materials);
+        self.n_solvents = source.n_solvents;
+        match (&mut self.image, &source.image) {
+            (Some(dst), Some(src)) => dst.clone_from(src),
+            (dst, src) => dst.clone_from(src),
+        }
+        self.indices.clone_from(&source.indices);
+    }
 }
 
 impl LayerState {
@@ -852,10 +881,17 @@ struct MixScratch {
 }
 
 /// Work arrays of the layer kernels; carry no state, so they never make two layer states differ.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Default)]
 struct Scratch {
     mix: MixScratch,
     image: ImageScratch,
+}
+
+impl Clone for Scratch {
+    /// Fresh work arrays: they carry no state.
+    fn clone(&self) -> Scratch {
+        Scratch::default()
+    }
 }
 
 impl PartialEq for Scratch {
@@ -914,12 +950,24 @@ pub(crate) fn write_image(out: &mut [f32], image: &[f32]) {
 }
 
 /// A vessel together with its layer state: what benches hold and what the lab hands on.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct LayeredVessel {
     /// The contents.
     pub vessel: Vessel,
     /// The layer separation state.
     pub layers: LayerState,
+}
+
+impl Clone for LayeredVessel {
+    fn clone(&self) -> LayeredVessel {
+        LayeredVessel { vessel: self.vessel.clone(), layers: self.layers.clone() }
+    }
+
+    /// Reuses `self`'s allocations (benches reset by copying a template of their vessels).
+    fn clone_from(&mut self, source: &LayeredVessel) {
+        self.vessel.clone_from(&source.vessel);
+        self.layers.clone_from(&source.layers);
+    }
 }
 
 impl LayeredVessel {

@@ -57,7 +57,7 @@ impl Portion {
 ///
 /// Temperature in K, volumes in L, amounts in mol. `ignore_layout` vessels (the reaction bench's)
 /// keep no solvent/solute bookkeeping, as in the original.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct Vessel {
     /// Name shown in observations and reports.
     pub label: String,
@@ -74,6 +74,41 @@ pub struct Vessel {
     contents: Vec<Portion>,
     solvents: Vec<String>,
     solutes: Vec<(String, Vec<f64>)>,
+}
+
+impl Clone for Vessel {
+    fn clone(&self) -> Vessel {
+        Vessel {
+            label: self.label.clone(),
+            temperature: self.temperature,
+            volume: self.volume,
+            default_dt: self.default_dt,
+            ignore_layout: self.ignore_layout,
+            quirks: self.quirks,
+            contents: self.contents.clone(),
+            solvents: self.solvents.clone(),
+            solutes: self.solutes.clone(),
+        }
+    }
+
+    /// Copies `source` into `self` reusing `self`'s allocations (benches reset from templates).
+    fn clone_from(&mut self, source: &Vessel) {
+        self.label.clone_from(&source.label);
+        self.temperature = source.temperature;
+        self.volume = source.volume;
+        self.default_dt = source.default_dt;
+        self.ignore_layout = source.ignore_layout;
+        self.quirks = source.quirks;
+        self.contents.clone_from(&source.contents);
+        self.solvents.clone_from(&source.solvents);
+        self.solutes.truncate(source.solutes.len());
+        let kept = self.solutes.len();
+        for (dst, src) in self.solutes.iter_mut().zip(&source.solutes) {
+            dst.0.clone_from(&src.0);
+            dst.1.clone_from(&src.1);
+        }
+        self.solutes.extend_from_slice(&source.solutes[kept..]);
+    }
 }
 
 impl Vessel {
