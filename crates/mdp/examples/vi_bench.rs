@@ -49,7 +49,7 @@ fn run() -> Result<(), BoxError> {
     match args.first().map(String::as_str) {
         Some("gen") => generate(&args[1..]),
         Some("solve") => solve(&args[1..]),
-        _ => Err("usage: vi_bench gen --states S --actions A [--min-successors 4] [--max-successors 8] [--discount 0.99] [--seed 0] --out FILE.npz\n       vi_bench solve FILE.npz [--epsilon 0.01] [--out-dir DIR] [--repeats 3] [--skip-sup-norm] [--skip-reference] [--skip-layouts] [--skip-gs] [--layout csr|padded|masked|interleaved|grouped]".into()),
+        _ => Err("usage: vi_bench gen --states S --actions A [--min-successors 4] [--max-successors 8] [--discount 0.99] [--seed 0] --out FILE.npz\n       vi_bench solve FILE.npz [--epsilon 0.01] [--out-dir DIR] [--repeats 3] [--skip-sup-norm] [--skip-reference] [--skip-layouts] [--skip-gs] [--layout csr|padded|masked|interleaved]".into()),
     }
 }
 
@@ -144,8 +144,7 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
             "padded" => RowLayout::Padded,
             "masked" => RowLayout::Masked,
             "interleaved" => RowLayout::Interleaved,
-            "grouped" => RowLayout::Grouped,
-            other => return Err(format!("--layout: expected csr, padded, masked, interleaved or grouped, got {other:?}").into()),
+            other => return Err(format!("--layout: expected csr, padded, masked or interleaved, got {other:?}").into()),
         };
         model = model.with_layout(layout);
     }
@@ -217,7 +216,7 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
     // Every row layout, f64 and f32, beside its bytes and bound.
     let mut layouts = Vec::new();
     if !skip_layouts {
-        for layout in [RowLayout::Csr, RowLayout::Padded, RowLayout::Masked, RowLayout::Interleaved, RowLayout::Grouped] {
+        for layout in [RowLayout::Csr, RowLayout::Padded, RowLayout::Masked, RowLayout::Interleaved] {
             let m64 = model.clone().with_layout(layout);
             let m32 = model32.clone().with_layout(layout);
             let rounded: Vec<f32> = values.iter().map(|v| *v as f32).collect();

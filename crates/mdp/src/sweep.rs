@@ -25,7 +25,6 @@ use crate::model::{DiscountedMdp, RewardModel};
 use crate::sparse::SparseMatrix;
 
 mod elimination;
-mod grouped;
 mod solvers;
 
 pub use solvers::{CompactModel, GatherPrecision};
@@ -104,10 +103,6 @@ pub enum RowLayout {
     /// branch-free loop at the CSR layout's bytes, with a `u8` length per row and a `u32` offset
     /// per state instead of a `u32` pointer per row.
     Masked,
-    /// Each state's rows stored grouped by their number of successors (rows of at most 8
-    /// successors only), each group summed by a fixed-length unrolled loop: neither the padded
-    /// layout's padding nor CSR's data-dependent loop exits; ties still go to the lowest action.
-    Grouped,
 }
 
 /// The row walk a [`PackedMdp`] uses (see [`RowLayout`]).
@@ -116,7 +111,6 @@ enum Layout<P: Probability> {
     Csr,
     Padded(FixedWidthRows<P>),
     Masked(MaskedRows),
-    Grouped(grouped::GroupedRows<P>),
 }
 
 /// Bookkeeping of [`RowLayout::Masked`]: the first entry of each state's rows and the length of
@@ -565,9 +559,8 @@ impl PackedMdp<f64> {
 }
 
 impl<P: Probability> PackedMdp<P> {
-    /// The same model walked with `layout` ([`RowLayout::Padded`], [`RowLayout::Masked`] and
-    /// [`RowLayout::Grouped`] fall back to [`RowLayout::Csr`] when some row has more than 8
-    /// successors).
+    /// The same model walked with `layout` ([`RowLayout::Padded`] and [`RowLayout::Masked`] fall
+    /// back to [`RowLayout::Csr`] when some row has more than 8 successors).
     #[must_use]
     pub fn with_layout(mut self, layout: RowLayout) -> Self {
         self.layout = match layout {
@@ -577,9 +570,6 @@ impl<P: Probability> PackedMdp<P> {
                 FixedWidthRows::build(&self.row_ptr, &self.successors, &self.probabilities, self.n_actions, LANES).map_or(Layout::Csr, Layout::Padded)
             }
             RowLayout::Masked => MaskedRows::build(&self.row_ptr, self.n_actions).map_or(Layout::Csr, Layout::Masked),
-            RowLayout::Grouped => {
-                grouped::GroupedRows::build(&self.row_ptr, &self.successors, &self.probabilities, &self.rewards, self.n_actions).map_or(Layout::Csr, Layout::Grouped)
-            }
         };
         self
     }
@@ -592,7 +582,6 @@ impl<P: Probability> PackedMdp<P> {
             Layout::Padded(fixed) if fixed.lanes == 1 => RowLayout::Padded,
             Layout::Padded(_) => RowLayout::Interleaved,
             Layout::Masked(_) => RowLayout::Masked,
-            Layout::Grouped(_) => RowLayout::Grouped,
         }
     }
 
@@ -668,8 +657,6 @@ impl<P: Probability> PackedMdp<P> {
         let states = self.n_states as u64;
         let entry = 4 + std::mem::size_of::<P>() as u64;
         let transitions = match &self.layout {
-            // Rewards (and a u16 action per row) are part of the grouped copy.
-            Layout::Grouped(grouped) => return grouped.bytes_per_sweep() + states * (8 + 8 + 4),
             Layout::Padded(fixed) => rows * fixed.width as u64 * entry,
             Layout::Masked(_) => self.nnz() as u64 * entry + rows + (states + 1) * 4,
             Layout::Csr => self.nnz() as u64 * entry + (rows + 1) * 4,
@@ -779,7 +766,6 @@ impl<P: Probability> PackedMdp<P> {
             Layout::Masked(masked) if masked.width == 4 => self.sweep_block_masked::<4, V>(masked, first_state, gather, values, next, policy),
             Layout::Masked(masked) => self.sweep_block_masked::<8, V>(masked, first_state, gather, values, next, policy),
             Layout::Csr => self.sweep_block_csr(first_state, gather, values, next, policy),
-            Layout::Grouped(grouped) => self.sweep_block_grouped(grouped, first_state, gather, values, next, policy),
         }
     }
 
@@ -1194,7 +1180,7 @@ mod tests {
             model.sweep(&values, &mut next, &mut policy).unwrap();
             assert_eq!(next, expected, "successors {lo}-{hi}");
             assert_eq!(policy, expected_policy, "successors {lo}-{hi}");
-            for layout in [RowLayout::Csr, RowLayout::Padded, RowLayout::Masked, RowLayout::Interleaved, RowLayout::Grouped] {
+            for layout in [RowLayout::Csr, RowLayout::Padded, RowLayout::Masked, RowLayout::Interleaved] {
                 let other = model.clone().with_layout(layout);
                 let (mut other_next, mut other_policy) = (vec![0.0; 40], vec![0; 40]);
                 other.sweep(&values, &mut other_next, &mut other_policy).unwrap();
