@@ -523,8 +523,7 @@ impl DistillBench {
     /// layer image stream seeded with the same seed (`None` continues both).
     pub fn reset_state(&mut self, seed: Option<u64>) -> Result<()> {
         if let Some(s) = seed {
-            self.target_rng.reseed(s);
-            self.layer_rng.reseed(s);
+            self.target_rng.reseed_pair(&mut self.layer_rng, s);
         }
         let drawn = self.target_rng.choice(self.targets.len());
         self.target = match &self.config.target {

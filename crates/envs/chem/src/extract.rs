@@ -265,8 +265,7 @@ impl ExtractBench {
     /// layer image's MT19937 is seeded with the same seed; `None` continues both streams).
     pub fn reset_state(&mut self, seed: Option<u64>) -> Result<()> {
         if let Some(s) = seed {
-            self.target_rng.reseed(s);
-            self.layer_rng.reseed(s);
+            self.target_rng.reseed_pair(&mut self.layer_rng, s);
         }
         self.target = match &self.config.target {
             Some(t) => {

@@ -48,6 +48,18 @@ impl LegacyRng {
         self.first_block = true;
     }
 
+    /// Re-seeds `self` and `other` with the same seed (a bench's target and layer-image
+    /// streams), computing the initial generation's serial chain once for both.
+    pub fn reseed_pair(&mut self, other: &mut LegacyRng, seed: u64) {
+        self.reseed(seed);
+        self.init_upto(N);
+        other.state.copy_from_slice(&self.state[..]);
+        other.initialized = N;
+        other.twisted = 0;
+        other.idx = 0;
+        other.first_block = true;
+    }
+
     fn init_upto(&mut self, end: usize) {
         let end = end.min(N);
         if self.initialized >= end {
@@ -186,6 +198,19 @@ mod tests {
                 let expected = (f64::from(a) * 67_108_864.0 + f64::from(b)) / 9_007_199_254_740_992.0;
                 assert_eq!(lazy.rand().to_bits(), expected.to_bits(), "seed {seed} skip {skip} draw {k}");
             }
+        }
+        let (mut a, mut b) = (LegacyRng::new(1), LegacyRng::new(2));
+        a.next_u32();
+        for _ in 0..900 {
+            b.next_u32();
+        }
+        a.reseed_pair(&mut b, 11);
+        let (mut ea, mut eb) = (rand_mt::Mt::new(11), rand_mt::Mt::new(11));
+        for _ in 0..700 {
+            assert_eq!(a.next_u32(), ea.next_u32());
+        }
+        for _ in 0..1300 {
+            assert_eq!(b.next_u32(), eb.next_u32());
         }
         let mut reseeded = LegacyRng::new(3);
         reseeded.next_u32();

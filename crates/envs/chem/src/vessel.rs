@@ -241,10 +241,12 @@ impl Vessel {
         if self.ignore_layout {
             return;
         }
-        let current: Vec<String> = self.contents.iter().filter(|p| p.material.solvent).map(|p| p.material.name.clone()).collect();
-        if current == self.solvents {
+        // Unchanged solvents (the usual case) are detected without allocating.
+        let mut listed = self.contents.iter().filter(|p| p.material.solvent).map(|p| &p.material.name);
+        if self.solvents.iter().all(|s| listed.next() == Some(s)) && listed.next().is_none() {
             return;
         }
+        let current: Vec<String> = self.contents.iter().filter(|p| p.material.solvent).map(|p| p.material.name.clone()).collect();
         let had_none = self.solvents.is_empty();
         for (name, row) in &mut self.solutes {
             let old = std::mem::take(row);
@@ -273,7 +275,19 @@ impl Vessel {
                 self.solutes.push((portion.material.name.clone(), vec![0.0; self.solvents.len()]));
             }
         }
-        let solvent_mol: Vec<f64> = self.solvents.iter().map(|s| self.mol(s)).collect();
+        // Solvent amounts on the stack for the usual few solvents.
+        let mut stack = [0.0f64; 8];
+        let mut heap = Vec::new();
+        let solvent_mol: &mut [f64] = if self.solvents.len() <= stack.len() {
+            &mut stack[..self.solvents.len()]
+        } else {
+            heap.resize(self.solvents.len(), 0.0);
+            &mut heap
+        };
+        for (m, s) in solvent_mol.iter_mut().zip(&self.solvents) {
+            *m = self.mol(s);
+        }
+        let solvent_mol = &*solvent_mol;
         let total: f64 = solvent_mol.iter().sum();
         for idx in 0..self.solutes.len() {
             let mol = self.mol(&self.solutes[idx].0);
@@ -282,7 +296,7 @@ impl Vessel {
                 row.iter_mut().for_each(|v| *v = 0.0);
                 continue;
             }
-            for (v, m) in row.iter_mut().zip(&solvent_mol) {
+            for (v, m) in row.iter_mut().zip(solvent_mol) {
                 if *m < 1e-12 {
                     *v = 0.0;
                 }
@@ -291,7 +305,7 @@ impl Vessel {
             if sum > mol {
                 row.iter_mut().for_each(|v| *v *= mol / sum);
             } else if sum < mol {
-                for (v, m) in row.iter_mut().zip(&solvent_mol) {
+                for (v, m) in row.iter_mut().zip(solvent_mol) {
                     *v += (mol - sum) * m / total;
                 }
             }
