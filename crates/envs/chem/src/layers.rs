@@ -513,22 +513,24 @@ impl LayerState {
         }
         let k_abs: f64 = k.iter().map(|x| x.abs()).sum();
         lc.clear();
-        lc.extend((0..n_layers).map(|j| (b[j], inv[j], k[j])));
+        lc.extend((0..n_layers).map(|j| Lay { b: b[j], inv: inv[j], k: k[j], n: n[j] }));
         let bounds = Margins::new(margin, k_abs);
         let exact = Exact { a, b, c: &*c, colors: &self.colors };
         let mut recomputed = 0;
         *revived = 0;
+        image.resize(LAYER_PIXELS, 0.0);
+        self.indices.resize(LAYER_PIXELS, 0);
         // Argmins of b1 − width (j_min) and b1 (lowest): only exhausted layers' b1 change
         // (they grow), so an argmin moves only when its own layer is exhausted.
         let mut j_min = argmin((0..n_layers).map(|j| b1[j] - width[j]));
         let mut lowest = argmin(b1.iter().copied());
-        let mut exhausted = n.iter().filter(|&&x| x == 0).count();
+        let mut exhausted = lc.iter().filter(|x| x.n == 0).count();
         for (l, &xl) in xs.iter().enumerate() {
             if exhausted > 0 {
                 let mut moved = false;
-                for j in 0..n_layers {
-                    if n[j] == 0 {
-                        b1[j] += 1e9;
+                for (j, (lay, b1j)) in lc.iter().zip(b1.iter_mut()).enumerate() {
+                    if lay.n == 0 {
+                        *b1j += 1e9;
                         moved |= j == j_min || j == lowest;
                     }
                 }
@@ -537,32 +539,32 @@ impl LayerState {
                     lowest = argmin(b1.iter().copied());
                 }
             }
-            if lowest as isize == j_max && n[lowest] > 0 {
-                image.resize(LAYER_PIXELS, self.colors[lowest]);
-                self.indices.resize(LAYER_PIXELS, lowest);
-                debug_assert_eq!(image.len(), LAYER_PIXELS, "pixel {l}");
+            if lowest as isize == j_max && lc[lowest].n > 0 {
+                image[l..].fill(self.colors[lowest]);
+                self.indices[l..].fill(lowest);
                 self.image = Some(image);
                 return recomputed;
             }
             let r = rng.draw();
-            let fast = if approximable { bounds.pick(xl, r, j_min, n, lc, p) } else { None };
+            let fast = if approximable { bounds.pick(xl, r, j_min, lc, p) } else { None };
             let chosen = match fast {
                 Some(j) => j,
                 None => {
                     recomputed += 1;
-                    exact.pick(xl, r, j_min, n, p, p_clip)
+                    exact.pick(xl, r, j_min, lc, p, p_clip)
                 }
             };
-            image.push(self.colors[chosen]);
-            self.indices.push(chosen);
-            if n[chosen] == 0 {
+            image[l] = self.colors[chosen];
+            self.indices[l] = chosen;
+            let lay = &mut lc[chosen];
+            if lay.n == 0 {
                 // The reference may pick a layer without pixels (r < 1e−6): its budget goes
                 // to −1 and it takes part again.
                 *revived += 1;
                 exhausted -= 1;
             }
-            n[chosen] -= 1;
-            if n[chosen] == 0 {
+            lay.n -= 1;
+            if lay.n == 0 {
                 exhausted += 1;
             }
         }
@@ -717,6 +719,15 @@ impl UnitDraw for LegacyRng {
 /// its Gaussians (their relative error is about 1e−12: a reciprocal instead of a division).
 const DECISION_MARGIN: f64 = 1e-8;
 
+/// A layer as the fast image kernel reads it: centre B, 1/σ, a/σ and its pixel budget.
+#[derive(Debug, Clone, Copy, Default)]
+struct Lay {
+    b: f64,
+    inv: f64,
+    k: f64,
+    n: i64,
+}
+
 /// The thresholds of the fast image kernel's decisions, widened by its relative margin.
 struct Margins {
     margin: f64,
@@ -738,9 +749,9 @@ impl Margins {
     /// ε·Σ|P| of the reference's (ε ≈ 1e−12 ≪ margin), which the slack covers.
     #[allow(clippy::too_many_arguments)]
     #[inline]
-    fn pick(&self, xl: f64, r: f64, j_min: usize, n: &[i64], layers: &[(f64, f64, f64)], p: &mut [f64]) -> Option<usize> {
+    fn pick(&self, xl: f64, r: f64, j_min: usize, layers: &[Lay], p: &mut [f64]) -> Option<usize> {
         let (mut psum, mut pabs) = (0.0, 0.0);
-        for (j, ((&(bj, ij, kj), &nj), pj)) in layers.iter().zip(n).zip(p.iter_mut()).enumerate() {
+        for (j, (&Lay { b: bj, inv: ij, k: kj, n: nj }, pj)) in layers.iter().zip(p.iter_mut()).enumerate() {
             if nj == 0 {
                 *pj = 0.0;
                 continue;
@@ -802,11 +813,12 @@ struct Exact<'s> {
 
 impl Exact<'_> {
     /// The layer the reference's pixel at `xl` picks with draw `r`, given the budgets `n`.
-    fn pick(&self, xl: f64, r: f64, j_min: usize, n: &[i64], p: &mut [f64], p_clip: &mut [f64]) -> usize {
+    fn pick(&self, xl: f64, r: f64, j_min: usize, layers: &[Lay], p: &mut [f64], p_clip: &mut [f64]) -> usize {
         let (a, b, c) = (self.a, self.b, self.c);
+        let n = |j: usize| layers[j].n;
         debug_assert_eq!(self.colors.len(), a.len());
         for j in 0..a.len() {
-            if n[j] == 0 {
+            if n(j) == 0 {
                 p_clip[j] = 0.0;
                 p[j] = 0.0;
                 continue;
@@ -815,7 +827,7 @@ impl Exact<'_> {
             p_clip[j] = if raw > MINP || xl > b[j] { raw } else { 0.0 };
             p[j] = a[j] / c[j] * p_clip[j];
         }
-        if p_clip[j_min] < MINP && n[j_min] > 0 && xl > b[j_min] {
+        if p_clip[j_min] < MINP && n(j_min) > 0 && xl > b[j_min] {
             if p_clip[j_min] < 1e-12 {
                 return j_min;
             }
@@ -839,8 +851,8 @@ struct ImageScratch {
     inv: Vec<f64>,
     /// Pixel positions x_l.
     xs: Vec<f64>,
-    /// (B, 1/σ, a/σ) per layer.
-    lc: Vec<(f64, f64, f64)>,
+    /// Per-layer constants and budgets of the fast kernel.
+    lc: Vec<Lay>,
     /// Pixels of the last image given to a layer whose budget had run out (tests).
     revived: usize,
 }
