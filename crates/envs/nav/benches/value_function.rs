@@ -1,10 +1,11 @@
-//! Benchmarks: one chart's W = 0 value function (152 x 152 grid x 96 actions) on one core, one
-//! policy decision of the controlled-sensing navigator, and thesis-scale sweep shards (one chart
+//! Benchmarks: one chart's W = 0 value function (152 x 152 grid x 96 actions) on one core, with
+//! the whole-cell (default) and cell-centre crash checks, still-water decisions with capped and
+//! one-step end points, one policy decision of the controlled-sensing navigator, and thesis-scale sweep shards (one chart
 //! of each density class, 660 episodes each) on one core: 500 charts x (this time / 3) / 2
 //! cores estimates the full thesis-scale sweep on this 2-core machine.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gomdp_nav::{CurrentModel, DiscRule, Interpolation, NavConfig, Navigator, NavigatorConfig, Scenario, ValueFunction};
+use gomdp_nav::{CrashCheck, CurrentModel, DiscRule, Interpolation, NavConfig, Navigator, NavigatorConfig, Scenario, StillLookahead, ValueFunction};
 
 fn value_function(c: &mut Criterion) {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("thread pool");
@@ -20,6 +21,23 @@ fn value_function(c: &mut Criterion) {
             pool.install(|| ValueFunction::solve(&config, &chart, &target, &grid, &hazard, CurrentModel::Still).expect("solve"))
         });
     });
+    // The cell-centre crash check (the default is the whole cell), same chart, same run.
+    let centre = NavConfig { crash_check: CrashCheck::CellCentre, ..config.clone() };
+    c.bench_function("value_function/successors+alg-8.6/grid-152x152/actions-96/islands-18/threads-1/cell-centre", |b| {
+        b.iter(|| {
+            pool.install(|| ValueFunction::solve(&centre, &chart, &target, &grid, &hazard, CurrentModel::Still).expect("solve"))
+        });
+    });
+    // One still-water decision (growth 0 or w_max = 0), capped end points (the default) and
+    // eq. 5.2's one-step lookahead, at 16 reachable starts.
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(2);
+    let starts: Vec<[f64; 2]> = (0..16).map(|_| scenario.sample_start(&mut rng).expect("start")).collect();
+    let one_step = Scenario::new(&NavConfig { still_lookahead: StillLookahead::OneStep, ..config.clone() }, chart.clone(), target).expect("solve");
+    for (name, scn) in [("capped", &scenario), ("one-step", &one_step)] {
+        c.bench_function(&format!("scenario/dp_action/still-water/starts-16/{name}"), |b| {
+            b.iter(|| starts.iter().map(|&p| scn.dp_action(p, Interpolation::Bilinear).0).sum::<usize>());
+        });
+    }
     let nav = Navigator::new(
         &scenario,
         NavigatorConfig { growth: 0.3, w_max: 0.3, rule: DiscRule::standard(), interpolation: Interpolation::Bilinear },

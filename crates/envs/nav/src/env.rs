@@ -1,15 +1,19 @@
-//! `gomdp/NauticalNav-v0`: the navigation problem behind the [`gomdp_core::Env`] contract.
+//! `gomdp/NauticalNav-v1` (and the earlier `-v0`): the navigation problem behind the
+//! [`gomdp_core::Env`] contract.
 
 use gomdp_core::{Action, Env, EnvOptions, EnvRng, EnvSpec, Info, InfoValue, Registry, Space, StepResult};
 
 use crate::chart::wrap;
-use crate::config::NavConfig;
+use crate::config::{CrashCheck, NavConfig};
 use crate::error::{Error, Result};
 use crate::scenario::Scenario;
 use crate::voyage::{NavOutcome, Sea};
 
-/// Registered id.
-pub const NAUTICAL_NAV_ID: &str = "gomdp/NauticalNav-v0";
+/// Registered id of the current version.
+pub const NAUTICAL_NAV_ID: &str = "gomdp/NauticalNav-v1";
+/// Registered id of version 0: targets and starts reachable under the cell-centre crash check
+/// ([`CrashCheck::CellCentre`]), as first released.
+pub const NAUTICAL_NAV_V0_ID: &str = "gomdp/NauticalNav-v0";
 /// Entries of the observation before the island parameters.
 pub const OBS_HEADER: usize = 10;
 /// Parameters per island in the observation: A, x0, y0, a, b, c.
@@ -66,7 +70,8 @@ pub struct NauticalNavConfig {
 ///
 /// ## Starting State
 /// A start drawn uniformly in water outside the target whose grid cell reaches the target within
-/// 25 moves under the W = 0 value function.
+/// 25 moves under the W = 0 value function, with the preset's crash check
+/// ([`NavConfig::crash_check`]: the whole cell in v1, the cell centre in v0).
 ///
 /// ## Episode End
 /// 1. Termination: a movement ends inside the target (`info["outcome"] = "success"`).
@@ -88,7 +93,7 @@ pub struct NauticalNavConfig {
 /// let mut reg = gomdp_core::Registry::new();
 /// gomdp_nav::register(&mut reg);
 /// let opts = gomdp_core::EnvOptions::new().with("islands", 4).with("w_max", 0.2);
-/// let mut env = reg.make("gomdp/NauticalNav-v0", &opts).unwrap();
+/// let mut env = reg.make("gomdp/NauticalNav-v1", &opts).unwrap();
 /// let (obs, _) = env.reset(Some(1)).unwrap();
 /// assert_eq!(obs.len(), 10 + 6 * 4);
 /// ```
@@ -98,6 +103,9 @@ pub struct NauticalNavConfig {
 /// construction (about 0.3 s).
 ///
 /// ## Version History
+/// - v1: the W = 0 value function checks crashes from the whole grid cell
+///   ([`CrashCheck::WholeCell`]), so the targets and starts it finds reachable differ near coasts
+///   ([#4](https://github.com/gomdp/gomdp/issues/4)); v0 stays registered.
 /// - v0: initial release.
 pub struct NauticalNav {
     config: NauticalNavConfig,
@@ -278,9 +286,16 @@ fn spaces(config: &NauticalNavConfig) -> Result<(Space, Space)> {
 }
 
 fn construct(options: &EnvOptions) -> gomdp_core::Result<Box<dyn Env>> {
-    let id = NAUTICAL_NAV_ID;
+    construct_version(options, NAUTICAL_NAV_ID, CrashCheck::WholeCell)
+}
+
+fn construct_v0(options: &EnvOptions) -> gomdp_core::Result<Box<dyn Env>> {
+    construct_version(options, NAUTICAL_NAV_V0_ID, CrashCheck::CellCentre)
+}
+
+fn construct_version(options: &EnvOptions, id: &str, crash_check: CrashCheck) -> gomdp_core::Result<Box<dyn Env>> {
     options.reject_unknown(id, &["preset", "chart_seed", "islands", "w_max", "new_chart_each_reset"])?;
-    let nav = NavConfig::preset(&options.str_or(id, "preset", "thesis")?)?;
+    let nav = NavConfig { crash_check, ..NavConfig::preset(&options.str_or(id, "preset", "thesis")?)? };
     let islands = options.u64_or(id, "islands", 10)?;
     if islands > 200 {
         return Err(gomdp_core::Error::InvalidOption { env: id.into(), message: format!("`islands` must be at most 200, got {islands}") });
@@ -295,12 +310,19 @@ fn construct(options: &EnvOptions) -> gomdp_core::Result<Box<dyn Env>> {
     Ok(Box::new(NauticalNav::new(config)?))
 }
 
-/// Registers `gomdp/NauticalNav-v0` (max_episode_steps 75 = 25 moves x 3 actions).
+/// Registers `gomdp/NauticalNav-v1` and `gomdp/NauticalNav-v0` (max_episode_steps 75 = 25 moves
+/// x 3 actions).
 pub fn register(reg: &mut Registry) {
     reg.register(EnvSpec {
         id: NAUTICAL_NAV_ID,
         description: "Submarine navigation with unknown currents, GPS and current profiler (thesis ch. 5)",
         max_episode_steps: Some(75),
         constructor: construct,
+    });
+    reg.register(EnvSpec {
+        id: NAUTICAL_NAV_V0_ID,
+        description: "NauticalNav-v1 with starts reachable under the cell-centre crash check (thesis ch. 5)",
+        max_episode_steps: Some(75),
+        constructor: construct_v0,
     });
 }

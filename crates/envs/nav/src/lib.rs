@@ -14,7 +14,7 @@
 //! - [`Navigator`]: the uncertainty-aware controlled-sensing policy (§5.3.2, eqs. 5.3-5.4,
 //!   Algorithm 8.7); [`sail`] runs one episode of it on the true [`Sea`].
 //! - [`NauticalNav`]: the same dynamics behind the [`gomdp_core::Env`] contract, registered as
-//!   `gomdp/NauticalNav-v0` by [`register`].
+//!   `gomdp/NauticalNav-v1` (and the earlier `-v0`) by [`register`].
 //! - [`sweep`]: the chapter 5 experiment as independent shards with resumable records.
 //!
 //! ```
@@ -48,7 +48,7 @@ mod voyage;
 pub use chart::{CURRENT_SCALE_RESOLUTION, Chart, ChartParams, Island, Target, torus_delta, wrap};
 pub use config::{CrashCheck, NavConfig, StillLookahead};
 pub use current::{max_norm_signed_sum, max_norm_signs};
-pub use env::{NAUTICAL_NAV_ID, NauticalNav, NauticalNavConfig, OBS_HEADER, OBS_PER_ISLAND, register};
+pub use env::{NAUTICAL_NAV_ID, NAUTICAL_NAV_V0_ID, NauticalNav, NauticalNavConfig, OBS_HEADER, OBS_PER_ISLAND, register};
 pub use error::{Error, Result};
 pub use policy::{Belief, Decision, DiscRule, Navigator, NavigatorConfig, Taken, quadrature_error};
 pub use scenario::{Grid, Scenario, hazard_raster};

@@ -78,7 +78,7 @@ fn alternating_pair(v: &Voyage) -> [[f64; 2]; 2] {
     assert_eq!(v.outcome, NavOutcome::Timeout);
     let (a, b) = (v.waypoints[n - 2].position, v.waypoints[n - 1].position);
     for k in (n - 8)..n {
-        let want = if (n - 1 - k) % 2 == 0 { b } else { a };
+        let want = if (n - 1 - k).is_multiple_of(2) { b } else { a };
         let p = v.waypoints[k].position;
         assert!((p[0] - want[0]).hypot(p[1] - want[1]) < 1e-9, "waypoint {k} {p:?} is not on the 2-cycle {a:?} <-> {b:?}");
     }
@@ -521,4 +521,23 @@ fn success_falls_with_island_density() {
     assert_eq!(success.charts, (40, 40));
     assert!(success.interval(1.96).0 > 0.0, "success low - high {success:?}");
     assert!(crash.interval(1.96).1 < 0.0, "crash low - high {crash:?}");
+}
+
+/// `gomdp/NauticalNav-v0` stays registered with the cell-centre crash check it was released
+/// with; v1 draws its starts under the whole-cell check (issue 4).
+#[test]
+fn nautical_nav_v0_keeps_the_cell_centre_crash_check() {
+    let mut reg = Registry::new();
+    register(&mut reg);
+    let opts = EnvOptions::new().with("islands", 6).with("chart_seed", 2);
+    for (id, check) in [(NAUTICAL_NAV_V0_ID, CrashCheck::CellCentre), (NAUTICAL_NAV_ID, CrashCheck::WholeCell)] {
+        let mut env = reg.make(id, &opts).unwrap();
+        let nav = NavConfig { crash_check: check, ..NavConfig::thesis() };
+        let config = NauticalNavConfig { nav, chart_seed: 2, islands: 6, w_max: 0.3, new_chart_each_reset: false };
+        let mut direct = NauticalNav::new(config).unwrap();
+        assert_eq!(direct.scenario().config().crash_check, check);
+        for seed in 0..4 {
+            assert_eq!(env.reset(Some(seed)).unwrap().0, direct.reset(Some(seed)).unwrap().0, "{id} seed {seed}");
+        }
+    }
 }
