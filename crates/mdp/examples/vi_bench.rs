@@ -282,6 +282,7 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
         ("gs", !skip_gs, &|| model.gauss_seidel(&span_config)),
     ];
     let mut best = [f64::INFINITY; 6];
+    let mut best_cpu = [f64::INFINITY; 6];
     let mut solutions: Vec<Option<SweepSolution>> = vec![None; 6];
     for round in 0..repeats.max(1) {
         for (k, (name, run, solver)) in solvers.iter().enumerate() {
@@ -290,8 +291,10 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
                 continue;
             }
             let t = Instant::now();
+            let cpu = process_cpu_seconds();
             let sol = solver()?;
             best[k] = best[k].min(t.elapsed().as_secs_f64());
+            best_cpu[k] = best_cpu[k].min(process_cpu_seconds() - cpu);
             solutions[k] = Some(sol);
         }
     }
@@ -299,19 +302,20 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
         let Some(sol) = sol else { continue };
         let best = best[k];
         if *name == "vi" {
-            println!("gomdp VI again, round-robin with the solvers below: {best:.3} s best of {repeats}");
+            println!("gomdp VI again, round-robin with the solvers below: {best:.3} s best of {repeats} (CPU {:.3} s)", best_cpu[k]);
             span_s = span_s.min(best);
             continue;
         }
         let vs_vi = sol.policy.iter().zip(&span.policy).filter(|(a, b)| a != b).count();
         let (vs_star, gap) = star_q_gap(&sol.policy);
         println!(
-            "gomdp {name}: {best:.3} s best of {}; {} sweeps ({} on f32, {} evaluation sweeps, {} pairs eliminated); converged {}; policy differs from VI's in {vs_vi}, from V*'s in {vs_star} states (largest Q*-gap {gap:.2e}); bound {:.3e}",
+            "gomdp {name}: {best:.3} s best of {} (CPU {:.3} s); {} sweeps ({} on f32, {} evaluation sweeps, {} pairs eliminated); converged {}; policy differs from VI's in {vs_vi}, from V*'s in {vs_star} states (largest Q*-gap {gap:.2e}); bound {:.3e}",
             if *name == "gs" { 1 } else { repeats },
+            best_cpu[k],
             sol.iterations, sol.compact_sweeps, sol.evaluation_sweeps, sol.eliminated_pairs, sol.converged, sol.bound
         );
         write_policy(name, &sol.policy)?;
-        others.insert((*name).into(), serde_json::json!({"seconds": best, "iterations": sol.iterations, "compact_sweeps": sol.compact_sweeps,
+        others.insert((*name).into(), serde_json::json!({"seconds": best, "cpu_seconds": best_cpu[k], "iterations": sol.iterations, "compact_sweeps": sol.compact_sweeps,
             "evaluation_sweeps": sol.evaluation_sweeps, "eliminated_pairs": sol.eliminated_pairs, "converged": sol.converged, "bound": sol.bound,
             "policy_disagreements_vs_vi": vs_vi, "policy_disagreements_vs_star": vs_star, "max_q_gap_vs_star": gap}));
     }
