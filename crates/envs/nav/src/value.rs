@@ -491,7 +491,8 @@ fn overlap_interval(o: f64, u: f64, k: i64) -> Option<(f64, f64)> {
 /// one straight segment, periodic).
 fn square_path_is_clear(grid: &Grid, hazard: &[bool], corner: [f64; 2], d: [f64; 2]) -> bool {
     let n = grid.n as i64;
-    let range = |o: f64, u: f64| ((o + u.min(0.0)).floor() as i64 - 1, (o + u.max(0.0)).ceil() as i64 + 1);
+    // Cell i can overlap [o + t u, o + t u + 1) only if o + min(u, 0) - 1 < i < o + max(u, 0) + 1.
+    let range = |o: f64, u: f64| ((o + u.min(0.0)).floor() as i64, (o + u.max(0.0)).ceil() as i64);
     let (jlo, jhi) = range(corner[1], d[1]);
     let (ilo, ihi) = range(corner[0], d[0]);
     for j in jlo..=jhi {
