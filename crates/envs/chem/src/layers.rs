@@ -49,8 +49,9 @@ pub enum LayerMode {
 /// [`Kernels::Reference`] is the plain code the fast one is checked and benchmarked against.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Kernels {
-    /// The layer image reuses its work arrays and skips the `exp` of Gaussians that are
-    /// exactly 0; the distillation bench's Euler sub-steps run fused.
+    /// The layer image decides pixels from reciprocal-based Gaussians with an exact fallback
+    /// near thresholds ([`LayerState::refresh_image`]); the distillation bench's Euler
+    /// sub-steps run fused and unrolled.
     #[default]
     Fast,
     /// [`LayerState::refresh_image_reference`] and the plain [`crate::Reactor`].
