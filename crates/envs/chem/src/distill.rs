@@ -317,13 +317,13 @@ impl EulerReactor {
                 return Err(Error::Integration(format!("adaptive Euler exceeded {} sub-steps", self.euler.max_iterations)));
             }
             let mut d = [0.0f64; S];
-            for s in 0..S {
-                vals[s] = vals[s].max(0.0);
+            for v in &mut vals[..S] {
+                *v = v.max(0.0);
             }
             for r in 0..R {
                 let rate = kk[r] * vals[bi.u[r]] * vals[bi.v[r]];
-                for s in 0..S {
-                    d[s] += bi.coeff[r][s] * rate;
+                for (ds, c) in d.iter_mut().zip(&bi.coeff[r]) {
+                    *ds += c * rate;
                 }
             }
             stats.evaluations += 1;

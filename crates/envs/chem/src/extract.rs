@@ -593,7 +593,7 @@ mod tests {
                 let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
                 for seed in 0..30 {
                     env.reset_state(Some(seed)).unwrap();
-                    let built = env.build(&env.target().to_owned()).unwrap();
+                    let built = env.build(env.target()).unwrap();
                     assert_eq!(env.vessels, built, "{kind:?} seed {seed}");
                     env.observe(&mut obs).unwrap();
                     for _ in 0..rng.random_range(0..30) {
@@ -608,7 +608,7 @@ mod tests {
         for seed in 0..40 {
             env.reset_state(Some(seed)).unwrap();
             let salt = env.vessels()[0].vessel.portions().len() > 2;
-            let built = env.build(&env.target().to_owned(), salt).unwrap();
+            let built = env.build(env.target(), salt).unwrap();
             assert_eq!(env.vessels()[0].vessel, built, "seed {seed}");
             assert!(env.vessels()[1].vessel.portions().is_empty() && env.vessels()[2].vessel.portions().is_empty());
             for _ in 0..rng.random_range(0..30) {

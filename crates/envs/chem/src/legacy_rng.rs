@@ -89,7 +89,7 @@ impl LegacyRng {
         for i in start.max(N - M)..end.min(N - 1) {
             st[i] = twist(st[i], st[i + 1], st[i + M - N]);
         }
-        if start <= N - 1 && end == N {
+        if start < N && end == N {
             st[N - 1] = twist(st[N - 1], st[0], st[M - 1]);
         }
     }
