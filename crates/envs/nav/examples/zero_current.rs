@@ -1,13 +1,32 @@
 //! The zero-current slice of the thesis-scale sweep (issue 4, item 7): every chart x start of
 //! `SweepConfig::thesis(seed)` at w_max = 0 for each growth rate, printing the episodes that do
-//! not succeed: `cargo run --release -p gomdp-nav --example zero_current -- [SEED]`.
+//! not succeed: `cargo run --release -p gomdp-nav --example zero_current -- [SEED [CHECK LOOKAHEAD]]`,
+//! CHECK `whole` (default) or `centre` ([`gomdp_nav::CrashCheck`]), LOOKAHEAD `capped` (default)
+//! or `one-step` ([`gomdp_nav::StillLookahead`]).
 use gomdp_nav::sweep::{SweepConfig, sweep_starts};
-use gomdp_nav::{NavOutcome, Navigator, NavigatorConfig, Scenario, Sea, sail};
+use gomdp_nav::{CrashCheck, NavOutcome, Navigator, NavigatorConfig, Scenario, Sea, StillLookahead, sail};
 use rayon::prelude::*;
 
 fn main() {
-    let seed = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(0);
-    let cfg = SweepConfig::thesis(seed);
+    let args: Vec<String> = std::env::args().collect();
+    let seed = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(0);
+    let mut cfg = SweepConfig::thesis(seed);
+    match args.get(2).map(String::as_str) {
+        None | Some("whole") => cfg.nav.crash_check = CrashCheck::WholeCell,
+        Some("centre") => cfg.nav.crash_check = CrashCheck::CellCentre,
+        Some(other) => {
+            eprintln!("unknown crash check `{other}`; known: whole, centre");
+            std::process::exit(2);
+        }
+    }
+    match args.get(3).map(String::as_str) {
+        None | Some("capped") => cfg.nav.still_lookahead = StillLookahead::Capped,
+        Some("one-step") => cfg.nav.still_lookahead = StillLookahead::OneStep,
+        Some(other) => {
+            eprintln!("unknown lookahead `{other}`; known: capped, one-step");
+            std::process::exit(2);
+        }
+    }
     let t = std::time::Instant::now();
     let shards: Vec<(usize, usize)> =
         cfg.densities.iter().enumerate().flat_map(|(d, dens)| (0..dens.charts).map(move |c| (d, c))).collect();
@@ -42,5 +61,12 @@ fn main() {
     for f in &failures {
         println!("{f}");
     }
-    println!("{} of {episodes} zero-current episodes fail ({} charts, seed {seed}) in {:?}", failures.len(), shards.len(), t.elapsed());
+    println!(
+        "{} of {episodes} zero-current episodes fail ({} charts, seed {seed}, {:?}, {:?}) in {:?}",
+        failures.len(),
+        shards.len(),
+        cfg.nav.crash_check,
+        cfg.nav.still_lookahead,
+        t.elapsed()
+    );
 }
