@@ -8,7 +8,8 @@
 //!   [`Chart::current`] (eqs. 8.3-8.5) with the exact O(N log N) sign maximiser
 //!   [`max_norm_signed_sum`].
 //! - [`NavConfig`]: the thesis's constants ([`NavConfig::thesis`]) or the paper's
-//!   ([`NavConfig::paper`]).
+//!   ([`NavConfig::paper`]), with the value function's crash check ([`CrashCheck`]) and the
+//!   still-water lookahead ([`StillLookahead`]).
 //! - [`Scenario`]: a chart, its target, the agent's hazard raster and the W = 0 value function
 //!   [`ValueFunction`] (eq. 5.2, Algorithm 8.6), with reachable-start sampling.
 //! - [`Navigator`]: the uncertainty-aware controlled-sensing policy (§5.3.2, eqs. 5.3-5.4,

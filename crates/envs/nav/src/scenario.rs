@@ -201,7 +201,7 @@ impl Scenario {
     /// An action that does not move the submarine (M + w = 0: zero throttle in still water) leaves
     /// the state unchanged, so its value is r_f(a) + gamma V(p) with V(p) the best that is really
     /// reachable from p: the largest Q of the moving actions, each with its crash check along the
-    /// continuous path, or 0 (never moving) if that is larger (see [`Scenario::stay_value`]).
+    /// continuous path, or 0 (never moving) if that is larger (see `Scenario::stay_value`).
     ///
     /// In still water (w = 0) with [`StillLookahead::Capped`] (the default) a move that neither
     /// crashes nor reaches the target is worth r_f(a) + gamma min(V(e), max(0, Q*(e))) instead,
