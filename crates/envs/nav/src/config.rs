@@ -238,3 +238,23 @@ impl NavConfig {
         -self.fuel_cost * self.speed(a)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A configuration stored before `crash_check` and `still_lookahead` existed reads back with
+    /// the rules it ran with, so a sweep directory of the old rules is not resumed under the new.
+    #[test]
+    fn configurations_without_the_issue_4_rules_read_as_the_old_rules() {
+        let config = NavConfig::thesis();
+        let mut json = serde_json::to_value(&config).unwrap();
+        let fields = json.as_object_mut().unwrap();
+        assert!(fields.remove("crash_check").is_some() && fields.remove("still_lookahead").is_some());
+        let old: NavConfig = serde_json::from_value(json).unwrap();
+        assert_eq!((old.crash_check, old.still_lookahead), (CrashCheck::CellCentre, StillLookahead::OneStep));
+        assert_ne!(old, config);
+        let round: NavConfig = serde_json::from_str(&serde_json::to_string(&config).unwrap()).unwrap();
+        assert_eq!(round, config);
+    }
+}
