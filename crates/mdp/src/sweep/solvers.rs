@@ -169,8 +169,9 @@ impl PackedMdp<f64> {
     }
 
     /// Modified policy iteration (Puterman 1994, §6.5), as pymdptoolbox's
-    /// `PolicyIterationModified`: from `V_0 = min_{s,a} r(s, a) / (1 - γ)` (a lower bound on V*,
-    /// so the iterates increase), alternate one exact Bellman sweep `T V` (the policy
+    /// `PolicyIterationModified`: from `V_0 = 0` when every state has an action of non-negative
+    /// reward, else from pymdptoolbox's `V_0 = min_{s,a} r(s, a) / (1 - γ)` (either way
+    /// `T V_0 >= V_0`, so the iterates increase to V*), alternate one exact Bellman sweep `T V` (the policy
     /// improvement, whose change is the stopping test) with up to `evaluation_sweeps` sweeps
     /// `V <- r_π + γ P_π V` of the greedy policy π, stopped early once their sup-norm change is
     /// below `ε(1-γ)/γ` (pymdptoolbox's rule). An evaluation sweep reads one row per state
@@ -185,8 +186,12 @@ impl PackedMdp<f64> {
         config.check()?;
         let gamma = self.discount;
         let n = self.n_states;
+        // Any V_0 with T V_0 >= V_0 makes the iterates increase to V* (Puterman Theorem 6.5.5).
+        // V_0 = 0 qualifies when every state's best reward is non-negative, and then the first
+        // Bellman sweep reads only the rewards; otherwise min r / (1 - γ), as pymdptoolbox.
+        let zero_start = self.rewards.chunks_exact(self.n_actions.max(1)).all(|r| r.iter().any(|x| *x >= 0.0));
         let r_min = self.rewards.iter().copied().fold(f64::INFINITY, f64::min);
-        let mut values = vec![r_min / (1.0 - gamma); n];
+        let mut values = vec![if zero_start { 0.0 } else { r_min / (1.0 - gamma) }; n];
         let mut next = vec![0.0; n];
         let mut policy = vec![0u32; n];
         let mut delta = SweepDelta { max: 0.0, min: 0.0 };
@@ -195,7 +200,7 @@ impl PackedMdp<f64> {
         let mut converged = false;
         let evaluation_tolerance = config.stopping.epsilon() * (1.0 - gamma) / gamma;
         while iterations < config.max_iterations {
-            delta = self.sweep(&values, &mut next, &mut policy)?;
+            delta = if iterations == 0 && zero_start { self.sweep_from_zero(&mut next, &mut policy) } else { self.sweep(&values, &mut next, &mut policy)? };
             std::mem::swap(&mut values, &mut next);
             iterations += 1;
             converged = config.stopping.is_met(&delta, gamma);
@@ -402,6 +407,31 @@ mod tests {
             assert_eq!(m.modified_policy_iteration(&config, 10).unwrap().policy, expected, "mpi seed {seed}");
             assert_eq!(m.value_iteration_compact(&compact, GatherPrecision::F32, &config).unwrap().policy, expected, "compact seed {seed}");
         }
+    }
+
+    #[test]
+    fn mpi_starts_below_v_star_whatever_the_sign_of_the_rewards() {
+        // Shifting every reward by -2 shifts V* by -2 / (1 - γ) and keeps the optimal policy; MPI
+        // then cannot start from 0 (T 0 < 0) and takes min r / (1 - γ).
+        let m = model(80, 4, 0.9, 31);
+        let shifted = PackedMdp::from_state_major(
+            m.n_states,
+            m.n_actions,
+            m.discount,
+            m.row_ptr.iter().map(|p| u64::from(*p)).collect(),
+            m.successors.clone(),
+            m.probabilities.clone(),
+            m.rewards.iter().map(|r| r - 2.0).collect(),
+        )
+        .unwrap();
+        let config = SweepConfig { stopping: StoppingRule::Span { epsilon: 1e-10 }, max_iterations: 100_000 };
+        let (plain, moved) = (m.modified_policy_iteration(&config, 10).unwrap(), shifted.modified_policy_iteration(&config, 10).unwrap());
+        assert!(plain.converged && moved.converged);
+        assert_eq!(plain.policy, moved.policy);
+        let star = v_star(&shifted);
+        assert!(max_diff(&moved.values, &star) <= moved.bound + 1e-9);
+        let expected: Vec<f64> = v_star(&m).iter().map(|v| v - 2.0 / (1.0 - 0.9)).collect();
+        assert!(max_diff(&star, &expected) < 1e-8);
     }
 
     #[test]
