@@ -262,21 +262,43 @@ impl PackedMdp<f64> {
 
     /// The rows of `policy`'s actions, copied into one contiguous CSR matrix so that the
     /// evaluation sweeps stream them instead of seeking one row per state.
+    ///
+    /// Each row is a seek into the model, so the blocks of states are copied in parallel and
+    /// then joined in state order.
     fn policy_rows(&self, policy: &[u32]) -> PolicyRows {
-        let mut row_ptr = Vec::with_capacity(self.n_states + 1);
-        row_ptr.push(0usize);
-        let mut successors = Vec::with_capacity(self.n_states * 8);
-        let mut probabilities = Vec::with_capacity(self.n_states * 8);
-        let mut rewards = Vec::with_capacity(self.n_states);
-        for (state, action) in policy.iter().enumerate() {
-            let row = state * self.n_actions + *action as usize;
-            let (lo, hi) = (self.row_ptr[row] as usize, self.row_ptr[row + 1] as usize);
-            successors.extend_from_slice(&self.successors[lo..hi]);
-            probabilities.extend_from_slice(&self.probabilities[lo..hi]);
-            rewards.push(self.rewards[row]);
-            row_ptr.push(successors.len());
+        let blocks: Vec<PolicyRows> = policy
+            .par_chunks(STATES_PER_TASK)
+            .enumerate()
+            .map(|(block, actions)| {
+                let first = block * STATES_PER_TASK;
+                let mut rows = PolicyRows { row_ptr: Vec::with_capacity(actions.len()), successors: Vec::new(), probabilities: Vec::new(), rewards: Vec::new() };
+                for (local, action) in actions.iter().enumerate() {
+                    let row = (first + local) * self.n_actions + *action as usize;
+                    let (lo, hi) = (self.row_ptr[row] as usize, self.row_ptr[row + 1] as usize);
+                    rows.successors.extend_from_slice(&self.successors[lo..hi]);
+                    rows.probabilities.extend_from_slice(&self.probabilities[lo..hi]);
+                    rows.rewards.push(self.rewards[row]);
+                    rows.row_ptr.push(rows.successors.len());
+                }
+                rows
+            })
+            .collect();
+        let nnz = blocks.iter().map(|b| b.successors.len()).sum();
+        let mut joined = PolicyRows {
+            row_ptr: Vec::with_capacity(self.n_states + 1),
+            successors: Vec::with_capacity(nnz),
+            probabilities: Vec::with_capacity(nnz),
+            rewards: Vec::with_capacity(self.n_states),
+        };
+        joined.row_ptr.push(0);
+        for block in blocks {
+            let base = joined.successors.len();
+            joined.row_ptr.extend(block.row_ptr.iter().map(|end| base + end));
+            joined.successors.extend_from_slice(&block.successors);
+            joined.probabilities.extend_from_slice(&block.probabilities);
+            joined.rewards.extend_from_slice(&block.rewards);
         }
-        PolicyRows { row_ptr, successors, probabilities, rewards }
+        joined
     }
 }
 
@@ -406,6 +428,20 @@ mod tests {
             assert_eq!(m.gauss_seidel(&config).unwrap().policy, expected, "gs seed {seed}");
             assert_eq!(m.modified_policy_iteration(&config, 10).unwrap().policy, expected, "mpi seed {seed}");
             assert_eq!(m.value_iteration_compact(&compact, GatherPrecision::F32, &config).unwrap().policy, expected, "compact seed {seed}");
+        }
+    }
+
+    #[test]
+    fn policy_rows_join_the_blocks_in_state_order() {
+        let m = model(2 * STATES_PER_TASK + 77, 3, 0.9, 8);
+        let policy: Vec<u32> = (0..m.n_states).map(|s| (s * 7 % 3) as u32).collect();
+        let rows = m.policy_rows(&policy);
+        assert_eq!(rows.row_ptr.len(), m.n_states + 1);
+        for (state, action) in policy.iter().enumerate() {
+            let (cols, probs) = m.successors(state, *action as usize);
+            let (lo, hi) = (rows.row_ptr[state], rows.row_ptr[state + 1]);
+            assert_eq!((&rows.successors[lo..hi], &rows.probabilities[lo..hi]), (cols, probs), "state {state}");
+            assert_eq!(rows.rewards[state], m.reward(state, *action as usize));
         }
     }
 
