@@ -58,8 +58,11 @@ pub enum Kernels {
     Reference,
 }
 
+/// The arrays an image is drawn from: volumes, centres, drawing variances, colours.
+type ImageLayers = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f32>);
+
 /// Layer state of one vessel (the original's per-vessel layer arrays).
-#[derive(Debug, PartialEq)]
+#[derive(Debug)]
 pub struct LayerState {
     /// Solvent names the solvent entries of `variances`/`prev_volumes` refer to.
     solvents: Vec<String>,
@@ -85,6 +88,14 @@ pub struct LayerState {
     image: Option<Vec<f32>>,
     /// Layer index of each pixel (air = number of layers − 1).
     indices: Vec<usize>,
+    /// The draws of an image whose picks are not computed yet (see [`LayerState::refresh_image`]);
+    /// `image` and `indices` are stale while this is set.
+    pending: Option<Vec<f64>>,
+    /// The layer arrays that pending image was drawn from, once a mix has changed them:
+    /// volumes, centres, drawing variances, colours.
+    pending_layers: Option<Box<ImageLayers>>,
+    /// The pending image computed for a `&self` accessor.
+    lazy: std::cell::OnceCell<(Vec<f32>, Vec<usize>)>,
     /// Reused work arrays.
     scratch: Scratch,
 }
@@ -115,6 +126,27 @@ impl Clone for LayerState {
             (dst, src) => dst.clone_from(src),
         }
         self.indices.clone_from(&source.indices);
+        self.pending.clone_from(&source.pending);
+        self.pending_layers.clone_from(&source.pending_layers);
+        self.lazy.clone_from(&source.lazy);
+    }
+}
+
+impl PartialEq for LayerState {
+    /// Equal layer arrays and equal images (a pending image compares by its pixels).
+    fn eq(&self, other: &LayerState) -> bool {
+        self.solvents == other.solvents
+            && self.positions == other.positions
+            && self.variances == other.variances
+            && self.prev_volumes == other.prev_volumes
+            && self.solute_variance == other.solute_variance
+            && self.layer_volumes == other.layer_volumes
+            && self.draw_variances == other.draw_variances
+            && self.colors == other.colors
+            && self.materials == other.materials
+            && self.n_solvents == other.n_solvents
+            && self.image() == other.image()
+            && self.pixel_layers() == other.pixel_layers()
     }
 }
 
@@ -135,6 +167,9 @@ impl LayerState {
             n_solvents: 0,
             image: None,
             indices: Vec::new(),
+            pending: None,
+            pending_layers: None,
+            lazy: std::cell::OnceCell::new(),
             scratch: Scratch::default(),
         }
     }
@@ -166,13 +201,61 @@ impl LayerState {
     /// The last layer image (colours, pixel 0 = bottom), `None` before the first refresh.
     #[must_use]
     pub fn image(&self) -> Option<&[f32]> {
-        self.image.as_deref()
+        match &self.pending {
+            Some(draws) => Some(&self.lazy.get_or_init(|| self.computed(draws)).0),
+            None => self.image.as_deref(),
+        }
     }
 
     /// Layer index of each pixel of the last image (air = number of layers − 1).
     #[must_use]
     pub fn pixel_layers(&self) -> &[usize] {
-        &self.indices
+        match &self.pending {
+            Some(draws) => &self.lazy.get_or_init(|| self.computed(draws)).1,
+            None => &self.indices,
+        }
+    }
+
+    /// The pending image's colours and indices, computed from its stored draws and the layer
+    /// arrays it was drawn from.
+    fn computed(&self, draws: &[f64]) -> (Vec<f32>, Vec<usize>) {
+        let mut copy = LayerState::new(0.0);
+        match &self.pending_layers {
+            Some(layers) => {
+                let (a, b, c, colors) = &**layers;
+                (copy.layer_volumes, copy.positions, copy.draw_variances, copy.colors) = (a.clone(), b.clone(), c.clone(), colors.clone());
+            }
+            None => {
+                copy.layer_volumes.clone_from(&self.layer_volumes);
+                copy.positions.clone_from(&self.positions);
+                copy.draw_variances.clone_from(&self.draw_variances);
+                copy.colors.clone_from(&self.colors);
+            }
+        }
+        copy.refresh_image_margin(&mut Replay(draws.iter()), DECISION_MARGIN);
+        (copy.image.unwrap_or_default(), copy.indices)
+    }
+
+    /// Computes a pending image into `image` and `indices` (before it is read through
+    /// `&mut self`).
+    fn force(&mut self) {
+        if let Some(draws) = self.pending.take() {
+            let (image, indices) = match self.lazy.take() {
+                Some(done) => done,
+                None => self.computed(&draws),
+            };
+            self.image = Some(image);
+            self.indices = indices;
+            self.pending_layers = None;
+            self.scratch.image.draws = draws;
+        }
+    }
+
+    /// Keeps the layer arrays a pending image was drawn from before a mix changes them.
+    fn keep_pending_layers(&mut self) {
+        if self.pending.is_some() && self.pending_layers.is_none() {
+            self.pending_layers = Some(Box::new((self.layer_volumes.clone(), self.positions.clone(), self.draw_variances.clone(), self.colors.clone())));
+        }
     }
 
     /// The original's `validate_solvents` for the layer arrays, applied lazily: when the vessel's
@@ -212,6 +295,7 @@ impl LayerState {
         if vessel.ignore_layout {
             return Ok(());
         }
+        self.keep_pending_layers();
         if !t.is_finite() {
             return Err(Error::InvalidArgument { what: "mixing time", value: t.to_string() });
         }
@@ -460,8 +544,69 @@ impl LayerState {
     /// 1e−8 of Σ|P| away from its threshold, 10⁴ times the worst error; otherwise the pixel is
     /// recomputed with the reference's arithmetic. Only decisions leave the kernel (indices
     /// and colours), so the outputs are the reference's exactly.
+    ///
+    /// An image no budget of which can run out within the 100 pixels (every budget negative
+    /// or at least 100: the stock solvent vessels, whose solvent overfills them) takes exactly one
+    /// draw per pixel, so its draws are stored and its picks computed only when the image is
+    /// read (most such images never are: they are drawn to advance the stream, as the
+    /// original draws them).
     pub fn refresh_image(&mut self, rng: &mut LegacyRng) {
+        if let Some(old) = self.pending.take() {
+            self.scratch.image.draws = old;
+        }
+        self.pending_layers = None;
+        self.lazy = std::cell::OnceCell::new();
+        if self.draws_every_pixel() {
+            let mut draws = self.image_draws_buffer();
+            draws.extend((0..LAYER_PIXELS).map(|_| rng.rand()));
+            self.pending = Some(draws);
+            return;
+        }
         self.refresh_image_margin(rng, DECISION_MARGIN);
+    }
+
+    /// A recycled buffer for stored draws.
+    fn image_draws_buffer(&mut self) -> Vec<f64> {
+        let mut v = std::mem::take(&mut self.scratch.image.draws);
+        v.clear();
+        v
+    }
+
+    /// Whether the image's budgets make every pixel draw and none exit early: no budget in
+    /// [0, 100) (none can run out before the last pixel, so the argmins and the early-exit test
+    /// stay as they are at the first pixel) and the early exit not taken at once.
+    fn draws_every_pixel(&self) -> bool {
+        let a = &self.layer_volumes;
+        let n_layers = a.len();
+        if n_layers == 0 || self.positions.len() != n_layers {
+            return false;
+        }
+        let total = f32r(a.iter().sum());
+        let sum_a = if total == 0.0 { 1.0 } else { total };
+        let mut n = [0i64; 8];
+        if n_layers > n.len() {
+            return false;
+        }
+        for j in 0..n_layers {
+            n[j] = (a[j] / sum_a * LAYER_PIXELS as f64 + f32r(0.95)).trunc() as i64;
+        }
+        let count: i64 = n[..n_layers - 1].iter().sum::<i64>() - LAYER_PIXELS as i64;
+        if count > 0 {
+            take_excess(&mut n[..n_layers], count);
+        } else {
+            n[n_layers - 1] = -count;
+        }
+        // A budget of n > 0 can run out only after n pixels: at least 100 never does in time.
+        if n[..n_layers].iter().any(|&x| (0..LAYER_PIXELS as i64).contains(&x)) {
+            return false;
+        }
+        let b = &self.positions;
+        let mut j_max = (0..n_layers).fold(0, |m, j| if b[j] > b[m] { j } else { m }) as isize;
+        if (0..n_layers).filter(|&j| (b[j_max as usize] - b[j]).abs() < 1e-4).count() > 1 {
+            j_max = -10;
+        }
+        let lowest = argmin(b.iter().copied());
+        !(lowest as isize == j_max && n[lowest] > 0)
     }
 
     /// [`LayerState::refresh_image`] with the relative decision margin `margin` (tests force
@@ -481,7 +626,7 @@ impl LayerState {
         let b = &self.positions;
         let scratch = &mut self.scratch.image;
         scratch.reset(n_layers);
-        let ImageScratch { c, width, b1, n, p, p_clip, k, inv, xs, lc, revived } = scratch;
+        let ImageScratch { c, width, b1, n, p, p_clip, k, inv, xs, lc, revived, .. } = scratch;
         let mut approximable = true;
         for j in 0..n_layers {
             c[j] = self.draw_variances[j].max(1e-10);
@@ -582,6 +727,9 @@ impl LayerState {
 
     /// [`LayerState::refresh_image_reference`] from any source of draws in [0, 1).
     fn refresh_image_reference_from(&mut self, rng: &mut impl UnitDraw) {
+        self.pending = None;
+        self.pending_layers = None;
+        self.lazy = std::cell::OnceCell::new();
         let a = &self.layer_volumes;
         let n_layers = a.len();
         if n_layers == 0 {
@@ -707,6 +855,15 @@ fn reference_pick(p: &[f64], r: f64, j_min: usize) -> usize {
 /// The image's source of uniform draws (`np.random.rand()`); tests script rare values.
 trait UnitDraw {
     fn draw(&mut self) -> f64;
+}
+
+/// Stored draws replayed in order (a pending image).
+struct Replay<'d>(std::slice::Iter<'d, f64>);
+
+impl UnitDraw for Replay<'_> {
+    fn draw(&mut self) -> f64 {
+        self.0.next().copied().unwrap_or(0.0)
+    }
 }
 
 impl UnitDraw for LegacyRng {
@@ -856,6 +1013,8 @@ struct ImageScratch {
     lc: Vec<Lay>,
     /// Pixels of the last image given to a layer whose budget had run out (tests).
     revived: usize,
+    /// Recycled buffer of a pending image's draws.
+    draws: Vec<f64>,
 }
 
 impl ImageScratch {
@@ -1022,6 +1181,7 @@ impl LayeredVessel {
 
     /// [`LayeredVessel::observe`] with a missing image drawn by `kernels`.
     pub fn observe_with(&mut self, rng: &mut LegacyRng, kernels: Kernels) -> Result<&[f32]> {
+        self.layers.force();
         if self.layers.image.is_none() {
             self.settle_and_draw_with(0.0, rng, kernels)?;
         }
@@ -1036,6 +1196,7 @@ impl LayeredVessel {
     /// [`LayerMode::Corrected`] a pixel is capacity/100 L and undissolved layers drain too.
     /// The target's overflow decides the status.
     pub fn drain_by_pixel(&mut self, target: &mut Vessel, n_pixel: usize, mode: LayerMode) -> Result<EventStatus> {
+        self.layers.force();
         if self.vessel.ignore_layout || self.layers.indices.is_empty() {
             return Ok(EventStatus::Done);
         }
@@ -1239,6 +1400,41 @@ mod tests {
             revived += fast.scratch.image.revived;
         }
         assert!(revived > 100, "{revived}");
+    }
+
+    #[test]
+    fn pending_images_of_overfull_vessels_equal_the_reference() {
+        // Stock-vessel-like states: an overfull layer (budget above 100) and a negative air
+        // layer, plus optional small layers with negative volumes: every pixel draws, and the
+        // picks are computed only when read.
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
+        let mut deferred = 0;
+        for case in 0..3_000u64 {
+            let mut state = random_state(&mut rng);
+            let big = 10f64.powf(rng.random_range(0.5..6.0));
+            let n = state.layer_volumes.len();
+            state.layer_volumes[0] = f32r(big);
+            for j in 1..n {
+                state.layer_volumes[j] = f32r(if j == n - 1 { 1.0 - big } else { -rng.random_range(0.0..2.0) * big / n as f64 });
+            }
+            let (mut fast, mut slow) = (state.clone(), state);
+            let (mut r_fast, mut r_slow) = (LegacyRng::new(case), LegacyRng::new(case));
+            fast.refresh_image(&mut r_fast);
+            slow.refresh_image_reference(&mut r_slow);
+            deferred += usize::from(fast.pending.is_some());
+            assert_eq!(r_fast.next_u32(), r_slow.next_u32(), "case {case}: different number of draws");
+            assert_eq!(fast.pixel_layers(), slow.indices.as_slice(), "case {case}: {slow:?}");
+            assert_eq!(fast.image(), slow.image.as_deref(), "case {case}");
+            assert!(fast == slow, "case {case}");
+            // Forcing through `&mut self` gives the same, with or without a lazy copy.
+            let mut forced = fast.clone();
+            forced.force();
+            assert!(forced.pending.is_none() && forced.indices == slow.indices, "case {case}");
+            fast.force();
+            assert_eq!(fast.indices, slow.indices, "case {case}");
+        }
+        assert!(deferred > 200, "{deferred}");
     }
 
     #[test]
