@@ -49,7 +49,7 @@ fn run() -> Result<(), BoxError> {
     match args.first().map(String::as_str) {
         Some("gen") => generate(&args[1..]),
         Some("solve") => solve(&args[1..]),
-        _ => Err("usage: vi_bench gen --states S --actions A [--min-successors 4] [--max-successors 8] [--discount 0.99] [--seed 0] --out FILE.npz\n       vi_bench solve FILE.npz [--epsilon 0.01] [--out-dir DIR] [--repeats 3] [--skip-sup-norm] [--skip-reference] [--skip-layouts] [--skip-gs] [--layout csr|padded|masked|interleaved]".into()),
+        _ => Err("usage: vi_bench gen --states S --actions A [--min-successors 4] [--max-successors 8] [--discount 0.99] [--seed 0] --out FILE.npz\n       vi_bench solve FILE.npz [--epsilon 0.01] [--out-dir DIR] [--repeats 3] [--skip-sup-norm] [--skip-reference] [--skip-layouts] [--skip-gs] [--evaluation-sweeps 10] [--layout csr|padded|masked|interleaved]".into()),
     }
 }
 
@@ -120,6 +120,7 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
     let skip_reference = args.iter().any(|a| a == "--skip-reference");
     let skip_layouts = args.iter().any(|a| a == "--skip-layouts");
     let skip_gs = args.iter().any(|a| a == "--skip-gs");
+    let evaluation_sweeps: usize = parsed(args, "--evaluation-sweeps", Some(10))?;
     std::fs::create_dir_all(&out_dir)?;
     let threads = rayon::current_num_threads();
 
@@ -278,7 +279,7 @@ fn solve(args: &[String]) -> Result<(), BoxError> {
         ("vi_ae", true, &|| model.value_iteration_eliminating(&span_config)),
         ("compact", true, &|| model.value_iteration_compact(&compact, GatherPrecision::F64, &span_config)),
         ("compact_f32_gather", true, &|| model.value_iteration_compact(&compact, GatherPrecision::F32, &span_config)),
-        ("mpi", true, &|| model.modified_policy_iteration(&span_config, 10)),
+        ("mpi", true, &|| model.modified_policy_iteration(&span_config, evaluation_sweeps)),
         ("gs", !skip_gs, &|| model.gauss_seidel(&span_config)),
     ];
     let mut best = [f64::INFINITY; 6];
