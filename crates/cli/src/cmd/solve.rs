@@ -59,7 +59,8 @@ pub struct SolveArgs {
     ///
     /// A pair goes once its Q value falls more than gamma^2 / (1 - gamma) times the span of the
     /// last change below its state's best; no optimal action is ever dropped, so the values,
-    /// residual, bound and policy keep their meaning. Pays off on models with many actions.
+    /// residual, bound and policy keep their meaning. On the 1e5-state, 96-action benchmark
+    /// model it saved 7% of the run (docs/benchmarks.md).
     #[arg(long, conflicts_with = "compact")]
     eliminate_actions: bool,
     /// Write the solution JSON to this file instead of standard output.
