@@ -246,10 +246,11 @@ impl<E: Env> Env for Checked<E> {
         self.inner.action_space().check(action)?;
         let mut res = self.inner.step_into(action, obs)?;
         self.elapsed += 1;
-        if let Some(limit) = self.max_episode_steps {
-            if self.elapsed >= limit && !res.terminated {
-                res.truncated = true;
-            }
+        if let Some(limit) = self.max_episode_steps
+            && self.elapsed >= limit
+            && !res.terminated
+        {
+            res.truncated = true;
         }
         if res.terminated || res.truncated {
             self.phase = Phase::Ended;

@@ -205,11 +205,11 @@ impl<'a> Navigator<'a> {
         let mut still = None;
         for (a, qa) in q.iter_mut().enumerate() {
             // The zero-speed actions of every heading are one and the same.
-            if cfg.speed(a) == 0.0 {
-                if let Some(v) = still {
-                    *qa = v;
-                    continue;
-                }
+            if cfg.speed(a) == 0.0
+                && let Some(v) = still
+            {
+                *qa = v;
+                continue;
             }
             *qa = self.evaluate(&starts, &currents, a, f64::NEG_INFINITY, 0.0).unwrap_or(f64::NEG_INFINITY);
             if cfg.speed(a) == 0.0 {
@@ -243,10 +243,10 @@ impl<'a> Navigator<'a> {
                 continue;
             }
             let upper = cfg.fuel_reward(a) + cfg.target_reward.max(cfg.discount * v_max).max(cfg.crash_reward);
-            if let Some(q) = self.evaluate(&starts, &currents, a, best.1, upper) {
-                if q > best.1 || (q == best.1 && a < best.0) {
-                    best = (a, q);
-                }
+            if let Some(q) = self.evaluate(&starts, &currents, a, best.1, upper)
+                && (q > best.1 || (q == best.1 && a < best.0))
+            {
+                best = (a, q);
             }
         }
         best
