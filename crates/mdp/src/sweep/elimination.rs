@@ -19,17 +19,18 @@
 //! The test needs the span of the change, known only once a sweep has finished, so sweep n
 //! tests its own `Q_n` against the bounds from sweep n-1's change: `V* - V_n` lies between
 //! `γL_{n-1}/(1-γ)` and `γU_{n-1}/(1-γ)`, and a pair goes when its gap exceeds
-//! `γ²/(1-γ) · span(Δ_{n-1})`. Random models with many actions drop most pairs within a few
-//! sweeps, after which a sweep reads a few rows per state instead of all A.
+//! `γ²/(1-γ) · span(Δ_{n-1})`. The threshold starts near γ²/(1-γ) times the rewards' spread and
+//! shrinks with the span, so the first sweeps read everything: on the benchmark's random model
+//! (S = 1e5, A = 96, γ = 0.99) nothing goes before sweep 5 of 11, 98% of the pairs are gone by the
+//! end, and the run is 7% shorter than plain value iteration (docs/benchmarks.md).
 
 use rayon::prelude::*;
 
 use super::{Layout, PackedMdp, STATES_PER_TASK, SweepConfig, SweepDelta, SweepSolution};
 use crate::error::Result;
 
-/// Relative slack of the elimination test, far above the rounding of a row sum or of a gap
-/// stored as `f32`, and far below any gap the test could use: a pair is only dropped when its gap
-/// clears the threshold by this much.
+/// Relative slack of the elimination test, far above the rounding of a row sum and far below any
+/// gap the test could use: a pair is only dropped when its gap clears the threshold by this much.
 const SLACK: f64 = 1e-6;
 
 /// Compact a state's live rows once at most this fraction of its actions survive.
@@ -43,8 +44,10 @@ const IN_MODEL: u32 = u32::MAX;
 /// A state's rows are read from the model while many of its actions live, its live actions
 /// listed in `model_live` (or all of them, while `count == A`); once at most
 /// [`COMPACT_FRACTION`] of them are left, the survivors' rows are copied into `compact`, which
-/// every later sweep streams and rewrites without the pairs it drops. Reading a few scattered rows
-/// per state from the model waits on memory at every row; the compact copy is read front to back.
+/// every later sweep streams and rewrites without the pairs it drops. A few scattered rows per
+/// state read from the model pull in whole cache lines of dead rows; the compact copy is read
+/// front to back. Compacting earlier costs more than it saves: the copy's first writes fault in
+/// fresh pages (measured, docs/benchmarks.md).
 struct Block {
     /// Live pairs of each state.
     count: Vec<u32>,
