@@ -262,6 +262,14 @@ pub struct SweepDelta {
 }
 
 impl SweepDelta {
+    /// The change of no state: the identity of [`SweepDelta::merge`].
+    pub(crate) const NONE: SweepDelta = SweepDelta { max: f64::NEG_INFINITY, min: f64::INFINITY };
+
+    /// The change over two disjoint sets of states.
+    pub(crate) fn merge(self, other: SweepDelta) -> SweepDelta {
+        SweepDelta { max: self.max.max(other.max), min: self.min.min(other.min) }
+    }
+
     /// Sup-norm of the change, `max_s |V_n(s) - V_{n-1}(s)|`.
     #[must_use]
     pub fn sup_norm(&self) -> f64 {
@@ -690,10 +698,7 @@ impl<P: Probability> PackedMdp<P> {
             .zip(policy.par_chunks_mut(STATES_PER_TASK))
             .enumerate()
             .map(|(block, (next_block, policy_block))| self.sweep_block(block * STATES_PER_TASK, gather, values, next_block, policy_block))
-            .reduce(
-                || SweepDelta { max: f64::NEG_INFINITY, min: f64::INFINITY },
-                |a, b| SweepDelta { max: a.max.max(b.max), min: a.min.min(b.min) },
-            );
+            .reduce(|| SweepDelta::NONE, SweepDelta::merge);
         Ok(delta)
     }
 
@@ -735,7 +740,7 @@ impl<P: Probability> PackedMdp<P> {
             .zip(policy.par_chunks_mut(STATES_PER_TASK))
             .zip(self.rewards.par_chunks(STATES_PER_TASK * a))
             .map(|((next_block, policy_block), rewards)| {
-                let mut delta = SweepDelta { max: f64::NEG_INFINITY, min: f64::INFINITY };
+                let mut delta = SweepDelta::NONE;
                 for ((out, best_action), state_rewards) in next_block.iter_mut().zip(policy_block.iter_mut()).zip(rewards.chunks_exact(a)) {
                     let mut best = f64::NEG_INFINITY;
                     let mut best_idx = 0u32;
@@ -754,7 +759,7 @@ impl<P: Probability> PackedMdp<P> {
                 }
                 delta
             })
-            .reduce(|| SweepDelta { max: f64::NEG_INFINITY, min: f64::INFINITY }, |x, y| SweepDelta { max: x.max.max(y.max), min: x.min.min(y.min) })
+            .reduce(|| SweepDelta::NONE, SweepDelta::merge)
     }
 
     fn sweep_block<V: Probability>(&self, first_state: usize, gather: &[V], values: &[f64], next: &mut [f64], policy: &mut [u32]) -> SweepDelta {

@@ -299,7 +299,7 @@ impl PackedMdp<f64> {
             .zip(live.blocks.par_iter_mut())
             .enumerate()
             .map(|(b, ((next_block, policy_block), block))| self.eliminating_block::<R, W>(rows, width, b * STATES_PER_TASK, values, next_block, policy_block, block, threshold))
-            .reduce(|| SweepDelta { max: f64::NEG_INFINITY, min: f64::INFINITY }, |x, y| SweepDelta { max: x.max.max(y.max), min: x.min.min(y.min) })
+            .reduce(|| SweepDelta::NONE, SweepDelta::merge)
     }
 
     /// [`PackedMdp::eliminating_sweep`] over the states `first..first + next.len()`.
@@ -321,7 +321,7 @@ impl PackedMdp<f64> {
         let compact_below = (COMPACT_FRACTION * a as f64) as usize;
         let mut q = vec![0.0; a];
         let mut ids = vec![0u32; a];
-        let mut delta = SweepDelta { max: f64::NEG_INFINITY, min: f64::INFINITY };
+        let mut delta = SweepDelta::NONE;
         let Block { count, offset, model_live, compact, spare } = block;
         // At most every compacted pair again plus the most a model-read state can compact to:
         // reserving it up front saves the copies of a growing vector.

@@ -226,7 +226,7 @@ impl PackedMdp<f64> {
     /// One in-place Gauss-Seidel sweep in state order; returns the change of each state against
     /// its value before its own backup.
     fn gauss_seidel_sweep(&self, values: &mut [f64]) -> SweepDelta {
-        let mut delta = SweepDelta { max: f64::NEG_INFINITY, min: f64::INFINITY };
+        let mut delta = SweepDelta::NONE;
         for state in 0..self.n_states {
             let (best, _) = self.backup(state, values);
             let change = best - values[state];
