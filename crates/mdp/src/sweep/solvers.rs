@@ -173,9 +173,9 @@ impl PackedMdp<f64> {
     /// reward, else from pymdptoolbox's `V_0 = min_{s,a} r(s, a) / (1 - γ)` (either way
     /// `T V_0 >= V_0`, so the iterates increase to V*), alternate one exact Bellman sweep `T V`
     /// (the policy improvement, whose change is the stopping test) with up to `evaluation_sweeps`
-    /// sweeps `V <- r_π + γ P_π V` of the greedy policy π, stopped early once their sup-norm change is
-    /// below `ε(1-γ)/γ` (pymdptoolbox's rule). An evaluation sweep reads one row per state
-    /// instead of A, so on models with many actions most of the work is the Bellman sweeps.
+    /// sweeps `V <- r_π + γ P_π V` of the greedy policy π, stopped early once their sup-norm
+    /// change is below `ε(1-γ)/γ` (pymdptoolbox's rule). An evaluation sweep reads one row per
+    /// state instead of A, so on models with many actions most of the work is the Bellman sweeps.
     ///
     /// `iterations` counts the Bellman sweeps, `evaluation_sweeps` the others; the reported
     /// values, change, bound and policy are those of the last Bellman sweep (see the module doc).
