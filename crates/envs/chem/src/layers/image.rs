@@ -1,0 +1,702 @@
+//! The 100-pixel layer image (the original's `separate.map_to_state`, spec §5b; thesis appendix
+//! 8.5.2): pixel budgets per layer, then one draw per pixel, bottom to top, picking a layer in
+//! proportion to its clipped Gaussian. [`LayerState::refresh_image_reference`] is the original's
+//! loop as written; [`LayerState::refresh_image`] takes the same decisions with less arithmetic
+//! and is tested against it image for image and draw for draw.
+
+use super::{AIR_COLOR, LAYER_PIXELS, LayerState, MINP, argmin, f32r};
+use crate::legacy_rng::LegacyRng;
+
+impl LayerState {
+    /// Draws the 100-pixel layer image from the last mix (the original's `map_to_state`, spec
+    /// §5b): pixel budgets n = ⌊100·A/ΣA + 0.95⌋, then bottom to top each pixel samples a layer in
+    /// proportion to its clipped Gaussian P_j = A_j/σ_j·exp(−½((x − B_j)/σ_j)²) (one `rand()`
+    /// per pixel until the top layer fills the rest).
+    ///
+    /// Same images, indices and draws as [`LayerState::refresh_image_reference`] (tested on
+    /// random states, on scripted rare draws and along episodes), computed with less work: the
+    /// Gaussians use a reciprocal of σ instead of a division (relative error ≈ 1e−12), the
+    /// cumulative pick compares A_j with (r − 1e−6)·S instead of dividing, the argmins are
+    /// recomputed only when their layer runs out of pixels, and nothing is allocated. Every
+    /// decision of a pixel (the clip at MINP, j_min's MINP and 1e−12 tests, ΣP against 1e−6,
+    /// the cumulative pick) is taken from these values only when it is at least a relative
+    /// 1e−8 of Σ|P| away from its threshold, 10⁴ times the worst error; otherwise the pixel is
+    /// recomputed with the reference's arithmetic. Only decisions leave the kernel (indices
+    /// and colours), so the outputs are the reference's exactly.
+    ///
+    /// An image no budget of which can run out within the 100 pixels (every budget negative
+    /// or at least 100: the stock solvent vessels, whose solvent overfills them) takes exactly one
+    /// draw per pixel, so its draws are stored and its picks computed only when the image is
+    /// read (most such images never are: they are drawn to advance the stream, as the
+    /// original draws them).
+    pub fn refresh_image(&mut self, rng: &mut LegacyRng) {
+        if let Some(old) = self.pending.take() {
+            self.scratch.image.draws = old;
+        }
+        self.pending_layers = None;
+        self.lazy = std::cell::OnceCell::new();
+        if self.draws_every_pixel() {
+            let mut draws = self.image_draws_buffer();
+            draws.extend((0..LAYER_PIXELS).map(|_| rng.rand()));
+            self.pending = Some(draws);
+            return;
+        }
+        self.refresh_image_margin(rng, DECISION_MARGIN);
+    }
+
+    /// A recycled buffer for stored draws.
+    fn image_draws_buffer(&mut self) -> Vec<f64> {
+        let mut v = std::mem::take(&mut self.scratch.image.draws);
+        v.clear();
+        v
+    }
+
+    /// Whether the image's budgets make every pixel draw and none exit early: no budget in
+    /// [0, 100) (none can run out before the last pixel, so the argmins and the early-exit test
+    /// stay as they are at the first pixel) and the early exit not taken at once.
+    fn draws_every_pixel(&self) -> bool {
+        let a = &self.layer_volumes;
+        let n_layers = a.len();
+        if n_layers == 0 || self.positions.len() != n_layers {
+            return false;
+        }
+        let total = f32r(a.iter().sum());
+        let sum_a = if total == 0.0 { 1.0 } else { total };
+        let mut n = [0i64; 8];
+        if n_layers > n.len() {
+            return false;
+        }
+        for j in 0..n_layers {
+            n[j] = (a[j] / sum_a * LAYER_PIXELS as f64 + f32r(0.95)).trunc() as i64;
+        }
+        let count: i64 = n[..n_layers - 1].iter().sum::<i64>() - LAYER_PIXELS as i64;
+        if count > 0 {
+            take_excess(&mut n[..n_layers], count);
+        } else {
+            n[n_layers - 1] = -count;
+        }
+        // A budget of n > 0 can run out only after n pixels: at least 100 never does in time.
+        if n[..n_layers].iter().any(|&x| (0..LAYER_PIXELS as i64).contains(&x)) {
+            return false;
+        }
+        let b = &self.positions;
+        let mut j_max = (0..n_layers).fold(0, |m, j| if b[j] > b[m] { j } else { m }) as isize;
+        if (0..n_layers).filter(|&j| (b[j_max as usize] - b[j]).abs() < 1e-4).count() > 1 {
+            j_max = -10;
+        }
+        let lowest = argmin(b.iter().copied());
+        !(lowest as isize == j_max && n[lowest] > 0)
+    }
+
+    /// [`LayerState::refresh_image`] with the relative decision margin `margin` (tests force
+    /// many exact recomputations with a large one); returns the number of recomputed pixels.
+    pub(super) fn refresh_image_margin(&mut self, rng: &mut impl UnitDraw, margin: f64) -> usize {
+        let n_layers = self.layer_volumes.len();
+        let mut image = self.image.take().unwrap_or_else(|| Vec::with_capacity(LAYER_PIXELS));
+        image.clear();
+        self.indices.clear();
+        if n_layers == 0 {
+            image.resize(LAYER_PIXELS, AIR_COLOR);
+            self.indices.resize(LAYER_PIXELS, 0);
+            self.image = Some(image);
+            return 0;
+        }
+        let a = &self.layer_volumes;
+        let b = &self.positions;
+        let scratch = &mut self.scratch.image;
+        scratch.reset(n_layers);
+        let ImageScratch { c, width, b1, n, p, p_clip, k, inv, xs, lc, revived, .. } = scratch;
+        let mut approximable = true;
+        for j in 0..n_layers {
+            c[j] = self.draw_variances[j].max(1e-10);
+            width[j] = c[j] * 3.5 / 2.0;
+            b1[j] = b[j];
+            // The reference's a/c·P_clip is (a/c)·P_clip: the same bits with a/c hoisted.
+            k[j] = a[j] / c[j];
+            inv[j] = 1.0 / c[j];
+            // The error bounds assume finite weights, centres and widths.
+            approximable &= k[j].is_finite() && b[j].is_finite() && inv[j].is_finite();
+        }
+        let total = f32r(a.iter().sum());
+        let mut j_max = (0..n_layers).fold(0, |m, j| if b[j] > b[m] { j } else { m }) as isize;
+        if (0..n_layers).filter(|&j| (b[j_max as usize] - b[j]).abs() < 1e-4).count() > 1 {
+            j_max = -10;
+        }
+        let sum_a = if total == 0.0 { 1.0 } else { total };
+        for j in 0..n_layers {
+            n[j] = (a[j] / sum_a * LAYER_PIXELS as f64 + f32r(0.95)).trunc() as i64;
+        }
+        let count: i64 = n[..n_layers - 1].iter().sum::<i64>() - LAYER_PIXELS as i64;
+        if count > 0 {
+            take_excess(n, count);
+        } else {
+            n[n_layers - 1] = -count;
+        }
+        let total32 = total as f32;
+        for (x, px) in xs.iter_mut().zip(PIXEL_X.iter()) {
+            *x = f64::from(px * total32);
+        }
+        let k_abs: f64 = k.iter().map(|x| x.abs()).sum();
+        lc.clear();
+        lc.extend((0..n_layers).map(|j| Lay { b: b[j], inv: inv[j], k: k[j], n: n[j] }));
+        let bounds = Margins::new(margin, k_abs);
+        let exact = Exact { a, b, c: &*c, colors: &self.colors };
+        let mut recomputed = 0;
+        *revived = 0;
+        image.resize(LAYER_PIXELS, 0.0);
+        self.indices.resize(LAYER_PIXELS, 0);
+        // Argmins of b1 − width (j_min) and b1 (lowest): only exhausted layers' b1 change
+        // (they grow), so an argmin moves only when its own layer is exhausted.
+        let mut j_min = argmin((0..n_layers).map(|j| b1[j] - width[j]));
+        let mut lowest = argmin(b1.iter().copied());
+        let mut exhausted = lc.iter().filter(|x| x.n == 0).count();
+        for (l, &xl) in xs.iter().enumerate() {
+            if exhausted > 0 {
+                let mut moved = false;
+                for (j, (lay, b1j)) in lc.iter().zip(b1.iter_mut()).enumerate() {
+                    if lay.n == 0 {
+                        *b1j += 1e9;
+                        moved |= j == j_min || j == lowest;
+                    }
+                }
+                if moved {
+                    j_min = argmin((0..n_layers).map(|j| b1[j] - width[j]));
+                    lowest = argmin(b1.iter().copied());
+                }
+            }
+            if lowest as isize == j_max && lc[lowest].n > 0 {
+                image[l..].fill(self.colors[lowest]);
+                self.indices[l..].fill(lowest);
+                self.image = Some(image);
+                return recomputed;
+            }
+            let r = rng.draw();
+            let fast = if approximable { bounds.pick(xl, r, j_min, lc, p) } else { None };
+            let chosen = match fast {
+                Some(j) => j,
+                None => {
+                    recomputed += 1;
+                    exact.pick(xl, r, j_min, lc, p, p_clip)
+                }
+            };
+            image[l] = self.colors[chosen];
+            self.indices[l] = chosen;
+            let lay = &mut lc[chosen];
+            if lay.n == 0 {
+                // The reference may pick a layer without pixels (r < 1e−6): its budget goes
+                // to −1 and it takes part again.
+                *revived += 1;
+                exhausted -= 1;
+            }
+            lay.n -= 1;
+            if lay.n == 0 {
+                exhausted += 1;
+            }
+        }
+        self.image = Some(image);
+        recomputed
+    }
+
+    /// The plain `map_to_state` (one `exp` per layer per pixel, the original's loop as written):
+    /// the reference [`LayerState::refresh_image`] is tested against, image for image and draw
+    /// for draw.
+    pub fn refresh_image_reference(&mut self, rng: &mut LegacyRng) {
+        self.refresh_image_reference_from(rng);
+    }
+
+    /// [`LayerState::refresh_image_reference`] from any source of draws in [0, 1).
+    fn refresh_image_reference_from(&mut self, rng: &mut impl UnitDraw) {
+        self.pending = None;
+        self.pending_layers = None;
+        self.lazy = std::cell::OnceCell::new();
+        let a = &self.layer_volumes;
+        let n_layers = a.len();
+        if n_layers == 0 {
+            self.image = Some(vec![AIR_COLOR; LAYER_PIXELS]);
+            self.indices = vec![0; LAYER_PIXELS];
+            return;
+        }
+        let b = &self.positions;
+        let c: Vec<f64> = self.draw_variances.iter().map(|x| x.max(1e-10)).collect();
+        let width: Vec<f64> = c.iter().map(|x| x * 3.5 / 2.0).collect();
+        let total = f32r(a.iter().sum());
+        let mut b1 = b.clone();
+        let mut j_max = (0..n_layers).fold(0, |m, j| if b[j] > b[m] { j } else { m }) as isize;
+        if (0..n_layers).filter(|&j| (b[j_max as usize] - b[j]).abs() < 1e-4).count() > 1 {
+            j_max = -10;
+        }
+        let mut colors = vec![*self.colors.last().unwrap_or(&AIR_COLOR); LAYER_PIXELS];
+        let mut idx = vec![n_layers - 1; LAYER_PIXELS];
+        let sum_a = if total == 0.0 { 1.0 } else { total };
+        let mut n: Vec<i64> = a.iter().map(|ai| (ai / sum_a * LAYER_PIXELS as f64 + f32r(0.95)).trunc() as i64).collect();
+        let count: i64 = n[..n_layers - 1].iter().sum::<i64>() - LAYER_PIXELS as i64;
+        if count > 0 {
+            take_excess(&mut n, count);
+        } else {
+            n[n_layers - 1] = -count;
+        }
+        let mut p = vec![0.0; n_layers];
+        let mut p_clip = vec![0.0; n_layers];
+        for l in 0..LAYER_PIXELS {
+            let xl = f64::from(layer_x(l) * total as f32);
+            for j in 0..n_layers {
+                if n[j] == 0 {
+                    // Exhausted layers are never placed (their clipped Gaussian is not read).
+                    p_clip[j] = 0.0;
+                    p[j] = 0.0;
+                    b1[j] += 1e9;
+                    continue;
+                }
+                let raw = (-0.5 * ((xl - b[j]) / c[j]).powi(2)).exp();
+                p_clip[j] = if raw > MINP || xl > b[j] { raw } else { 0.0 };
+                p[j] = a[j] / c[j] * p_clip[j];
+            }
+            let j_min = argmin((0..n_layers).map(|j| b1[j] - width[j]));
+            let lowest = argmin(b1.iter().copied());
+            if lowest as isize == j_max && n[lowest] > 0 {
+                for k in l..LAYER_PIXELS {
+                    colors[k] = self.colors[lowest];
+                    idx[k] = lowest;
+                }
+                self.image = Some(colors);
+                self.indices = idx;
+                return;
+            }
+            let r = rng.draw();
+            let mut place_jmin = false;
+            if p_clip[j_min] < MINP && n[j_min] > 0 && xl > b[j_min] {
+                if p_clip[j_min] < 1e-12 {
+                    place_jmin = true;
+                } else {
+                    p[j_min] = a[j_min] / c[j_min] * MINP;
+                }
+            }
+            let chosen = if place_jmin { j_min } else { reference_pick(&p, r, j_min) };
+            colors[l] = self.colors[chosen];
+            idx[l] = chosen;
+            n[chosen] -= 1;
+        }
+        self.image = Some(colors);
+        self.indices = idx;
+    }
+}
+
+/// Removes `count` pixels from the budgets the way the original does, one at a time from the
+/// (first) largest; a stock vessel holding 1e6 mol has budgets of millions, so whole runs are
+/// taken at once (same result: the largest drops to the next largest, ties in index order).
+fn take_excess(n: &mut [i64], count: i64) {
+    let mut left = count;
+    while left > 0 {
+        let m = (0..n.len()).fold(0, |m, j| if n[j] > n[m] { j } else { m });
+        let next = (0..n.len()).filter(|&j| j != m).map(|j| n[j]).max().unwrap_or(i64::MIN);
+        let step = if next < n[m] { (n[m] - next).min(left) } else { 1 };
+        n[m] -= step;
+        left -= step;
+    }
+}
+
+/// x position of pixel `l` before scaling by the volume: linspace(0, 1, 100) − 0.019 in f32.
+fn layer_x(l: usize) -> f32 {
+    PIXEL_X[l]
+}
+
+/// [`layer_x`] of every pixel, computed once.
+const PIXEL_X: [f32; LAYER_PIXELS] = pixel_positions();
+
+const fn pixel_positions() -> [f32; LAYER_PIXELS] {
+    let mut x = [0.0f32; LAYER_PIXELS];
+    let mut l = 0;
+    while l < LAYER_PIXELS {
+        x[l] = (l as f64 / (LAYER_PIXELS - 1) as f64) as f32 - 1.9e-2f32;
+        l += 1;
+    }
+    x
+}
+
+/// The original's pick: the lowest-reaching layer `j_min` when ΣP < 1e−6, else the first layer
+/// whose cumulative share reaches r (within the original's 1e−6).
+fn reference_pick(p: &[f64], r: f64, j_min: usize) -> usize {
+    let psum: f64 = p.iter().sum();
+    if psum < 1e-6 {
+        return j_min;
+    }
+    let mut acc = 0.0;
+    for (j, pj) in p.iter().enumerate() {
+        acc += pj;
+        if r - acc / psum < 1e-6 {
+            return j;
+        }
+    }
+    p.len() - 1
+}
+
+
+/// The image's source of uniform draws (`np.random.rand()`); tests script rare values.
+pub(super) trait UnitDraw {
+    fn draw(&mut self) -> f64;
+}
+
+/// Stored draws replayed in order (a pending image).
+pub(super) struct Replay<'d>(pub(super) std::slice::Iter<'d, f64>);
+
+impl UnitDraw for Replay<'_> {
+    fn draw(&mut self) -> f64 {
+        self.0.next().copied().unwrap_or(0.0)
+    }
+}
+
+impl UnitDraw for LegacyRng {
+    #[inline]
+    fn draw(&mut self) -> f64 {
+        self.rand()
+    }
+}
+
+/// Relative distance from a threshold beyond which the fast image kernel takes a decision from
+/// its Gaussians (their relative error is about 1e−12: a reciprocal instead of a division).
+pub(super) const DECISION_MARGIN: f64 = 1e-8;
+
+/// A layer as the fast image kernel reads it: centre B, 1/σ, a/σ and its pixel budget.
+#[derive(Debug, Clone, Copy, Default)]
+struct Lay {
+    b: f64,
+    inv: f64,
+    k: f64,
+    n: i64,
+}
+
+/// The thresholds of the fast image kernel's decisions, widened by its relative margin.
+struct Margins {
+    margin: f64,
+    minp_tol: f64,
+    tiny_tol: f64,
+    /// Σ|a/σ|·1e−300: bounds the Gaussians below e^−700 that are taken as 0.
+    underflow: f64,
+}
+
+impl Margins {
+    fn new(margin: f64, k_abs: f64) -> Margins {
+        Margins { margin, minp_tol: MINP * margin, tiny_tol: 1e-12 * margin, underflow: k_abs * 1e-300 }
+    }
+
+    /// The layer the reference picks at `xl` with draw `r`, from Gaussians evaluated with a
+    /// reciprocal of σ (written to `p`), or `None` when a decision is too
+    /// close to its threshold for their error: the clip at MINP, j_min's MINP and 1e−12 tests,
+    /// ΣP against 1e−6 and the cumulative pick r − A_j/S < 1e−6. Partial sums are within
+    /// ε·Σ|P| of the reference's (ε ≈ 1e−12 ≪ margin), which the slack covers.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn pick(&self, xl: f64, r: f64, j_min: usize, layers: &[Lay], p: &mut [f64]) -> Option<usize> {
+        let (mut psum, mut pabs) = (0.0, 0.0);
+        for (j, (&Lay { b: bj, inv: ij, k: kj, n: nj }, pj)) in layers.iter().zip(p.iter_mut()).enumerate() {
+            if nj == 0 {
+                *pj = 0.0;
+                continue;
+            }
+            let t = (xl - bj) * ij;
+            let raw = (-0.5 * (t * t)).exp();
+            let above = xl > bj;
+            let is_min = j == j_min;
+            if (raw - MINP).abs() < self.minp_tol && (!above || is_min) {
+                return None;
+            }
+            let pc = if above || raw > MINP { raw } else { 0.0 };
+            let mut w = kj * pc;
+            if is_min && nj > 0 && above && pc < MINP {
+                if (raw - 1e-12).abs() < self.tiny_tol {
+                    return None;
+                }
+                if pc < 1e-12 {
+                    return Some(j_min);
+                }
+                w = kj * MINP;
+            }
+            *pj = w;
+            psum += w;
+            pabs += w.abs();
+        }
+        let slack = self.margin * (pabs + self.underflow);
+        let margin = self.margin;
+        if psum < 1e-6 - slack - margin * 1e-6 {
+            return Some(j_min);
+        }
+        if psum <= 1e-6 + slack + margin * 1e-6 || psum <= slack {
+            return None;
+        }
+        // r − A_j/S < 1e−6 ⇔ A_j > (r − 1e−6)·S for S > 0.
+        let thr = (r - 1e-6) * psum;
+        let (lo, hi) = (thr - slack, thr + slack);
+        let mut acc = 0.0;
+        for (j, pj) in p.iter().enumerate() {
+            acc += pj;
+            if acc > hi {
+                return Some(j);
+            }
+            if acc >= lo {
+                return None;
+            }
+        }
+        None
+    }
+}
+
+/// The reference's arithmetic for one pixel (for pixels the fast kernel cannot decide safely).
+struct Exact<'s> {
+    a: &'s [f64],
+    b: &'s [f64],
+    c: &'s [f64],
+    colors: &'s [f32],
+}
+
+impl Exact<'_> {
+    /// The layer the reference's pixel at `xl` picks with draw `r`, given the budgets `n`.
+    fn pick(&self, xl: f64, r: f64, j_min: usize, layers: &[Lay], p: &mut [f64], p_clip: &mut [f64]) -> usize {
+        let (a, b, c) = (self.a, self.b, self.c);
+        let n = |j: usize| layers[j].n;
+        debug_assert_eq!(self.colors.len(), a.len());
+        for j in 0..a.len() {
+            if n(j) == 0 {
+                p_clip[j] = 0.0;
+                p[j] = 0.0;
+                continue;
+            }
+            let raw = (-0.5 * ((xl - b[j]) / c[j]).powi(2)).exp();
+            p_clip[j] = if raw > MINP || xl > b[j] { raw } else { 0.0 };
+            p[j] = a[j] / c[j] * p_clip[j];
+        }
+        if p_clip[j_min] < MINP && n(j_min) > 0 && xl > b[j_min] {
+            if p_clip[j_min] < 1e-12 {
+                return j_min;
+            }
+            p[j_min] = a[j_min] / c[j_min] * MINP;
+        }
+        reference_pick(p, r, j_min)
+    }
+}
+
+/// Per-layer work arrays of the image kernel, kept between calls to avoid allocation.
+#[derive(Debug, Clone, Default)]
+pub(super) struct ImageScratch {
+    c: Vec<f64>,
+    width: Vec<f64>,
+    b1: Vec<f64>,
+    n: Vec<i64>,
+    p: Vec<f64>,
+    p_clip: Vec<f64>,
+    /// a/σ and 1/σ per layer.
+    k: Vec<f64>,
+    inv: Vec<f64>,
+    /// Pixel positions x_l.
+    xs: Vec<f64>,
+    /// Per-layer constants and budgets of the fast kernel.
+    lc: Vec<Lay>,
+    /// Pixels of the last image given to a layer whose budget had run out (tests).
+    revived: usize,
+    /// Recycled buffer of a pending image's draws.
+    pub(super) draws: Vec<f64>,
+}
+
+impl ImageScratch {
+    fn reset(&mut self, n_layers: usize) {
+        for v in [&mut self.c, &mut self.width, &mut self.b1, &mut self.p, &mut self.p_clip, &mut self.k, &mut self.inv] {
+            v.clear();
+            v.resize(n_layers, 0.0);
+        }
+        self.xs.clear();
+        self.xs.resize(LAYER_PIXELS, 0.0);
+        self.n.clear();
+        self.n.resize(n_layers, 0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::RngExt;
+
+    use super::*;
+
+    #[test]
+    fn pixel_budgets_take_runs_from_the_largest_like_single_pixels() {
+        // Reference: the original's loop, one pixel at a time from the first largest budget.
+        let slow = |mut n: Vec<i64>, count: i64| {
+            for _ in 0..count {
+                let m = (0..n.len()).fold(0, |m, j| if n[j] > n[m] { j } else { m });
+                n[m] -= 1;
+            }
+            n
+        };
+        for (n, count) in [(vec![50i64, 50, 30, 3], 30i64), (vec![1000, 7, -900], 907), (vec![40, 40, 40, 0], 20), (vec![5, 90, 12, 0], 7), (vec![13_156_500, 1, -13_156_400], 13_156_401)] {
+            let mut fast = n.clone();
+            take_excess(&mut fast, count);
+            assert_eq!(fast, slow(n.clone(), count), "{n:?} {count}");
+        }
+    }
+
+    /// A random layer state in one of three regimes: settled (stacked centres, variance v/3.5),
+    /// mixed (centres at V/2, variance V/3) or anywhere (random centres, log-uniform variances).
+    fn random_state(rng: &mut impl RngExt) -> LayerState {
+        let n_layers = rng.random_range(1..=6usize);
+        let mut a: Vec<f64> = (0..n_layers)
+            .map(|_| match rng.random_range(0..6) {
+                0 => 0.0,
+                1 => 10f64.powf(rng.random_range(-14.0..-3.0)),
+                2 => rng.random_range(0.0..1e3),
+                _ => rng.random_range(0.0..0.6),
+            })
+            .map(f32r)
+            .collect();
+        if rng.random_bool(0.1) {
+            a.iter_mut().for_each(|x| *x = 0.0);
+        }
+        let total: f64 = a.iter().sum();
+        let regime = rng.random_range(0..3);
+        let g: f64 = rng.random_range(0.0..1.0);
+        let mut positions = vec![0.0; n_layers];
+        let mut variances = vec![0.0; n_layers];
+        let mut cum = 0.0;
+        for j in 0..n_layers {
+            let settled = (cum + a[j] / 2.0, a[j] / 3.5);
+            let mixed = (total / 2.0, total / 3.0);
+            cum += a[j];
+            let (x, v) = match regime {
+                0 => settled,
+                1 => (settled.0 + (mixed.0 - settled.0) * g, settled.1 + (mixed.1 - settled.1) * g),
+                _ => (rng.random_range(-0.1..1.1) * total, 10f64.powf(rng.random_range(-11.0..0.5))),
+            };
+            positions[j] = f32r(x);
+            variances[j] = f32r(v);
+        }
+        if rng.random_bool(0.1) && n_layers > 1 {
+            positions[1] = positions[0];
+        }
+        let mut state = LayerState::new(1.0);
+        state.layer_volumes = a;
+        state.positions = positions;
+        state.draw_variances = variances;
+        state.colors = (0..n_layers).map(|_| rng.random_range(0.0..1.0f32)).collect();
+        state
+    }
+
+    #[test]
+    fn fast_image_equals_the_reference_draw_for_draw_on_random_states() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2024);
+        let mut placed_multi = 0usize;
+        for case in 0..20_000u64 {
+            let state = random_state(&mut rng);
+            let (mut fast, mut slow) = (state.clone(), state);
+            let (mut r_fast, mut r_slow) = (LegacyRng::new(case), LegacyRng::new(case));
+            // Start mid-stream in some cases.
+            for _ in 0..case % 7 {
+                r_fast.next_u32();
+                r_slow.next_u32();
+            }
+            fast.refresh_image(&mut r_fast);
+            slow.refresh_image_reference(&mut r_slow);
+            assert_eq!(fast.indices, slow.indices, "case {case}: {slow:?}");
+            assert_eq!(fast.image, slow.image, "case {case}");
+            assert_eq!(r_fast.next_u32(), r_slow.next_u32(), "case {case}: different number of draws");
+            placed_multi += usize::from(slow.indices.iter().any(|&k| k != slow.indices[0]));
+            // Redrawing into the kept buffers gives the same again.
+            fast.refresh_image(&mut r_fast);
+            slow.refresh_image_reference(&mut r_slow);
+            assert_eq!(fast.indices, slow.indices, "case {case}, second image");
+        }
+        // The random states exercise images with several layers, not just single-layer fills.
+        assert!(placed_multi > 5_000, "{placed_multi}");
+    }
+
+    #[test]
+    fn fast_image_equals_the_reference_when_forced_to_recompute_near_thresholds() {
+        // A margin of 0.3 sends many pixels to the exact path: both paths and their hand-over
+        // (budgets, argmins, draws) must give the reference's image.
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(77);
+        let (mut recomputed, mut pixels) = (0usize, 0usize);
+        for case in 0..5_000u64 {
+            let state = random_state(&mut rng);
+            let (mut fast, mut slow) = (state.clone(), state);
+            let (mut r_fast, mut r_slow) = (LegacyRng::new(case), LegacyRng::new(case));
+            recomputed += fast.refresh_image_margin(&mut r_fast, 0.3);
+            slow.refresh_image_reference(&mut r_slow);
+            pixels += LAYER_PIXELS;
+            assert_eq!(fast.indices, slow.indices, "case {case}: {slow:?}");
+            assert_eq!(r_fast.next_u32(), r_slow.next_u32(), "case {case}: different number of draws");
+        }
+        assert!(recomputed > pixels / 50 && recomputed < pixels, "{recomputed} of {pixels}");
+    }
+
+    /// Uniform draws with, now and then, the values at which the reference's rare branches fire:
+    /// r = 0, r below 1e−6 (a layer without pixels picked), r just below 1.
+    struct Scripted(rand_chacha::ChaCha8Rng);
+
+    impl UnitDraw for Scripted {
+        fn draw(&mut self) -> f64 {
+            match self.0.random_range(0..40) {
+                0 => 0.0,
+                1 => self.0.random_range(0.0..2e-6),
+                2 => 1.0 - self.0.random_range(1.0..1e6) * f64::EPSILON / 2.0,
+                _ => self.0.random_range(0.0..1.0),
+            }
+        }
+    }
+
+    #[test]
+    fn fast_image_equals_the_reference_on_rare_draws() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(31);
+        let mut revived = 0usize;
+        for case in 0..10_000u64 {
+            let state = random_state(&mut rng);
+            let (mut fast, mut slow) = (state.clone(), state);
+            let (mut d_fast, mut d_slow) = (Scripted(rand_chacha::ChaCha8Rng::seed_from_u64(case)), Scripted(rand_chacha::ChaCha8Rng::seed_from_u64(case)));
+            fast.refresh_image_margin(&mut d_fast, DECISION_MARGIN);
+            slow.refresh_image_reference_from(&mut d_slow);
+            assert_eq!(fast.indices, slow.indices, "case {case}: {slow:?}");
+            assert_eq!(d_fast.0.random_range(0..u32::MAX), d_slow.0.random_range(0..u32::MAX), "case {case}: different number of draws");
+            revived += fast.scratch.image.revived;
+        }
+        assert!(revived > 100, "{revived}");
+    }
+
+    #[test]
+    fn pending_images_of_overfull_vessels_equal_the_reference() {
+        // Stock-vessel-like states: an overfull layer (budget above 100) and a negative air
+        // layer, plus optional small layers with negative volumes: every pixel draws, and the
+        // picks are computed only when read.
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
+        let mut deferred = 0;
+        for case in 0..3_000u64 {
+            let mut state = random_state(&mut rng);
+            let big = 10f64.powf(rng.random_range(0.5..6.0));
+            let n = state.layer_volumes.len();
+            state.layer_volumes[0] = f32r(big);
+            for j in 1..n {
+                state.layer_volumes[j] = f32r(if j == n - 1 { 1.0 - big } else { -rng.random_range(0.0..2.0) * big / n as f64 });
+            }
+            let (mut fast, mut slow) = (state.clone(), state);
+            let (mut r_fast, mut r_slow) = (LegacyRng::new(case), LegacyRng::new(case));
+            fast.refresh_image(&mut r_fast);
+            slow.refresh_image_reference(&mut r_slow);
+            deferred += usize::from(fast.pending.is_some());
+            assert_eq!(r_fast.next_u32(), r_slow.next_u32(), "case {case}: different number of draws");
+            assert_eq!(fast.pixel_layers(), slow.indices.as_slice(), "case {case}: {slow:?}");
+            assert_eq!(fast.image(), slow.image.as_deref(), "case {case}");
+            assert!(fast == slow, "case {case}");
+            // Forcing through `&mut self` gives the same, with or without a lazy copy.
+            let mut forced = fast.clone();
+            forced.force();
+            assert!(forced.pending.is_none() && forced.indices == slow.indices, "case {case}");
+            fast.force();
+            assert_eq!(fast.indices, slow.indices, "case {case}");
+        }
+        assert!(deferred > 200, "{deferred}");
+    }
+
+    #[test]
+    fn pixel_positions_match_the_original_f32_linspace() {
+        assert_eq!(layer_x(0), -0.019f32);
+        assert!((layer_x(99) - 0.981).abs() < 1e-6);
+    }
+}
