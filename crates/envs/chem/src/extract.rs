@@ -276,7 +276,11 @@ impl ExtractBench {
             None => self.target_rng.choice(self.targets.len()),
         };
         if self.templates[self.target].is_none() {
-            let built = self.build(&self.targets[self.target])?;
+            let mut built = self.build(&self.targets[self.target])?;
+            // Every episode's first images are drawn from these states.
+            for vessel in &mut built[..self.n_working] {
+                vessel.prepare_first_image()?;
+            }
             self.templates[self.target] = Some(built);
         }
         if let Some(template) = &self.templates[self.target] {

@@ -18,7 +18,7 @@ use crate::vessel::{EventStatus, Vessel};
 
 mod image;
 
-use image::{DECISION_MARGIN, ImageScratch, Replay};
+use image::{DECISION_MARGIN, ImageScratch, PixelTable, Replay};
 
 /// Number of pixels of the layer image (pixel 0 = vessel bottom).
 pub const LAYER_PIXELS: usize = 100;
@@ -100,6 +100,9 @@ pub struct LayerState {
     pending_layers: Option<Box<ImageLayers>>,
     /// The pending image computed for a `&self` accessor.
     lazy: std::cell::OnceCell<(Vec<f32>, Vec<usize>)>,
+    /// The reference's pixel weights for one layer state, shared by the copies of a bench's
+    /// starting vessels (a cache: used only while the state matches it, never compared).
+    image_table: Option<std::sync::Arc<PixelTable>>,
     /// Reused work arrays.
     scratch: Scratch,
 }
@@ -133,6 +136,7 @@ impl Clone for LayerState {
         self.pending.clone_from(&source.pending);
         self.pending_layers.clone_from(&source.pending_layers);
         self.lazy.clone_from(&source.lazy);
+        self.image_table.clone_from(&source.image_table);
     }
 }
 
@@ -174,6 +178,7 @@ impl LayerState {
             pending: None,
             pending_layers: None,
             lazy: std::cell::OnceCell::new(),
+            image_table: None,
             scratch: Scratch::default(),
         }
     }

@@ -4,7 +4,10 @@
 //! loop as written; [`LayerState::refresh_image`] takes the same decisions with less arithmetic
 //! and is tested against it image for image and draw for draw.
 
-use super::{AIR_COLOR, LAYER_PIXELS, LayerState, MINP, argmin, f32r};
+use std::sync::Arc;
+
+use super::{AIR_COLOR, LAYER_PIXELS, LayerState, LayeredVessel, MINP, argmin, f32r};
+use crate::error::Result;
 use crate::legacy_rng::LegacyRng;
 
 impl LayerState {
@@ -103,10 +106,15 @@ impl LayerState {
         }
         let a = &self.layer_volumes;
         let b = &self.positions;
+        if self.image_table.as_ref().is_some_and(|t| !t.matches(a, b, &self.draw_variances)) {
+            self.image_table = None;
+        }
+        let table = self.image_table.as_deref();
         let scratch = &mut self.scratch.image;
         scratch.reset(n_layers);
-        let ImageScratch { c, width, b1, n, p, p_clip, k, inv, xs, lc, revived, .. } = scratch;
+        let ImageScratch { c, width, b1, n, p, p_clip, k, inv, xs, lc, revived, log_decided, table_pixels, .. } = scratch;
         let mut approximable = true;
+        let mut log_ok = true;
         for j in 0..n_layers {
             c[j] = self.draw_variances[j].max(1e-10);
             width[j] = c[j] * 3.5 / 2.0;
@@ -116,7 +124,10 @@ impl LayerState {
             inv[j] = 1.0 / c[j];
             // The error bounds assume finite weights, centres and widths.
             approximable &= k[j].is_finite() && b[j].is_finite() && inv[j].is_finite();
+            // The log-domain tier also needs weights of one sign (ln of a negative air volume).
+            log_ok &= k[j] >= 0.0;
         }
+        log_ok &= approximable;
         let total = f32r(a.iter().sum());
         let mut j_max = (0..n_layers).fold(0, |m, j| if b[j] > b[m] { j } else { m }) as isize;
         if (0..n_layers).filter(|&j| (b[j_max as usize] - b[j]).abs() < 1e-4).count() > 1 {
@@ -138,11 +149,13 @@ impl LayerState {
         }
         let k_abs: f64 = k.iter().map(|x| x.abs()).sum();
         lc.clear();
-        lc.extend((0..n_layers).map(|j| Lay { b: b[j], inv: inv[j], k: k[j], n: n[j] }));
+        lc.extend((0..n_layers).map(|j| Lay { b: b[j], inv: inv[j], k: k[j], lk: if log_ok { k[j].ln() } else { 0.0 }, n: n[j] }));
         let bounds = Margins::new(margin, k_abs);
         let exact = Exact { a, b, c: &*c, colors: &self.colors };
         let mut recomputed = 0;
         *revived = 0;
+        *log_decided = 0;
+        *table_pixels = 0;
         image.resize(LAYER_PIXELS, 0.0);
         self.indices.resize(LAYER_PIXELS, 0);
         // Argmins of b1 − width (j_min) and b1 (lowest): only exhausted layers' b1 change
@@ -171,7 +184,20 @@ impl LayerState {
                 return recomputed;
             }
             let r = rng.draw();
-            let fast = if approximable { bounds.pick(xl, r, j_min, lc, p) } else { None };
+            if let Some(table) = table {
+                let chosen = table.pick(l, xl, r, j_min, lc, b, p, p_clip);
+                *table_pixels += 1;
+                image[l] = self.colors[chosen];
+                self.indices[l] = chosen;
+                take_pixel(&mut lc[chosen], &mut exhausted, revived);
+                continue;
+            }
+            let mut fast = if log_ok { bounds.log_pick(xl, r, j_min, lc, p) } else { None };
+            if fast.is_some() {
+                *log_decided += 1;
+            } else if approximable {
+                fast = bounds.pick(xl, r, j_min, lc, p);
+            }
             let chosen = match fast {
                 Some(j) => j,
                 None => {
@@ -181,17 +207,7 @@ impl LayerState {
             };
             image[l] = self.colors[chosen];
             self.indices[l] = chosen;
-            let lay = &mut lc[chosen];
-            if lay.n == 0 {
-                // The reference may pick a layer without pixels (r < 1e−6): its budget goes
-                // to −1 and it takes part again.
-                *revived += 1;
-                exhausted -= 1;
-            }
-            lay.n -= 1;
-            if lay.n == 0 {
-                exhausted += 1;
-            }
+            take_pixel(&mut lc[chosen], &mut exhausted, revived);
         }
         self.image = Some(image);
         recomputed
@@ -281,6 +297,101 @@ impl LayerState {
     }
 }
 
+/// Takes one pixel from the budget of the layer just picked, counting exhausted layers.
+#[inline]
+fn take_pixel(lay: &mut Lay, exhausted: &mut usize, revived: &mut usize) {
+    if lay.n == 0 {
+        // The reference may pick a layer without pixels (r < 1e−6): its budget goes to −1 and
+        // it takes part again.
+        *revived += 1;
+        *exhausted -= 1;
+    }
+    lay.n -= 1;
+    if lay.n == 0 {
+        *exhausted += 1;
+    }
+}
+
+/// The reference's per-pixel weights of one layer state, computed once with the reference's
+/// arithmetic: a bench draws the first image of every episode from the same state (its reset
+/// template after `observe`'s mix with t = 0), so those images need no Gaussian at all, and
+/// their decisions are the reference's exactly (same values, same comparisons).
+#[derive(Debug)]
+pub(crate) struct PixelTable {
+    /// The layer arrays the table belongs to: volumes, centres, drawing variances.
+    key: [Vec<f64>; 3],
+    n_layers: usize,
+    /// Per pixel, per layer (row-major): the clipped Gaussian P_clip and a/σ·P_clip.
+    clip: Vec<f64>,
+    weight: Vec<f64>,
+    /// a/σ·MINP per layer (j_min's raised weight).
+    k_minp: Vec<f64>,
+}
+
+impl PixelTable {
+    /// The table of layer arrays `a` (volumes), `b` (centres), `var` (drawing variances).
+    fn new(a: &[f64], b: &[f64], var: &[f64]) -> PixelTable {
+        let n_layers = a.len();
+        let c: Vec<f64> = var.iter().map(|x| x.max(1e-10)).collect();
+        let total = f32r(a.iter().sum());
+        let (mut clip, mut weight) = (Vec::with_capacity(LAYER_PIXELS * n_layers), Vec::with_capacity(LAYER_PIXELS * n_layers));
+        for l in 0..LAYER_PIXELS {
+            let xl = f64::from(layer_x(l) * total as f32);
+            for j in 0..n_layers {
+                // As in `refresh_image_reference_from`, expression for expression.
+                let raw = (-0.5 * ((xl - b[j]) / c[j]).powi(2)).exp();
+                let p_clip = if raw > MINP || xl > b[j] { raw } else { 0.0 };
+                clip.push(p_clip);
+                weight.push(a[j] / c[j] * p_clip);
+            }
+        }
+        let k_minp = (0..n_layers).map(|j| a[j] / c[j] * MINP).collect();
+        PixelTable { key: [a.to_vec(), b.to_vec(), var.to_vec()], n_layers, clip, weight, k_minp }
+    }
+
+    /// Whether the table belongs to these layer arrays (bit for bit).
+    fn matches(&self, a: &[f64], b: &[f64], var: &[f64]) -> bool {
+        let same = |x: &[f64], y: &[f64]| x.len() == y.len() && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits());
+        same(&self.key[0], a) && same(&self.key[1], b) && same(&self.key[2], var)
+    }
+
+    /// The reference's pick at pixel `l` (position `xl`, draw `r`) from the stored weights.
+    #[allow(clippy::too_many_arguments)]
+    fn pick(&self, l: usize, xl: f64, r: f64, j_min: usize, layers: &[Lay], b: &[f64], p: &mut [f64], p_clip: &mut [f64]) -> usize {
+        let row = l * self.n_layers;
+        for (j, lay) in layers.iter().enumerate() {
+            let (pc, w) = if lay.n == 0 { (0.0, 0.0) } else { (self.clip[row + j], self.weight[row + j]) };
+            p_clip[j] = pc;
+            p[j] = w;
+        }
+        if p_clip[j_min] < MINP && layers[j_min].n > 0 && xl > b[j_min] {
+            if p_clip[j_min] < 1e-12 {
+                return j_min;
+            }
+            p[j_min] = self.k_minp[j_min];
+        }
+        reference_pick(p, r, j_min)
+    }
+}
+
+impl LayeredVessel {
+    /// Precomputes the reference's pixel weights of the state this vessel's first image will
+    /// be drawn from (after `observe`'s mix with t = 0), so that its copies (a bench's reset
+    /// templates) draw that image from a table; the draws and picks are the same.
+    pub fn prepare_first_image(&mut self) -> Result<()> {
+        if self.vessel.ignore_layout || self.layers.image.is_some() {
+            return Ok(());
+        }
+        let mut probe = self.clone();
+        probe.layers.mix(&mut probe.vessel, 0.0)?;
+        let l = &probe.layers;
+        if !l.layer_volumes.is_empty() {
+            self.layers.image_table = Some(Arc::new(PixelTable::new(&l.layer_volumes, &l.positions, &l.draw_variances)));
+        }
+        Ok(())
+    }
+}
+
 /// Removes `count` pixels from the budgets the way the original does, one at a time from the
 /// (first) largest; a stock vessel holding 1e6 mol has budgets of millions, so whole runs are
 /// taken at once (same result: the largest drops to the next largest, ties in index order).
@@ -356,14 +467,26 @@ impl UnitDraw for LegacyRng {
 /// its Gaussians (their relative error is about 1e−12: a reciprocal instead of a division).
 pub(super) const DECISION_MARGIN: f64 = 1e-8;
 
-/// A layer as the fast image kernel reads it: centre B, 1/σ, a/σ and its pixel budget.
+/// A layer as the fast image kernel reads it: centre B, 1/σ, a/σ, ln(a/σ) and its pixel budget.
 #[derive(Debug, Clone, Copy, Default)]
 struct Lay {
     b: f64,
     inv: f64,
     k: f64,
+    lk: f64,
     n: i64,
 }
+
+/// −ln MINP = ½·1.75²: a Gaussian is below MINP beyond 1.75 σ from its centre.
+const Q_MINP: f64 = 1.531_249_999_999_478_9;
+/// −ln 1e−12 (j_min's outright placement).
+const Q_TINY: f64 = 27.631_021_115_928_547;
+/// ln 1e−6 (the ΣP floor below which j_min is placed).
+const LN_FLOOR: f64 = -13.815_510_557_964_274;
+/// Weights more than e^−40 below the largest are taken as 0 by the log-domain tier...
+const Q_FAR: f64 = 40.0;
+/// ...which moves a cumulative share by at most this much each.
+const E_FAR: f64 = 4.25e-18;
 
 /// The thresholds of the fast image kernel's decisions, widened by its relative margin.
 struct Margins {
@@ -379,6 +502,114 @@ impl Margins {
         Margins { margin, minp_tol: MINP * margin, tiny_tol: 1e-12 * margin, underflow: k_abs * 1e-300 }
     }
 
+    /// The reference's pick decided in the log domain, with no `exp` for most pixels; `None`
+    /// when a decision is within the margin of its threshold (the other tiers then decide).
+    ///
+    /// With q_j = ½((x − B_j)/σ_j)² the clip P_raw ≤ MINP is q_j ≥ −ln MINP and j_min's
+    /// outright placement q > −ln 1e−12, so clipped and exhausted layers cost no `exp`. The
+    /// live layers' weights are λ_j = ln(a_j/σ_j) − q_j; ΣP lies in [e^λmax, n·e^λmax], which
+    /// decides ΣP against 1e−6; a single live layer is picked outright (the reference's
+    /// cumulative share is 0 before it and exactly 1 at it), and several compare their shares
+    /// e^(λ_j − λmax) (each within ~1e−13, a layer below e^−40 taken as 0) with (r − 1e−6)·S.
+    /// `lam` is scratch (one entry per layer). Draws below 2e−6 are left to the other tiers.
+    #[inline]
+    fn log_pick(&self, xl: f64, r: f64, j_min: usize, layers: &[Lay], lam: &mut [f64]) -> Option<usize> {
+        if r < 2e-6 {
+            return None;
+        }
+        let margin = self.margin;
+        let (mut best, mut lam_max, mut live) = (0, f64::NEG_INFINITY, 0usize);
+        for (j, (lay, lj)) in layers.iter().zip(lam.iter_mut()).enumerate() {
+            *lj = f64::NEG_INFINITY;
+            if lay.n == 0 {
+                continue;
+            }
+            let t = (xl - lay.b) * lay.inv;
+            let q = 0.5 * (t * t);
+            let above = xl > lay.b;
+            let is_min = j == j_min;
+            let band = margin * (1.0 + q);
+            if (!above || is_min) && (q - Q_MINP).abs() < band {
+                return None;
+            }
+            let low = q > Q_MINP;
+            if !above && low {
+                continue;
+            }
+            let mut l = lay.lk - q;
+            if is_min && above && low && lay.n > 0 {
+                if (q - Q_TINY).abs() < band {
+                    return None;
+                }
+                if q > Q_TINY {
+                    return Some(j_min);
+                }
+                l = lay.lk - Q_MINP;
+            }
+            *lj = l;
+            live += 1;
+            if l > lam_max {
+                lam_max = l;
+                best = j;
+            }
+        }
+        if lam_max == f64::NEG_INFINITY {
+            // No live layer, or only weights a/σ = 0: ΣP = 0.
+            return Some(j_min);
+        }
+        let band = margin * (1.0 + lam_max.abs());
+        // ΣP ≥ e^λmax: clear of the floor unless λmax is near or below it.
+        let near_floor = !(lam_max > LN_FLOOR + band);
+        if near_floor && lam_max + (live as f64).ln() < LN_FLOOR - band {
+            return Some(j_min);
+        }
+        if live == 1 && !near_floor {
+            return Some(best);
+        }
+        let (mut s, mut far) = (0.0, 0.0);
+        for (j, lj) in lam.iter_mut().enumerate() {
+            let e = if j == best {
+                1.0
+            } else if *lj < lam_max - Q_FAR {
+                // −∞ (no weight) or negligible.
+                if *lj > f64::NEG_INFINITY {
+                    far += E_FAR;
+                }
+                0.0
+            } else {
+                (*lj - lam_max).exp()
+            };
+            *lj = e;
+            s += e;
+        }
+        if near_floor {
+            // ΣP = e^λmax·S against 1e−6, in the log domain (λmax within ln n of the floor).
+            let gap = lam_max + s.ln() - LN_FLOOR;
+            if gap.abs() < band + margin {
+                return None;
+            }
+            if gap < 0.0 {
+                return Some(j_min);
+            }
+            if live == 1 {
+                return Some(best);
+            }
+        }
+        let thr = (r - 1e-6) * s;
+        let slack = margin * s + far;
+        let mut acc = 0.0;
+        for (j, e) in lam.iter().enumerate() {
+            acc += e;
+            if acc > thr + slack {
+                return Some(j);
+            }
+            if acc >= thr - slack {
+                return None;
+            }
+        }
+        None
+    }
+
     /// The layer the reference picks at `xl` with draw `r`, from Gaussians evaluated with a
     /// reciprocal of σ (written to `p`), or `None` when a decision is too
     /// close to its threshold for their error: the clip at MINP, j_min's MINP and 1e−12 tests,
@@ -388,7 +619,7 @@ impl Margins {
     #[inline]
     fn pick(&self, xl: f64, r: f64, j_min: usize, layers: &[Lay], p: &mut [f64]) -> Option<usize> {
         let (mut psum, mut pabs) = (0.0, 0.0);
-        for (j, (&Lay { b: bj, inv: ij, k: kj, n: nj }, pj)) in layers.iter().zip(p.iter_mut()).enumerate() {
+        for (j, (&Lay { b: bj, inv: ij, k: kj, n: nj, .. }, pj)) in layers.iter().zip(p.iter_mut()).enumerate() {
             if nj == 0 {
                 *pj = 0.0;
                 continue;
@@ -492,6 +723,10 @@ pub(super) struct ImageScratch {
     lc: Vec<Lay>,
     /// Pixels of the last image given to a layer whose budget had run out (tests).
     revived: usize,
+    /// Pixels of the last image the log-domain tier decided (tests).
+    log_decided: usize,
+    /// Pixels of the last image picked from a [`PixelTable`] (tests).
+    table_pixels: usize,
     /// Recycled buffer of a pending image's draws.
     pub(super) draws: Vec<f64>,
 }
@@ -692,6 +927,65 @@ mod tests {
             assert_eq!(fast.indices, slow.indices, "case {case}");
         }
         assert!(deferred > 200, "{deferred}");
+    }
+
+    #[test]
+    fn table_images_equal_the_reference_and_a_stale_table_is_not_used() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(55);
+        let (mut from_table, mut stale) = (0usize, 0usize);
+        for case in 0..5_000u64 {
+            let state = random_state(&mut rng);
+            let (mut fast, mut slow) = (state.clone(), state);
+            fast.image_table = Some(Arc::new(PixelTable::new(&fast.layer_volumes, &fast.positions, &fast.draw_variances)));
+            // Now and then the state moves away from its table.
+            let moved = case % 5 == 0;
+            if moved {
+                let j = case as usize % fast.positions.len();
+                fast.positions[j] = f32r(fast.positions[j] + 1e-3);
+                slow.positions[j] = fast.positions[j];
+            }
+            let (mut d_fast, mut d_slow) = (Scripted(rand_chacha::ChaCha8Rng::seed_from_u64(case)), Scripted(rand_chacha::ChaCha8Rng::seed_from_u64(case)));
+            fast.refresh_image_margin(&mut d_fast, DECISION_MARGIN);
+            slow.refresh_image_reference_from(&mut d_slow);
+            assert_eq!(fast.indices, slow.indices, "case {case}: {slow:?}");
+            assert_eq!(fast.image, slow.image, "case {case}");
+            assert_eq!(d_fast.0.random_range(0..u32::MAX), d_slow.0.random_range(0..u32::MAX), "case {case}: different number of draws");
+            if moved {
+                assert_eq!(fast.scratch.image.table_pixels, 0, "case {case}: stale table used");
+                stale += usize::from(fast.image_table.is_none());
+            } else {
+                from_table += fast.scratch.image.table_pixels;
+            }
+        }
+        assert!(from_table > 50_000 && stale == 1_000, "{from_table} {stale}");
+    }
+
+    /// A stream of draws that counts them.
+    struct Counting(LegacyRng, usize);
+
+    impl UnitDraw for Counting {
+        fn draw(&mut self) -> f64 {
+            self.1 += 1;
+            self.0.rand()
+        }
+    }
+
+    #[test]
+    fn most_pixels_are_decided_in_the_log_domain() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let (mut logged, mut drawn) = (0usize, 0usize);
+        for case in 0..5_000u64 {
+            let mut state = random_state(&mut rng);
+            let mut draws = Counting(LegacyRng::new(case), 0);
+            state.refresh_image_margin(&mut draws, DECISION_MARGIN);
+            logged += state.scratch.image.log_decided;
+            drawn += draws.1;
+        }
+        // Only draws below 2e−6 and decisions within 1e−8 of a threshold are left to the
+        // other tiers.
+        assert!(logged * 1000 > drawn * 995, "{logged} of {drawn}");
     }
 
     #[test]
