@@ -1,6 +1,7 @@
 //! A fixed workload of random-action episodes on one lab bench, for instruction counts and
 //! profiles that do not depend on the machine's load:
-//! `perf stat -e instructions:u target/release/examples/lab_workload ext|oil|dit [EPISODES]`.
+//! `valgrind --tool=callgrind target/release/examples/lab_workload ext|oil|dit [EPISODES]
+//! [fast|reference] [resets]` (`resets`: only the seeded resets, no steps).
 
 use std::time::Instant;
 
@@ -12,6 +13,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let which = args.next().unwrap_or_else(|| "ext".to_owned());
     let episodes: u64 = args.next().map_or(Ok(2000), |s| s.parse())?;
     let kernels = if args.next().as_deref() == Some("reference") { Kernels::Reference } else { Kernels::Fast };
+    let resets_only = args.next().as_deref() == Some("resets");
     let data = ExtractConfig::new(DataSet::ChemGymRL);
     let mut env: Box<dyn Env> = match which.as_str() {
         "ext" => Box::new({
@@ -37,7 +39,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let start = Instant::now();
     for episode in 0..episodes {
         env.reset_into(Some(episode), &mut obs)?;
-        loop {
+        checksum += f64::from(obs.iter().sum::<f32>());
+        while !resets_only {
             let action = env.action_space().sample(rng.rng());
             let result = env.step_into(&action, &mut obs)?;
             steps += 1;
@@ -48,6 +51,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     let spent = start.elapsed().as_secs_f64();
-    println!("{which}: {episodes} episodes, {steps} steps, {:.2} µs per step (resets included), checksum {checksum:.6}", spent * 1e6 / steps as f64);
+    let per = if resets_only { episodes } else { steps };
+    println!("{which}: {episodes} episodes, {steps} steps, {:.2} µs per {} (resets included), checksum {checksum:.6}", spent * 1e6 / per.max(1) as f64, if resets_only { "reset" } else { "step" });
     Ok(())
 }

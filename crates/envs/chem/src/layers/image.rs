@@ -185,7 +185,7 @@ impl LayerState {
             }
             let r = rng.draw();
             if let Some(table) = table {
-                let chosen = table.pick(l, xl, r, j_min, lc, b, p, p_clip);
+                let chosen = table.pick(l, xl, r, j_min, exhausted, lc, b, p, p_clip);
                 *table_pixels += 1;
                 image[l] = self.colors[chosen];
                 self.indices[l] = chosen;
@@ -326,6 +326,13 @@ pub(crate) struct PixelTable {
     weight: Vec<f64>,
     /// a/σ·MINP per layer (j_min's raised weight).
     k_minp: Vec<f64>,
+    /// The lowest-reaching layer while no budget has run out...
+    j_min: usize,
+    /// ...and, for such pixels, the reference's cumulative shares acc_j/ΣP (row-major, the
+    /// same sums and divisions), or `None` where it would pick j_min without them (ΣP < 1e−6)
+    /// or raise j_min's weight to MINP first.
+    shares: Vec<f64>,
+    plain: Vec<Option<bool>>,
 }
 
 impl PixelTable {
@@ -346,7 +353,23 @@ impl PixelTable {
             }
         }
         let k_minp = (0..n_layers).map(|j| a[j] / c[j] * MINP).collect();
-        PixelTable { key: [a.to_vec(), b.to_vec(), var.to_vec()], n_layers, clip, weight, k_minp }
+        let width: Vec<f64> = c.iter().map(|x| x * 3.5 / 2.0).collect();
+        let j_min = argmin((0..n_layers).map(|j| b[j] - width[j]));
+        let mut shares = Vec::with_capacity(LAYER_PIXELS * n_layers);
+        let mut plain = Vec::with_capacity(LAYER_PIXELS);
+        for l in 0..LAYER_PIXELS {
+            let xl = f64::from(layer_x(l) * total as f32);
+            let p = &weight[l * n_layers..(l + 1) * n_layers];
+            let raised = clip[l * n_layers + j_min] < MINP && xl > b[j_min];
+            let psum: f64 = p.iter().sum();
+            plain.push(if raised { None } else { Some(psum >= 1e-6) });
+            let mut acc = 0.0;
+            for pj in p {
+                acc += pj;
+                shares.push(acc / psum);
+            }
+        }
+        PixelTable { key: [a.to_vec(), b.to_vec(), var.to_vec()], n_layers, clip, weight, k_minp, j_min, shares, plain }
     }
 
     /// Whether the table belongs to these layer arrays (bit for bit).
@@ -357,8 +380,19 @@ impl PixelTable {
 
     /// The reference's pick at pixel `l` (position `xl`, draw `r`) from the stored weights.
     #[allow(clippy::too_many_arguments)]
-    fn pick(&self, l: usize, xl: f64, r: f64, j_min: usize, layers: &[Lay], b: &[f64], p: &mut [f64], p_clip: &mut [f64]) -> usize {
+    fn pick(&self, l: usize, xl: f64, r: f64, j_min: usize, exhausted: usize, layers: &[Lay], b: &[f64], p: &mut [f64], p_clip: &mut [f64]) -> usize {
         let row = l * self.n_layers;
+        if exhausted == 0 && j_min == self.j_min {
+            // Every weight is the stored one: the reference's shares decide.
+            match self.plain[l] {
+                Some(false) => return j_min,
+                Some(true) => {
+                    let shares = &self.shares[row..row + self.n_layers];
+                    return shares.iter().position(|s| r - s < 1e-6).unwrap_or(self.n_layers - 1);
+                }
+                None => {}
+            }
+        }
         for (j, lay) in layers.iter().enumerate() {
             let (pc, w) = if lay.n == 0 { (0.0, 0.0) } else { (self.clip[row + j], self.weight[row + j]) };
             p_clip[j] = pc;
@@ -968,6 +1002,21 @@ mod tests {
         fn draw(&mut self) -> f64 {
             self.1 += 1;
             self.0.rand()
+        }
+    }
+
+    #[test]
+    fn extraction_resets_draw_their_first_image_from_the_template_table() {
+        use crate::{DataSet, ExtractBench, ExtractConfig, ExtractKind};
+        for kind in [ExtractKind::WurtzV2, ExtractKind::WaterOilV0] {
+            let mut bench = ExtractBench::new(kind, &ExtractConfig::new(DataSet::ChemGymRL)).unwrap();
+            let mut obs = vec![0.0; 3 * 130];
+            for seed in 0..3 {
+                bench.reset_state(Some(seed)).unwrap();
+                bench.observe(&mut obs).unwrap();
+                let ev = &bench.vessels()[0].layers;
+                assert!(ev.scratch.image.table_pixels > 0, "{kind:?} seed {seed}: {ev:?}");
+            }
         }
     }
 
