@@ -20,6 +20,9 @@ const CHUNK: usize = 32;
 pub struct LegacyRng {
     /// State words; entries below `twisted` belong to the next generation.
     state: Box<[u32; N]>,
+    /// The tempered outputs of the twisted words (tempered a chunk at a time, which the
+    /// compiler vectorises, instead of one word per draw).
+    out: Box<[u32; N]>,
     /// Number of words of the initial generation computed so far.
     initialized: usize,
     /// Number of words of the current block already twisted (and drawable).
@@ -36,7 +39,7 @@ impl LegacyRng {
     pub fn new(seed: u64) -> LegacyRng {
         let mut state = Box::new([0u32; N]);
         state[0] = seed as u32;
-        LegacyRng { state, initialized: 1, twisted: 0, idx: 0, first_block: true }
+        LegacyRng { state, out: Box::new([0u32; N]), initialized: 1, twisted: 0, idx: 0, first_block: true }
     }
 
     /// Re-seeds in place (no allocation).
@@ -112,6 +115,9 @@ impl LegacyRng {
             self.init_upto(end - 1 + M + 1);
         }
         self.twist_range(start, end);
+        for (o, &y) in self.out[start..end].iter_mut().zip(&self.state[start..end]) {
+            *o = temper(y);
+        }
         self.twisted = end;
     }
 
@@ -121,9 +127,9 @@ impl LegacyRng {
         if self.idx >= self.twisted {
             self.refill();
         }
-        let y = self.state[self.idx];
+        let y = self.out[self.idx];
         self.idx += 1;
-        temper(y)
+        y
     }
 
     /// `np.random.choice(n)` (legacy `randint(0, n)`): masked rejection sampling on 32-bit draws.
@@ -145,14 +151,15 @@ impl LegacyRng {
     #[inline]
     pub fn rand(&mut self) -> f64 {
         let (a, b) = if self.idx + 2 <= self.twisted {
-            let (a, b) = (temper(self.state[self.idx]), temper(self.state[self.idx + 1]));
+            let (a, b) = (self.out[self.idx], self.out[self.idx + 1]);
             self.idx += 2;
             (a, b)
         } else {
             (self.next_u32(), self.next_u32())
         };
         let (a, b) = (a >> 5, b >> 6);
-        (f64::from(a) * 67_108_864.0 + f64::from(b)) / 9_007_199_254_740_992.0
+        // Dividing by 2⁵³ and multiplying by 2⁻⁵³ give the same bits.
+        (f64::from(a) * 67_108_864.0 + f64::from(b)) * (1.0 / 9_007_199_254_740_992.0)
     }
 }
 
