@@ -149,7 +149,7 @@ impl LayerState {
         }
         let k_abs: f64 = k.iter().map(|x| x.abs()).sum();
         lc.clear();
-        lc.extend((0..n_layers).map(|j| Lay { b: b[j], inv: inv[j], k: k[j], lk: if log_ok { k[j].ln() } else { 0.0 }, n: n[j] }));
+        lc.extend((0..n_layers).map(|j| Lay { b: b[j], inv: inv[j], k: k[j], lk: if log_ok { k[j].ln() } else { 0.0 }, n: n[j], since: 0 }));
         let bounds = Margins::new(margin, k_abs);
         let exact = Exact { a, b, c: &*c, colors: &self.colors };
         let mut recomputed = 0;
@@ -159,23 +159,20 @@ impl LayerState {
         image.resize(LAYER_PIXELS, 0.0);
         self.indices.resize(LAYER_PIXELS, 0);
         // Argmins of b1 − width (j_min) and b1 (lowest): only exhausted layers' b1 change
-        // (they grow), so an argmin moves only when its own layer is exhausted.
+        // (they grow), so an argmin moves only when its own layer is exhausted; their pushes
+        // are replayed then (and on revival), not at every pixel.
         let mut j_min = argmin((0..n_layers).map(|j| b1[j] - width[j]));
         let mut lowest = argmin(b1.iter().copied());
         let mut exhausted = lc.iter().filter(|x| x.n == 0).count();
         for (l, &xl) in xs.iter().enumerate() {
-            if exhausted > 0 {
-                let mut moved = false;
-                for (j, (lay, b1j)) in lc.iter().zip(b1.iter_mut()).enumerate() {
+            if exhausted > 0 && (lc[j_min].n == 0 || lc[lowest].n == 0) {
+                for (lay, b1j) in lc.iter_mut().zip(b1.iter_mut()) {
                     if lay.n == 0 {
-                        *b1j += 1e9;
-                        moved |= j == j_min || j == lowest;
+                        catch_up(b1j, lay, l + 1);
                     }
                 }
-                if moved {
-                    j_min = argmin((0..n_layers).map(|j| b1[j] - width[j]));
-                    lowest = argmin(b1.iter().copied());
-                }
+                j_min = argmin((0..n_layers).map(|j| b1[j] - width[j]));
+                lowest = argmin(b1.iter().copied());
             }
             if lowest as isize == j_max && lc[lowest].n > 0 {
                 image[l..].fill(self.colors[lowest]);
@@ -189,7 +186,7 @@ impl LayerState {
                 *table_pixels += 1;
                 image[l] = self.colors[chosen];
                 self.indices[l] = chosen;
-                take_pixel(&mut lc[chosen], &mut exhausted, revived);
+                take_pixel(lc, b1, chosen, l, &mut exhausted, revived);
                 continue;
             }
             let mut fast = if log_ok { bounds.log_pick(xl, r, j_min, lc, p) } else { None };
@@ -207,7 +204,7 @@ impl LayerState {
             };
             image[l] = self.colors[chosen];
             self.indices[l] = chosen;
-            take_pixel(&mut lc[chosen], &mut exhausted, revived);
+            take_pixel(lc, b1, chosen, l, &mut exhausted, revived);
         }
         self.image = Some(image);
         recomputed
@@ -297,19 +294,31 @@ impl LayerState {
     }
 }
 
-/// Takes one pixel from the budget of the layer just picked, counting exhausted layers.
+/// Takes pixel `l` from the budget of layer `j`, counting exhausted layers.
 #[inline]
-fn take_pixel(lay: &mut Lay, exhausted: &mut usize, revived: &mut usize) {
+fn take_pixel(lc: &mut [Lay], b1: &mut [f64], j: usize, l: usize, exhausted: &mut usize, revived: &mut usize) {
+    let lay = &mut lc[j];
     if lay.n == 0 {
         // The reference may pick a layer without pixels (r < 1e−6): its budget goes to −1 and
-        // it takes part again.
+        // it takes part again, its centre pushed up at every pixel through this one.
         *revived += 1;
         *exhausted -= 1;
+        catch_up(&mut b1[j], lay, l + 1);
     }
     lay.n -= 1;
     if lay.n == 0 {
         *exhausted += 1;
+        lay.since = l + 1;
     }
+}
+
+/// Applies the reference's pushes b1 += 1e9 of an exhausted layer, one per pixel from
+/// `lay.since` to `upto` (exclusive), in order (the same bits as pushing at every pixel).
+fn catch_up(b1: &mut f64, lay: &mut Lay, upto: usize) {
+    for _ in lay.since..upto {
+        *b1 += 1e9;
+    }
+    lay.since = upto;
 }
 
 /// The reference's per-pixel weights of one layer state, computed once with the reference's
@@ -509,6 +518,8 @@ struct Lay {
     k: f64,
     lk: f64,
     n: i64,
+    /// First pixel whose b1 push is not applied yet (exhausted layers).
+    since: usize,
 }
 
 /// −ln MINP = ½·1.75²: a Gaussian is below MINP beyond 1.75 σ from its centre.
