@@ -112,7 +112,7 @@ impl LayerState {
         let table = self.image_table.as_deref();
         let scratch = &mut self.scratch.image;
         scratch.reset(n_layers);
-        let ImageScratch { c, width, b1, n, p, p_clip, k, inv, xs, lc, revived, log_decided, table_pixels, .. } = scratch;
+        let ImageScratch { c, width, b1, n, p, p_clip, k, inv, lc, revived, log_decided, table_pixels, .. } = scratch;
         let mut approximable = true;
         let mut log_ok = true;
         for j in 0..n_layers {
@@ -144,9 +144,6 @@ impl LayerState {
             n[n_layers - 1] = -count;
         }
         let total32 = total as f32;
-        for (x, px) in xs.iter_mut().zip(PIXEL_X.iter()) {
-            *x = f64::from(px * total32);
-        }
         let k_abs: f64 = k.iter().map(|x| x.abs()).sum();
         lc.clear();
         lc.extend((0..n_layers).map(|j| Lay { b: b[j], inv: inv[j], k: k[j], lk: if log_ok { k[j].ln() } else { 0.0 }, n: n[j], since: 0 }));
@@ -156,15 +153,15 @@ impl LayerState {
         *revived = 0;
         *log_decided = 0;
         *table_pixels = 0;
-        image.resize(LAYER_PIXELS, 0.0);
-        self.indices.resize(LAYER_PIXELS, 0);
         // Argmins of b1 − width (j_min) and b1 (lowest): only exhausted layers' b1 change
         // (they grow), so an argmin moves only when its own layer is exhausted; their pushes
         // are replayed then (and on revival), not at every pixel.
         let mut j_min = argmin((0..n_layers).map(|j| b1[j] - width[j]));
         let mut lowest = argmin(b1.iter().copied());
         let mut exhausted = lc.iter().filter(|x| x.n == 0).count();
-        for (l, &xl) in xs.iter().enumerate() {
+        for (l, &px) in PIXEL_X.iter().enumerate() {
+            // Pixels are written in order (pushed), positions computed only for drawn pixels.
+            let xl = f64::from(px * total32);
             if exhausted > 0 && (lc[j_min].n == 0 || lc[lowest].n == 0) {
                 for (lay, b1j) in lc.iter_mut().zip(b1.iter_mut()) {
                     if lay.n == 0 {
@@ -175,8 +172,8 @@ impl LayerState {
                 lowest = argmin(b1.iter().copied());
             }
             if lowest as isize == j_max && lc[lowest].n > 0 {
-                image[l..].fill(self.colors[lowest]);
-                self.indices[l..].fill(lowest);
+                image.resize(LAYER_PIXELS, self.colors[lowest]);
+                self.indices.resize(LAYER_PIXELS, lowest);
                 self.image = Some(image);
                 return recomputed;
             }
@@ -184,8 +181,8 @@ impl LayerState {
             if let Some(table) = table {
                 let chosen = table.pick(l, xl, r, j_min, exhausted, lc, b, p, p_clip);
                 *table_pixels += 1;
-                image[l] = self.colors[chosen];
-                self.indices[l] = chosen;
+                image.push(self.colors[chosen]);
+                self.indices.push(chosen);
                 take_pixel(lc, b1, chosen, l, &mut exhausted, revived);
                 continue;
             }
@@ -202,8 +199,8 @@ impl LayerState {
                     exact.pick(xl, r, j_min, lc, p, p_clip)
                 }
             };
-            image[l] = self.colors[chosen];
-            self.indices[l] = chosen;
+            image.push(self.colors[chosen]);
+            self.indices.push(chosen);
             take_pixel(lc, b1, chosen, l, &mut exhausted, revived);
         }
         self.image = Some(image);
@@ -762,8 +759,6 @@ pub(super) struct ImageScratch {
     /// a/σ and 1/σ per layer.
     k: Vec<f64>,
     inv: Vec<f64>,
-    /// Pixel positions x_l.
-    xs: Vec<f64>,
     /// Per-layer constants and budgets of the fast kernel.
     lc: Vec<Lay>,
     /// Pixels of the last image given to a layer whose budget had run out (tests).
@@ -782,8 +777,6 @@ impl ImageScratch {
             v.clear();
             v.resize(n_layers, 0.0);
         }
-        self.xs.clear();
-        self.xs.resize(LAYER_PIXELS, 0.0);
         self.n.clear();
         self.n.resize(n_layers, 0);
     }
