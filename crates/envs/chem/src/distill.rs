@@ -122,6 +122,8 @@ pub(crate) struct EulerReactor {
     /// The set as fixed-size arrays when every rate law is k·c_u·c_v (two first-order factors)
     /// and it has 4 reactions and 3 changing species (the `precipitation` set).
     bimolecular: Option<Bimolecular<4, 3>>,
+    /// The same set when its changing species move along one reaction extent.
+    extent: Option<SingleExtent<4, 3>>,
 }
 
 /// A reaction set whose rate laws are all r = (k·c_u)·c_v, unrolled: `u`/`v` index a value
@@ -158,6 +160,27 @@ impl<const R: usize, const S: usize> Bimolecular<R, S> {
     }
 }
 
+/// A [`Bimolecular`] set that is one dissociation A ⇌ B + C + …: its changing species all move
+/// along one reaction extent ξ, dc_0/dt = Σ_r a_r·rate_r and dc_s/dt = −Σ_r a_r·rate_r for the
+/// others (the `precipitation` set: NaCl ⇌ Na + Cl, a_r = −1 for the three dissolutions and +1
+/// for the precipitation).
+#[derive(Debug, Clone)]
+struct SingleExtent<const R: usize, const S: usize> {
+    /// a_r: the first changing species' coefficient in reaction r (nonzero and finite).
+    coeff: [f64; R],
+}
+
+impl<const R: usize, const S: usize> SingleExtent<R, S> {
+    fn new(bi: &Bimolecular<R, S>) -> Option<Self> {
+        let coeff: [f64; R] = std::array::from_fn(|r| bi.coeff[r][0]);
+        let opposite = (1..S).all(|s| (0..R).all(|r| bi.coeff[r][s] == -coeff[r]));
+        if S < 2 || !opposite || coeff.iter().any(|c| *c == 0.0 || !c.is_finite()) {
+            return None;
+        }
+        Some(SingleExtent { coeff })
+    }
+}
+
 impl EulerReactor {
     /// The fused step of `set` with the original's `newton` solver (N = 100).
     #[must_use]
@@ -170,8 +193,10 @@ impl EulerReactor {
         changing.dedup();
         let fused = set.species.len() <= FUSED_SPECIES && set.reactions.len() <= FUSED_SPECIES;
         let bimolecular = Bimolecular::new(&factors, &changes, &changing);
+        let extent = bimolecular.as_ref().and_then(SingleExtent::new);
         EulerReactor {
             bimolecular,
+            extent,
             reference: Reactor::new(set.clone(), Arc::new(euler)),
             euler,
             species: set.species.clone(),
@@ -231,6 +256,11 @@ impl EulerReactor {
     /// [`AdaptiveEuler::integrate`] with the rate law inlined.
     fn integrate(&self, k: &[f64], y: &mut [f64], duration: f64) -> Result<IntegrationStats> {
         if let Some(bi) = &self.bimolecular {
+            if let Some(ex) = &self.extent
+                && let Some(stats) = self.integrate_extent(bi, ex, k, y, duration)
+            {
+                return Ok(stats);
+            }
             return self.integrate_bimolecular(bi, k, y, duration);
         }
         let ddt = duration / self.euler.steps.max(1) as f64;
@@ -353,6 +383,228 @@ impl EulerReactor {
         }
         Ok(stats)
     }
+}
+
+impl EulerReactor {
+    /// [`EulerReactor::integrate_bimolecular`] for a [`SingleExtent`] set, with the same
+    /// results bit for bit (signs of zero aside, which no comparison and no result sees); `None`
+    /// when a guard below fails or the sub-step limit is reached, and the caller runs the
+    /// unrolled loop instead (`y` is untouched then).
+    ///
+    /// The shortcuts, each exact:
+    /// * Reactions with a constant factor (a solvent) of exactly 0 have rate (k·c_u)·0 = ±0 at
+    ///   every sub-step, and adding ±0 to a nonzero sum changes nothing, so they are left out
+    ///   (DiT's vessels hold hexane but no water or ether: 2 of the 4 reactions remain). This
+    ///   needs every k·c to stay finite (inf·0 is NaN): the largest value met is tracked, and
+    ///   the result is discarded unless 2R·k_max·peak² is finite, which also keeps every sum
+    ///   finite (a NaN would order differently in the ratio's maximum).
+    /// * The changes are Δc_0 = Δξ and Δc_s = −Δξ with Δξ = ddt·Σ_r a_r·rate_r computed once
+    ///   (negation is exact), and the step-size ratio max_s(−Δc_s/(c_s + 1e−6)) is
+    ///   |Δξ|/(min_{s∈P} c_s + 1e−6) over the species P that decrease: division and addition
+    ///   are monotone in the denominator, and the other terms are ≤ 0, which no comparison of
+    ///   the control tells from 0 (the ratio is only compared, times a positive factor, with
+    ///   5e−4 and 0.1). One division per sub-step instead of three.
+    /// * a_r = ±1 is folded into the rate constant, and Δξ·factor is Σ·(ddt·factor) while the
+    ///   factor is a power of two (see [`EulerReactor::run_extent`]).
+    /// * Once Σ = 0 the amounts stay where they are (c ± 0 = c, the clip is idempotent), so the
+    ///   remaining sub-steps only advance the time and the factor, with ratio 0.
+    fn integrate_extent<const R: usize, const S: usize>(
+        &self,
+        bi: &Bimolecular<R, S>,
+        ex: &SingleExtent<R, S>,
+        k: &[f64],
+        y: &mut [f64],
+        duration: f64,
+    ) -> Option<IntegrationStats> {
+        // Value slots as in `Bimolecular`: the changing species, then the constant ones.
+        let mut values = [0.0f64; FUSED_SPECIES];
+        for (s, &i) in self.changing.iter().chain(&bi.constants).enumerate() {
+            values[s] = y[i].max(0.0);
+        }
+        let n_values = S + bi.constants.len();
+        let peak = values[..n_values].iter().copied().fold(0.0f64, f64::max);
+        let mut live = Live { u: [0; R], v: [0; R], k: [0.0; R], len: 0 };
+        // With a_r = ±1 the sign goes into the rate constant: (a·k·c_u)·c_v = a·((k·c_u)·c_v)
+        // exactly, one multiplication less per sub-step.
+        let unit = ex.coeff.iter().all(|a| a.abs() == 1.0);
+        let mut coeff = [0.0f64; R];
+        for r in 0..R {
+            if !k[r].is_finite() {
+                return None;
+            }
+            let dead = (bi.u[r] >= S && values[bi.u[r]] == 0.0) || (bi.v[r] >= S && values[bi.v[r]] == 0.0);
+            if !dead {
+                let l = live.len;
+                (live.u[l], live.v[l]) = (bi.u[r], bi.v[r]);
+                (live.k[l], coeff[l]) = if unit { (ex.coeff[r] * k[r], 1.0) } else { (k[r], ex.coeff[r]) };
+                live.len += 1;
+            }
+        }
+        let start = ExtentRun { stats: IntegrationStats::default(), changing: std::array::from_fn(|s| values[s]), peak };
+        let (live, values) = (&live, &values);
+        let run = match (live.len, unit) {
+            (0, _) => self.run_extent::<0, true, R, S>(live, &coeff, values, start, duration),
+            (1, true) => self.run_extent::<1, true, R, S>(live, &coeff, values, start, duration),
+            (2, true) => self.run_extent::<2, true, R, S>(live, &coeff, values, start, duration),
+            (3, true) => self.run_extent::<3, true, R, S>(live, &coeff, values, start, duration),
+            (_, true) => self.run_extent::<R, true, R, S>(live, &coeff, values, start, duration),
+            (1, false) => self.run_extent::<1, false, R, S>(live, &coeff, values, start, duration),
+            (2, false) => self.run_extent::<2, false, R, S>(live, &coeff, values, start, duration),
+            (3, false) => self.run_extent::<3, false, R, S>(live, &coeff, values, start, duration),
+            (_, false) => self.run_extent::<R, false, R, S>(live, &coeff, values, start, duration),
+        }?;
+        // Every rate is at most k_max·peak² and every sum at most R times that (to rounding):
+        // when that bound is finite, no sum was inf or NaN and no left-out rate was anything
+        // but ±0.
+        let k_max = k[..R].iter().fold(0.0f64, |m, k| m.max(k.abs()));
+        let bound = 2.0 * R as f64 * k_max * run.peak * run.peak;
+        if !(bound.is_finite() && run.changing.iter().all(|v| v.is_finite())) {
+            return None;
+        }
+        y.iter_mut().for_each(|c| *c = c.max(0.0));
+        for (&i, c) in self.changing.iter().zip(run.changing) {
+            y[i] = c;
+        }
+        Some(run.stats)
+    }
+
+    /// The sub-steps of [`EulerReactor::integrate_extent`] with the first `L` reactions of
+    /// `live` (coefficients `coeff` unless `UNIT`), in [`AdaptiveEuler::integrate`]'s order of
+    /// operations. The changing species stay in registers: the factors are picked by slot.
+    #[inline(always)]
+    fn run_extent<const L: usize, const UNIT: bool, const R: usize, const S: usize>(
+        &self,
+        live: &Live<R>,
+        coeff: &[f64; R],
+        values: &[f64; FUSED_SPECIES],
+        start: ExtentRun<S>,
+        duration: f64,
+    ) -> Option<ExtentRun<S>> {
+        let ddt = duration / self.euler.steps.max(1) as f64;
+        let mut left = duration;
+        let mut factor = 1.0f64;
+        let ExtentRun { mut stats, changing: mut c, mut peak } = start;
+        while left > 0.0 {
+            if stats.accepted >= self.euler.max_iterations {
+                // The unrolled loop reports it (or, after a non-finite sum, whatever it does).
+                return None;
+            }
+            for x in &mut c {
+                *x = x.max(0.0);
+                peak = if *x > peak { *x } else { peak };
+            }
+            // Σ_r a_r·rate_r over the live reactions, in reaction order.
+            let mut sum = 0.0f64;
+            for l in 0..L {
+                let rate = live.k[l] * pick(live.u[l], &c, values) * pick(live.v[l], &c, values);
+                let term = if UNIT { rate } else { coeff[l] * rate };
+                sum = if l == 0 { term } else { sum + term };
+            }
+            if sum == 0.0 {
+                stats = self.finish_at_rest(factor, left, ddt, stats)?;
+                break;
+            }
+            let step = sum * ddt;
+            // Species that decrease: the first when Δξ < 0, the others when Δξ > 0 (a NaN
+            // is caught by `finite`, so plain comparisons do for the minimum).
+            let mut low = c[0];
+            if step > 0.0 {
+                low = c[1];
+                for &x in &c[2..] {
+                    low = if x < low { x } else { low };
+                }
+            }
+            let ratio = step.abs() / (low + 1e-6);
+            while ratio * factor < 5e-4 && factor < 10.0 {
+                factor *= 2.0;
+            }
+            while ratio * factor > 0.1 {
+                factor *= 0.5;
+            }
+            if factor == 0.0 {
+                // An infinite ratio halved the factor to 0: time no longer advances (the
+                // reference runs into its sub-step limit, or hangs once at rest).
+                return None;
+            }
+            let last = factor * ddt >= left;
+            if last {
+                factor = left / ddt;
+                left = 0.0;
+            }
+            left -= factor * ddt;
+            // (Σ·ddt)·factor is Σ·(ddt·factor) when factor is a power of two and every value
+            // stays in the normal range (scaling by 2^e commutes with rounding there); ddt·factor
+            // does not wait for Σ. The last sub-step's factor left/ddt is not a power of two.
+            let magnitude = step.abs();
+            let change = if !last && (2f64.powi(-900)..2f64.powi(1000)).contains(&magnitude) && factor >= 2f64.powi(-100) {
+                sum * (ddt * factor)
+            } else {
+                step * factor
+            };
+            c[0] += change;
+            for x in &mut c[1..] {
+                *x -= change;
+            }
+            stats.accepted += 1;
+            stats.evaluations += 1;
+        }
+        Some(ExtentRun { stats, changing: c, peak })
+    }
+
+    /// The remaining sub-steps once the amounts are at rest (ratio 0), from the current one;
+    /// `None` past the sub-step limit.
+    fn finish_at_rest(&self, mut factor: f64, mut left: f64, ddt: f64, mut stats: IntegrationStats) -> Option<IntegrationStats> {
+        if !(factor > 0.0) {
+            return None;
+        }
+        loop {
+            while factor < 10.0 {
+                factor *= 2.0;
+            }
+            if factor * ddt >= left {
+                factor = left / ddt;
+                left = 0.0;
+            }
+            left -= factor * ddt;
+            stats.accepted += 1;
+            stats.evaluations += 1;
+            if left <= 0.0 || left.is_nan() {
+                return Some(stats);
+            }
+            if stats.accepted >= self.euler.max_iterations {
+                return None;
+            }
+        }
+    }
+}
+
+/// The reactions of a [`SingleExtent`] step whose rates are not identically 0: value slots of
+/// the two factors and rate constant (times a_r = ±1 when all are); the first `len` are used.
+struct Live<const R: usize> {
+    u: [usize; R],
+    v: [usize; R],
+    k: [f64; R],
+    len: usize,
+}
+
+/// The changing species and counts of a [`SingleExtent`] step, with the largest value met.
+struct ExtentRun<const S: usize> {
+    stats: IntegrationStats,
+    changing: [f64; S],
+    peak: f64,
+}
+
+/// Value slot `slot`: a changing species (kept in registers: compared with each constant index)
+/// or a constant one.
+#[inline(always)]
+fn pick<const S: usize>(slot: usize, changing: &[f64; S], values: &[f64; FUSED_SPECIES]) -> f64 {
+    let mut x = values[slot];
+    for (s, c) in changing.iter().enumerate() {
+        if slot == s {
+            x = *c;
+        }
+    }
+    x
 }
 
 /// Configuration of the distillation bench.
@@ -711,6 +963,51 @@ mod tests {
             // Salt equilibria take hundreds of sub-steps: the stiff control path is exercised.
             assert!(stepped > 50, "{stepped}");
         }
+    }
+
+    #[test]
+    fn single_extent_kernel_equals_the_unrolled_loop_or_declines() {
+        // The dissociation kernel against the unrolled loop on concentration vectors: every
+        // number of live reactions (1 + the solvents present), amounts at rest (no salt or no
+        // ions), and amounts so large that k·c overflows, where it must decline.
+        let cat = shared_catalog(DataSet::ChemGymRL).unwrap();
+        let set = cat.reaction_set("precipitation").unwrap();
+        let mut fused = EulerReactor::new(set.clone());
+        // Huge amounts shrink the factor to nothing and would run to the 10^7 sub-step limit.
+        fused.euler.max_iterations = 100_000;
+        let (bi, ex) = (fused.bimolecular.as_ref().unwrap(), fused.extent.as_ref().unwrap());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+        let (mut by_live, mut at_rest, mut declined) = ([0usize; 5], 0, 0);
+        for case in 0..3000 {
+            // Species order: NaCl, Na, Cl, H2O, C6H14, diethyl ether.
+            let mut y0: Vec<f64> = (0..6)
+                .map(|_| match rng.random_range(0..4) {
+                    0 => 0.0,
+                    1 => 10f64.powf(rng.random_range(-15.0..-5.0)),
+                    _ => rng.random_range(0.0..8.0),
+                })
+                .collect();
+            if case % 100 == 0 {
+                y0[rng.random_range(0..3)] = 1e303;
+            }
+            let k = set.rate_constants(rng.random_range(250.0..900.0));
+            let dt = if case % 7 == 0 { rng.random_range(0.001..0.05) } else { 0.01 };
+            let (mut fast, mut slow) = (y0.clone(), y0.clone());
+            let Some(stats) = fused.integrate_extent(bi, ex, &k, &mut fast, dt) else {
+                declined += 1;
+                assert_eq!(fast, y0, "case {case}: a declined step leaves the input");
+                continue;
+            };
+            let reference = fused.integrate_bimolecular(bi, &k, &mut slow, dt).unwrap();
+            assert_eq!(stats, reference, "case {case}");
+            // `==` on f64: equal bits, or zeros of either sign.
+            assert_eq!(fast, slow, "case {case}: {y0:?}");
+            by_live[1 + y0[3..].iter().filter(|c| **c > 0.0).count()] += 1;
+            at_rest += usize::from(y0[1] * y0[2] == 0.0 && (y0[0] == 0.0 || y0[3..].iter().all(|c| *c == 0.0)));
+        }
+        assert!(by_live[1..].iter().all(|n| *n > 30), "{by_live:?}");
+        assert!(at_rest > 200, "{at_rest}");
+        assert!((25..=30).contains(&declined), "{declined}");
     }
 
     #[test]
