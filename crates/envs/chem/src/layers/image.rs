@@ -159,7 +159,18 @@ impl LayerState {
         let mut j_min = argmin((0..n_layers).map(|j| b1[j] - width[j]));
         let mut lowest = argmin(b1.iter().copied());
         let mut exhausted = lc.iter().filter(|x| x.n == 0).count();
-        for (l, &px) in PIXEL_X.iter().enumerate() {
+        let mut start = 0;
+        if let Some(table) = table
+            && exhausted == 0
+            && j_min == table.j_min
+            && !(lowest as isize == j_max && lc[lowest].n > 0)
+        {
+            // While no budget runs out, the argmins and the early-exit test stay as they are
+            // and every pixel's weights are the stored ones: the stored shares decide.
+            start = table.prefix(rng, lc, &mut image, &mut self.indices, &self.colors, &mut exhausted);
+            *table_pixels += start;
+        }
+        for (l, &px) in PIXEL_X.iter().enumerate().skip(start) {
             // Pixels are written in order (pushed), positions computed only for drawn pixels.
             let xl = f64::from(px * total32);
             if exhausted > 0 && (lc[j_min].n == 0 || lc[lowest].n == 0) {
@@ -382,6 +393,37 @@ impl PixelTable {
     fn matches(&self, a: &[f64], b: &[f64], var: &[f64]) -> bool {
         let same = |x: &[f64], y: &[f64]| x.len() == y.len() && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits());
         same(&self.key[0], a) && same(&self.key[1], b) && same(&self.key[2], var)
+    }
+
+    /// Draws pixels 0, 1, … from the stored shares while every budget is left and j_min's weight
+    /// is not raised (the caller checks the argmins and the early exit at pixel 0); returns the
+    /// number of pixels drawn. The pixel that exhausts a budget is the last one.
+    fn prefix(&self, rng: &mut impl UnitDraw, lc: &mut [Lay], image: &mut Vec<f32>, indices: &mut Vec<usize>, colors: &[f32], exhausted: &mut usize) -> usize {
+        let n = self.n_layers;
+        for l in 0..LAYER_PIXELS {
+            let chosen = match self.plain[l] {
+                None => return l,
+                Some(false) => {
+                    let _ = rng.draw();
+                    self.j_min
+                }
+                Some(true) => {
+                    let r = rng.draw();
+                    let shares = &self.shares[l * n..(l + 1) * n];
+                    shares.iter().position(|s| r - s < 1e-6).unwrap_or(n - 1)
+                }
+            };
+            image.push(colors[chosen]);
+            indices.push(chosen);
+            let lay = &mut lc[chosen];
+            lay.n -= 1;
+            if lay.n == 0 {
+                *exhausted += 1;
+                lay.since = l + 1;
+                return l + 1;
+            }
+        }
+        LAYER_PIXELS
     }
 
     /// The reference's pick at pixel `l` (position `xl`, draw `r`) from the stored weights.
