@@ -12,13 +12,15 @@
 //! Arrays the original keeps in `float32` are rounded to `f32` where it stores them, so that the
 //! reference trajectories of spec §9 are reproduced.
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::legacy_rng::LegacyRng;
 use crate::vessel::{EventStatus, Vessel};
 
 mod image;
+mod mix;
 
 use image::{DECISION_MARGIN, ImageScratch, PixelTable, Replay};
+use mix::MixScratch;
 
 /// Number of pixels of the layer image (pixel 0 = vessel bottom).
 pub const LAYER_PIXELS: usize = 100;
@@ -54,11 +56,12 @@ pub enum LayerMode {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Kernels {
     /// The layer image decides pixels from reciprocal-based Gaussians with an exact fallback
-    /// near thresholds ([`LayerState::refresh_image`]); the distillation bench's Euler
-    /// sub-steps run fused and unrolled.
+    /// near thresholds ([`LayerState::refresh_image`]); `mix` runs on stack arrays with memos
+    /// ([`LayerState::mix`]); the distillation bench's Euler sub-steps run fused and unrolled.
     #[default]
     Fast,
-    /// [`LayerState::refresh_image_reference`] and the plain [`crate::Reactor`].
+    /// [`LayerState::refresh_image_reference`], [`LayerState::mix_reference`] and the plain
+    /// [`crate::Reactor`].
     Reference,
 }
 
@@ -288,277 +291,6 @@ impl LayerState {
         }
         self.solvents = current.to_vec();
     }
-
-    /// Shakes (`t < 0`) or lets the vessel settle for `t` (`t > 0`): the original's `mix` event,
-    /// `separate.mix` (spec §5a, thesis eqs. 8.9-8.12).
-    ///
-    /// Layer variances move between the settled value v/3.5 and the mixed value V/3 along
-    /// C = s_f + (s_i − s_f)·exp(−2(T/V)²) with a time-like T that advances with t scaled by the
-    /// layer's density contrast; pours into a layer mix it in proportion to the volume added.
-    /// Each solute row moves towards the partition St = S·A/ΣA·(α + (1−α)·w) whose weights w
-    /// favour solvents of close polarity (eq. 8.12), α = exp(25(t_mix − τ)).
-    ///
-    /// Deviation: a solute whose polarity equals every solvent's (the original divides 0 by 0 and
-    /// gets NaN) keeps an even partition.
-    pub fn mix(&mut self, vessel: &mut Vessel, t: f64) -> Result<()> {
-        if vessel.ignore_layout {
-            return Ok(());
-        }
-        self.keep_pending_layers();
-        if !t.is_finite() {
-            return Err(Error::InvalidArgument { what: "mixing time", value: t.to_string() });
-        }
-        self.sync_solvents(vessel);
-        let mut mixing = f32r(t);
-        let tmix = f32r(-1.612_085_713_764_617_8);
-        let tseparate = f32r(-1.47);
-        let tol = f32r(1e-12);
-        let e3 = f32r(1e-3);
-        let scaling = f32r(1e-2);
-        let t_scale = 25.0;
-        let MixScratch { layer_idx, v, dens, lpol, rows, s_amt, s, order, diff, sf, time, dt, g, weights, st, st0, v_layer } = &mut self.scratch.mix;
-
-        // Layer materials: solvents, then misc (undissolved non-solvents), then air.
-        let portions = vessel.portions();
-        let n_solv = vessel.solvents().len();
-        let solvent_mol: f64 = vessel.solvents().iter().map(|s| vessel.mol(s)).sum();
-        let no_solvent = solvent_mol <= 1e-12;
-        layer_idx.clear();
-        layer_idx.extend(vessel.solvents().iter().filter_map(|s| portions.iter().position(|p| p.material.name == *s)));
-        for (i, p) in portions.iter().enumerate() {
-            if !p.material.solvent && (no_solvent || !p.material.solute) {
-                layer_idx.push(i);
-            }
-        }
-        v.clear();
-        v.extend(layer_idx.iter().map(|&i| portions[i].litres()));
-        let filled: f64 = v.iter().sum();
-        v.push(vessel.volume - filled);
-        v.iter_mut().for_each(|x| *x = f32r(*x));
-        dens.clear();
-        dens.extend(layer_idx.iter().map(|&i| f32r(portions[i].material.current_density() * 1000.0)));
-        dens.push(f32r(AIR_DENSITY));
-        self.colors.clear();
-        self.colors.extend(layer_idx.iter().map(|&i| portions[i].material.color as f32));
-        self.colors.push(AIR_COLOR);
-        if self.materials.len() != layer_idx.len() || self.materials.iter().zip(layer_idx.iter()).any(|(m, &i)| *m != portions[i].material.name) {
-            self.materials.clear();
-            self.materials.extend(layer_idx.iter().map(|&i| portions[i].material.name.clone()));
-        }
-        lpol.clear();
-        lpol.extend(layer_idx[..n_solv.min(layer_idx.len())].iter().map(|&i| f32r(portions[i].material.polarity)));
-        let n_solv = lpol.len();
-        // Solutes, in the solute table's order; their partition is `s_amt` (row-major, n_solv).
-        rows.clear();
-        s_amt.clear();
-        for (r, (name, cells)) in vessel.solute_table().iter().enumerate() {
-            if let Some(p) = vessel.portion(name) {
-                rows.push((r, f32r(p.material.polarity), f32r(p.material.litres(1.0))));
-                s_amt.extend(cells.iter().take(n_solv).map(|x| f32r(*x)));
-                s_amt.resize(rows.len() * n_solv, 0.0);
-            }
-        }
-        let n_layers = v.len();
-
-        s.clear();
-        s.extend_from_slice(&self.variances);
-        let x = &self.positions;
-        let vtot = f32r(v.iter().sum());
-        // Densest first (a stable ascending sort, reversed, as the original's argsort()[::-1]).
-        order.clear();
-        order.extend(0..n_layers);
-        order.sort_by(|a, b| dens[*a].total_cmp(&dens[*b]));
-        order.reverse();
-        diff.clear();
-        diff.extend((0..n_layers).map(|j| f32r((0..n_layers).map(|i| dens[i] - dens[j]).sum::<f64>().abs().max(e3))));
-        let max_var = vtot / MAXVAR;
-        let mut solute_mixing: f64 = 0.0;
-        for i in 0..n_solv {
-            let vi = v[i];
-            let dv = vi - self.prev_volumes.get(i).copied().unwrap_or(0.0);
-            if s.len() <= i {
-                s.resize(i + 1, 0.0);
-            }
-            let cur = s[i].max(vi / MINVAR);
-            if dv > 1e-6 {
-                let xi = x.get(i).copied().unwrap_or(0.0);
-                let mut new_var = (dv / ((vi - dv).abs() + tol)) * ((vtot - xi) / MAXVAR);
-                new_var = max_var.min(cur.max(new_var));
-                if i < n_layers - 1 {
-                    let end = (n_layers - 1).min(s.len());
-                    s[..end].iter_mut().for_each(|sv| *sv += dv / MAXVAR + (new_var - cur) / 2.0);
-                }
-                s[i] = new_var;
-                let ratio = (new_var - cur) / ((max_var - cur).abs() + tol);
-                solute_mixing = solute_mixing.min((tmix - tseparate) * ratio);
-            } else {
-                s[i] = max_var.min(s[i] + dv / MINVAR);
-            }
-        }
-        if s.len() != n_layers {
-            // Rebuild: settled variances, the solvent entries kept.
-            s.resize(n_layers.max(n_solv), 0.0);
-            for j in n_solv..n_layers {
-                s[j] = v[j] / MINVAR;
-            }
-            s.truncate(n_layers);
-        }
-        sf.clear();
-        sf.extend(v.iter().map(|vi| vi / MINVAR));
-        let si = vtot / MAXVAR;
-        time.clear();
-        time.extend((0..n_layers).map(|j| {
-            let sj = s[j].max(sf[j] + tol).min(si - tol);
-            let ratio = ((si - sf[j]) / (sj - sf[j])).max(1.0);
-            (ratio.ln() / 2.0).sqrt() * vtot
-        }));
-        let last = n_layers - 1;
-        let (t_air, diff_air) = (time[last], diff[last]);
-        for j in n_solv..n_layers {
-            time[j] = t_air / diff_air * diff[j];
-        }
-        dt.clear();
-        dt.extend((0..n_layers).map(|j| {
-            let ratio = (v[j] / vtot).clamp(0.0, 1.0 - e3);
-            mixing * diff[j] / (1.0 - ratio).powi(2) * scaling
-        }));
-        if mixing < -1e-4 {
-            let dt_min = dt.iter().copied().fold(f64::INFINITY, f64::min);
-            for j in 0..n_layers {
-                time[j] = time[j].clamp(0.0, 3.278);
-                let t_max = 3.278 * dt[j] / dt_min;
-                if time[j] > t_max {
-                    time[j] = t_max;
-                }
-            }
-        }
-        g.clear();
-        g.extend((0..n_layers).map(|j| {
-            let tj = (time[j] + dt[j]).max(0.0);
-            (-2.0 * (tj / vtot).powi(2)).exp()
-        }));
-
-        // Solutes (eq. 8.12).
-        let a = &v[..n_solv];
-        let mut tau = f32r(-(self.solute_variance * (2.0 * std::f64::consts::PI).sqrt()).ln());
-        if mixing < 0.0 || solute_mixing < 0.0 {
-            tau = tau.min(tseparate);
-        }
-        mixing += solute_mixing;
-        if tau + mixing < tmix {
-            mixing = tmix - tau;
-        }
-        tau += mixing;
-        let a_sum: f64 = a.iter().sum();
-        let a_max = a.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        if !(a.len() < 2 || a_sum - a_max < 1e-12 || mixing.abs() < 1e-12) {
-            let alpha = (t_scale * (tmix - tau)).exp();
-            let beta = (t_scale * (tmix - (tau - mixing))).exp();
-            for (k, &(_, spol, _)) in rows.iter().enumerate() {
-                let row = &mut s_amt[k * n_solv..(k + 1) * n_solv];
-                let ssum: f64 = row.iter().sum();
-                if ssum < 1e-6 {
-                    continue;
-                }
-                let ldif: f64 = lpol.iter().map(|l| (spol - l).abs()).sum();
-                let ldif0: f64 = lpol.iter().zip(a).map(|(l, aj)| aj * (spol - l).abs()).sum();
-                weights.clear();
-                if ldif > 0.0 {
-                    weights.extend(lpol.iter().map(|l| (1.0 - (spol - l).abs() / ldif) / (1.0 - ldif0 / (a_sum * ldif))));
-                } else {
-                    weights.resize(n_solv, 1.0);
-                }
-                st.clear();
-                st.extend((0..n_solv).map(|j| ssum * a[j] / a_sum * (alpha + (1.0 - alpha) * weights[j])));
-                st0.clear();
-                st0.extend((0..n_solv).map(|j| ssum * a[j] / a_sum * (beta + (1.0 - beta) * weights[j])));
-                if (tau - mixing - tmix).abs() > 1e-9 {
-                    let dot: f64 = st0.iter().zip(row.iter()).map(|(p, q)| p * q).sum();
-                    let n1: f64 = row.iter().map(|q| q * q).sum();
-                    let n2: f64 = st.iter().map(|q| q * q).sum();
-                    let mut cosine = dot / (n1 * n2).sqrt();
-                    if mixing < 0.0 {
-                        cosine = cosine.max(1.0 - cosine);
-                    } else {
-                        cosine = (cosine.powf(1.5) * (mixing * t_scale * 5.0).powf(1.5)).clamp(1e-2, 1.0);
-                    }
-                    for j in 0..n_solv {
-                        row[j] = f32r(row[j] * (1.0 - cosine) + st[j] * cosine);
-                    }
-                } else {
-                    for j in 0..n_solv {
-                        row[j] = f32r(st[j]);
-                    }
-                }
-            }
-        }
-        self.solute_variance = f32r((-tau).exp() / (2.0 * std::f64::consts::PI).sqrt());
-
-        // Layer volumes including dissolved solutes, then positions stacked by density.
-        v_layer.clear();
-        v_layer.extend_from_slice(v);
-        for (k, &(_, _, vsol)) in rows.iter().enumerate() {
-            for j in 0..n_solv {
-                let vol = s_amt[k * n_solv + j] * vsol;
-                v_layer[j] += vol;
-                v_layer[last] -= vol;
-            }
-        }
-        v_layer.iter_mut().for_each(|x| *x = f32r(*x));
-        // The settled centres ("means") go into `positions` first, then move towards the middle.
-        self.positions.clear();
-        self.positions.resize(n_layers, 0.0);
-        let mut cum = 0.0f64;
-        for &i in order.iter() {
-            self.positions[i] = f32r(cum + v_layer[i] / 2.0);
-            cum = f32r(cum + v_layer[i]);
-        }
-        for (pos, gj) in self.positions.iter_mut().zip(g.iter()) {
-            *pos = f32r(*pos + (cum / 2.0 - *pos) * gj);
-        }
-        self.draw_variances.clear();
-        self.draw_variances.extend((0..n_layers).map(|j| {
-            let sf2 = v_layer[j] / MINVAR;
-            f32r(sf2 + (si - sf2) * g[j])
-        }));
-        self.variances.clear();
-        self.variances.extend((0..n_layers).map(|j| f32r(sf[j] + (si - sf[j]) * g[j])));
-        self.layer_volumes.clear();
-        self.layer_volumes.extend_from_slice(v_layer);
-        self.prev_volumes.clear();
-        self.prev_volumes.extend_from_slice(v);
-        self.n_solvents = n_solv;
-        // Write the new partition back.
-        let table = vessel.solute_table_mut();
-        for (k, &(r, _, _)) in rows.iter().enumerate() {
-            for (dst, src) in table[r].1.iter_mut().zip(&s_amt[k * n_solv..(k + 1) * n_solv]) {
-                *dst = *src;
-            }
-        }
-        Ok(())
-    }
-}
-
-/// Work arrays of `mix`, kept between calls to avoid allocation.
-#[derive(Debug, Clone, Default)]
-struct MixScratch {
-    layer_idx: Vec<usize>,
-    v: Vec<f64>,
-    dens: Vec<f64>,
-    lpol: Vec<f64>,
-    rows: Vec<(usize, f64, f64)>,
-    s_amt: Vec<f64>,
-    s: Vec<f64>,
-    order: Vec<usize>,
-    diff: Vec<f64>,
-    sf: Vec<f64>,
-    time: Vec<f64>,
-    dt: Vec<f64>,
-    g: Vec<f64>,
-    weights: Vec<f64>,
-    st: Vec<f64>,
-    st0: Vec<f64>,
-    v_layer: Vec<f64>,
 }
 
 /// Work arrays of the layer kernels; carry no state, so they never make two layer states differ.
@@ -664,6 +396,12 @@ impl LayeredVessel {
         self.layers.mix(&mut self.vessel, t)
     }
 
+    /// [`LayeredVessel::mix`] with the implementation `kernels` picks (the same numbers either
+    /// way).
+    pub fn mix_with(&mut self, t: f64, kernels: Kernels) -> Result<()> {
+        self.layers.mix_with(&mut self.vessel, t, kernels)
+    }
+
     /// The original's end-of-queue update: `mix(t)` then a fresh layer image.
     pub fn settle_and_draw(&mut self, t: f64, rng: &mut LegacyRng) -> Result<()> {
         self.settle_and_draw_with(t, rng, Kernels::Fast)
@@ -674,7 +412,7 @@ impl LayeredVessel {
         if self.vessel.ignore_layout {
             return Ok(());
         }
-        self.layers.mix(&mut self.vessel, t)?;
+        self.layers.mix_with(&mut self.vessel, t, kernels)?;
         match kernels {
             Kernels::Fast => self.layers.refresh_image(rng),
             Kernels::Reference => self.layers.refresh_image_reference(rng),

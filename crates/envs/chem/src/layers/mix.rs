@@ -1,0 +1,1003 @@
+//! The layer model's `mix` (the original's `separate.mix`, spec §5a; thesis appendix 8.5.2,
+//! eqs. 8.9-8.12): layer variances and centres after shaking or settling, and the solutes'
+//! partition between the solvents. [`LayerState::mix_reference`] is the original's code as first
+//! written; [`LayerState::mix`] computes the same bits with less work and is tested against it.
+
+use super::{AIR_COLOR, AIR_DENSITY, Kernels, LayerState, MAXVAR, MINVAR, f32r};
+use crate::error::{Error, Result};
+use crate::vessel::Vessel;
+
+impl LayerState {
+    /// Shakes (`t < 0`) or lets the vessel settle for `t` (`t > 0`): the original's `mix` event,
+    /// `separate.mix` (spec §5a, thesis eqs. 8.9-8.12).
+    ///
+    /// Layer variances move between the settled value v/3.5 and the mixed value V/3 along
+    /// C = s_f + (s_i − s_f)·exp(−2(T/V)²) with a time-like T that advances with t scaled by the
+    /// layer's density contrast; pours into a layer mix it in proportion to the volume added.
+    /// Each solute row moves towards the partition St = S·A/ΣA·(α + (1−α)·w) whose weights w
+    /// favour solvents of close polarity (eq. 8.12), α = exp(25(t_mix − τ)).
+    ///
+    /// Deviation: a solute whose polarity equals every solvent's (the original divides 0 by 0 and
+    /// gets NaN) keeps an even partition.
+    ///
+    /// Same bits as [`LayerState::mix_reference`] in every output (tested on random vessels and
+    /// along episodes): the same floating-point operations in the same order, with the
+    /// per-call bookkeeping taken out. Work arrays live on the stack (vessels with more than
+    /// 7 solvents or 23 layers or 16 solute rows take the reference), material names compare
+    /// without a `memcmp` call, the density order and contrasts are kept while the densities
+    /// are bit for bit unchanged, `ln` runs only for the layers whose T is used (misc layers take
+    /// the air's), `ln`/`exp` of a layer whose argument is bit for bit the previous call's are
+    /// reused, `exp` of arguments below −1000 is 0 without a call, and the settling factor
+    /// (25·5·t)^1.5 is computed once per call instead of once per solute.
+    pub fn mix(&mut self, vessel: &mut Vessel, t: f64) -> Result<()> {
+        if vessel.ignore_layout {
+            return Ok(());
+        }
+        self.keep_pending_layers();
+        if !t.is_finite() {
+            return Err(Error::InvalidArgument { what: "mixing time", value: t.to_string() });
+        }
+        if !same_names(vessel.solvents(), &self.solvents) {
+            self.sync_solvents(vessel);
+        }
+        let fits = vessel.solvents().len() <= MAX_SOLVENTS
+            && vessel.solvents().len() + vessel.portions().len() < MAX_LAYERS
+            && vessel.solute_table().len() <= MAX_ROWS
+            && self.variances.len() <= MAX_LAYERS;
+        if !fits {
+            return self.mix_reference(vessel, t);
+        }
+        let mut mixing = f32r(t);
+        let tmix = f32r(-1.612_085_713_764_617_8);
+        let tseparate = f32r(-1.47);
+        let tol = f32r(1e-12);
+        let e3 = f32r(1e-3);
+        let scaling = f32r(1e-2);
+        let t_scale = 25.0;
+        let arrays = &mut **self.scratch.mix.fast.get_or_insert_with(Box::default);
+        let FastArrays { idx, solvent_mols, v, dens, lpol, rows, s_amt, s, sf, time, dt, g, weights, st, st0, v_layer, positions, memo } = arrays;
+        let MixMemo { ln: ln_memo, exp: exp_memo, density } = memo;
+
+        // Layer materials: solvents, then misc (undissolved non-solvents), then air.
+        let portions = vessel.portions();
+        let solvents = vessel.solvents();
+        let mut n = 0;
+        for (k, name) in solvents.iter().enumerate() {
+            solvent_mols[k] = 0.0;
+            if let Some(i) = portions.iter().position(|p| same_name(&p.material.name, name)) {
+                solvent_mols[k] = portions[i].mol;
+                idx[n] = i;
+                n += 1;
+            }
+        }
+        let solvent_mol: f64 = solvent_mols[..solvents.len()].iter().sum();
+        let no_solvent = solvent_mol <= 1e-12;
+        for (i, p) in portions.iter().enumerate() {
+            if !p.material.solvent && (no_solvent || !p.material.solute) {
+                idx[n] = i;
+                n += 1;
+            }
+        }
+        let idx = &idx[..n];
+        let n_layers = n + 1;
+        let last = n;
+        for (vj, &i) in v.iter_mut().zip(idx) {
+            *vj = portions[i].litres();
+        }
+        let filled: f64 = v[..n].iter().sum();
+        v[last] = vessel.volume - filled;
+        let v = &mut v[..n_layers];
+        v.iter_mut().for_each(|x| *x = f32r(*x));
+        for (dj, &i) in dens.iter_mut().zip(idx) {
+            *dj = f32r(portions[i].material.current_density() * 1000.0);
+        }
+        dens[last] = f32r(AIR_DENSITY);
+        let dens = &dens[..n_layers];
+        self.colors.clear();
+        self.colors.extend(idx.iter().map(|&i| portions[i].material.color as f32));
+        self.colors.push(AIR_COLOR);
+        if self.materials.len() != n || self.materials.iter().zip(idx).any(|(m, &i)| !same_name(m, &portions[i].material.name)) {
+            self.materials.clear();
+            self.materials.extend(idx.iter().map(|&i| portions[i].material.name.clone()));
+        }
+        let n_solv = solvents.len().min(n);
+        for (l, &i) in lpol.iter_mut().zip(&idx[..n_solv]) {
+            *l = f32r(portions[i].material.polarity);
+        }
+        let lpol = &lpol[..n_solv];
+        // Solutes, in the solute table's order; their partition is `s_amt` (row-major, n_solv).
+        let mut n_rows = 0;
+        for (r, (name, cells)) in vessel.solute_table().iter().enumerate() {
+            if let Some(p) = portions.iter().find(|p| same_name(&p.material.name, name)) {
+                rows[n_rows] = (r, f32r(p.material.polarity), f32r(p.material.litres(1.0)));
+                for (j, dst) in s_amt[n_rows * n_solv..(n_rows + 1) * n_solv].iter_mut().enumerate() {
+                    *dst = cells.get(j).map_or(0.0, |x| f32r(*x));
+                }
+                n_rows += 1;
+            }
+        }
+        let rows = &rows[..n_rows];
+        let s_amt = &mut s_amt[..n_rows * n_solv];
+
+        // The previous variances, as long as they were (the solvent loop may lengthen them).
+        let mut s_len = self.variances.len();
+        s[..s_len].copy_from_slice(&self.variances);
+        let x = &self.positions;
+        let vtot = f32r(v.iter().sum());
+        let (order, diff) = density.order_and_contrast(dens, e3);
+        let max_var = vtot / MAXVAR;
+        let mut solute_mixing: f64 = 0.0;
+        for i in 0..n_solv {
+            let vi = v[i];
+            let dv = vi - self.prev_volumes.get(i).copied().unwrap_or(0.0);
+            if s_len <= i {
+                s[s_len..=i].iter_mut().for_each(|sv| *sv = 0.0);
+                s_len = i + 1;
+            }
+            let cur = s[i].max(vi / MINVAR);
+            if dv > 1e-6 {
+                let xi = x.get(i).copied().unwrap_or(0.0);
+                let mut new_var = (dv / ((vi - dv).abs() + tol)) * ((vtot - xi) / MAXVAR);
+                new_var = max_var.min(cur.max(new_var));
+                if i < n_layers - 1 {
+                    let end = (n_layers - 1).min(s_len);
+                    s[..end].iter_mut().for_each(|sv| *sv += dv / MAXVAR + (new_var - cur) / 2.0);
+                }
+                s[i] = new_var;
+                let ratio = (new_var - cur) / ((max_var - cur).abs() + tol);
+                solute_mixing = solute_mixing.min((tmix - tseparate) * ratio);
+            } else {
+                s[i] = max_var.min(s[i] + dv / MINVAR);
+            }
+        }
+        if s_len != n_layers {
+            // Rebuild: settled variances, the solvent entries kept (n_solv < n_layers <= s's
+            // capacity, and the loop above made s at least n_solv long).
+            for j in n_solv..n_layers {
+                s[j] = v[j] / MINVAR;
+            }
+        }
+        let s = &s[..n_layers];
+        for (f, vj) in sf.iter_mut().zip(v.iter()) {
+            *f = vj / MINVAR;
+        }
+        let sf = &sf[..n_layers];
+        let si = vtot / MAXVAR;
+        // T of the solvents and the air; misc layers take the air's, scaled by their contrast.
+        let time_of = |j: usize, ln: &mut Memo| {
+            let sj = s[j].max(sf[j] + tol).min(si - tol);
+            let ratio = ((si - sf[j]) / (sj - sf[j])).max(1.0);
+            (ln.ln(ratio) / 2.0).sqrt() * vtot
+        };
+        for j in 0..n_solv {
+            time[j] = time_of(j, &mut ln_memo[j]);
+        }
+        let t_air = time_of(last, &mut ln_memo[last]);
+        let diff_air = diff[last];
+        for j in n_solv..n_layers {
+            time[j] = t_air / diff_air * diff[j];
+        }
+        for j in 0..n_layers {
+            let ratio = (v[j] / vtot).clamp(0.0, 1.0 - e3);
+            dt[j] = mixing * diff[j] / (1.0 - ratio).powi(2) * scaling;
+        }
+        if mixing < -1e-4 {
+            let dt_min = dt[..n_layers].iter().copied().fold(f64::INFINITY, f64::min);
+            for j in 0..n_layers {
+                time[j] = time[j].clamp(0.0, 3.278);
+                let t_max = 3.278 * dt[j] / dt_min;
+                if time[j] > t_max {
+                    time[j] = t_max;
+                }
+            }
+        }
+        for j in 0..n_layers {
+            let tj = (time[j] + dt[j]).max(0.0);
+            g[j] = exp_memo[j].exp(-2.0 * (tj / vtot).powi(2));
+        }
+        let g = &g[..n_layers];
+
+        // Solutes (eq. 8.12).
+        let a = &v[..n_solv];
+        let mut tau = f32r(-(self.solute_variance * (2.0 * std::f64::consts::PI).sqrt()).ln());
+        if mixing < 0.0 || solute_mixing < 0.0 {
+            tau = tau.min(tseparate);
+        }
+        mixing += solute_mixing;
+        if tau + mixing < tmix {
+            mixing = tmix - tau;
+        }
+        tau += mixing;
+        let a_sum: f64 = a.iter().sum();
+        let a_max = a.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if !(a.len() < 2 || a_sum - a_max < 1e-12 || mixing.abs() < 1e-12) {
+            let alpha = exp_or_zero(t_scale * (tmix - tau));
+            let beta = exp_or_zero(t_scale * (tmix - (tau - mixing)));
+            // The reference's per-row (25·5·t)^1.5, once.
+            let settle_factor = if mixing < 0.0 { 0.0 } else { (mixing * t_scale * 5.0).powf(1.5) };
+            for (k, &(_, spol, _)) in rows.iter().enumerate() {
+                let row = &mut s_amt[k * n_solv..(k + 1) * n_solv];
+                let ssum: f64 = row.iter().sum();
+                if ssum < 1e-6 {
+                    continue;
+                }
+                let ldif: f64 = lpol.iter().map(|l| (spol - l).abs()).sum();
+                let ldif0: f64 = lpol.iter().zip(a).map(|(l, aj)| aj * (spol - l).abs()).sum();
+                if ldif > 0.0 {
+                    for (w, l) in weights.iter_mut().zip(lpol) {
+                        *w = (1.0 - (spol - l).abs() / ldif) / (1.0 - ldif0 / (a_sum * ldif));
+                    }
+                } else {
+                    weights[..n_solv].iter_mut().for_each(|w| *w = 1.0);
+                }
+                for j in 0..n_solv {
+                    st[j] = ssum * a[j] / a_sum * (alpha + (1.0 - alpha) * weights[j]);
+                    st0[j] = ssum * a[j] / a_sum * (beta + (1.0 - beta) * weights[j]);
+                }
+                let (st, st0) = (&st[..n_solv], &st0[..n_solv]);
+                if (tau - mixing - tmix).abs() > 1e-9 {
+                    let dot: f64 = st0.iter().zip(row.iter()).map(|(p, q)| p * q).sum();
+                    let n1: f64 = row.iter().map(|q| q * q).sum();
+                    let n2: f64 = st.iter().map(|q| q * q).sum();
+                    let mut cosine = dot / (n1 * n2).sqrt();
+                    if mixing < 0.0 {
+                        cosine = cosine.max(1.0 - cosine);
+                    } else {
+                        cosine = (cosine.powf(1.5) * settle_factor).clamp(1e-2, 1.0);
+                    }
+                    for j in 0..n_solv {
+                        row[j] = f32r(row[j] * (1.0 - cosine) + st[j] * cosine);
+                    }
+                } else {
+                    for j in 0..n_solv {
+                        row[j] = f32r(st[j]);
+                    }
+                }
+            }
+        }
+        self.solute_variance = f32r(exp_or_zero(-tau) / (2.0 * std::f64::consts::PI).sqrt());
+
+        // Layer volumes including dissolved solutes, then positions stacked by density.
+        v_layer[..n_layers].copy_from_slice(v);
+        for (k, &(_, _, vsol)) in rows.iter().enumerate() {
+            for j in 0..n_solv {
+                let vol = s_amt[k * n_solv + j] * vsol;
+                v_layer[j] += vol;
+                v_layer[last] -= vol;
+            }
+        }
+        let v_layer = &mut v_layer[..n_layers];
+        v_layer.iter_mut().for_each(|x| *x = f32r(*x));
+        // The settled centres ("means") first, then moved towards the middle.
+        let mut cum = 0.0f64;
+        for &i in order {
+            positions[i] = f32r(cum + v_layer[i] / 2.0);
+            cum = f32r(cum + v_layer[i]);
+        }
+        let positions = &mut positions[..n_layers];
+        for (pos, gj) in positions.iter_mut().zip(g) {
+            *pos = f32r(*pos + (cum / 2.0 - *pos) * gj);
+        }
+        self.positions.clear();
+        self.positions.extend_from_slice(positions);
+        self.draw_variances.clear();
+        self.draw_variances.extend((0..n_layers).map(|j| {
+            let sf2 = v_layer[j] / MINVAR;
+            f32r(sf2 + (si - sf2) * g[j])
+        }));
+        self.variances.clear();
+        self.variances.extend((0..n_layers).map(|j| f32r(sf[j] + (si - sf[j]) * g[j])));
+        self.layer_volumes.clear();
+        self.layer_volumes.extend_from_slice(v_layer);
+        self.prev_volumes.clear();
+        self.prev_volumes.extend_from_slice(v);
+        self.n_solvents = n_solv;
+        // Write the new partition back.
+        let table = vessel.solute_table_mut();
+        for (k, &(r, _, _)) in rows.iter().enumerate() {
+            for (dst, src) in table[r].1.iter_mut().zip(&s_amt[k * n_solv..(k + 1) * n_solv]) {
+                *dst = *src;
+            }
+        }
+        Ok(())
+    }
+
+    /// [`LayerState::mix`] with the implementation `kernels` picks: [`Kernels::Fast`] is
+    /// [`LayerState::mix`], [`Kernels::Reference`] is [`LayerState::mix_reference`].
+    pub fn mix_with(&mut self, vessel: &mut Vessel, t: f64, kernels: Kernels) -> Result<()> {
+        match kernels {
+            Kernels::Fast => self.mix(vessel, t),
+            Kernels::Reference => self.mix_reference(vessel, t),
+        }
+    }
+
+    /// The plain `separate.mix` as first written (spec §5a): the reference [`LayerState::mix`] is
+    /// tested against, every output bit for bit.
+    pub fn mix_reference(&mut self, vessel: &mut Vessel, t: f64) -> Result<()> {
+        if vessel.ignore_layout {
+            return Ok(());
+        }
+        self.keep_pending_layers();
+        if !t.is_finite() {
+            return Err(Error::InvalidArgument { what: "mixing time", value: t.to_string() });
+        }
+        self.sync_solvents(vessel);
+        let mut mixing = f32r(t);
+        let tmix = f32r(-1.612_085_713_764_617_8);
+        let tseparate = f32r(-1.47);
+        let tol = f32r(1e-12);
+        let e3 = f32r(1e-3);
+        let scaling = f32r(1e-2);
+        let t_scale = 25.0;
+        let MixScratch { layer_idx, v, dens, lpol, rows, s_amt, s, order, diff, sf, time, dt, g, weights, st, st0, v_layer, .. } = &mut self.scratch.mix;
+
+        // Layer materials: solvents, then misc (undissolved non-solvents), then air.
+        let portions = vessel.portions();
+        let n_solv = vessel.solvents().len();
+        let solvent_mol: f64 = vessel.solvents().iter().map(|s| vessel.mol(s)).sum();
+        let no_solvent = solvent_mol <= 1e-12;
+        layer_idx.clear();
+        layer_idx.extend(vessel.solvents().iter().filter_map(|s| portions.iter().position(|p| p.material.name == *s)));
+        for (i, p) in portions.iter().enumerate() {
+            if !p.material.solvent && (no_solvent || !p.material.solute) {
+                layer_idx.push(i);
+            }
+        }
+        v.clear();
+        v.extend(layer_idx.iter().map(|&i| portions[i].litres()));
+        let filled: f64 = v.iter().sum();
+        v.push(vessel.volume - filled);
+        v.iter_mut().for_each(|x| *x = f32r(*x));
+        dens.clear();
+        dens.extend(layer_idx.iter().map(|&i| f32r(portions[i].material.current_density() * 1000.0)));
+        dens.push(f32r(AIR_DENSITY));
+        self.colors.clear();
+        self.colors.extend(layer_idx.iter().map(|&i| portions[i].material.color as f32));
+        self.colors.push(AIR_COLOR);
+        if self.materials.len() != layer_idx.len() || self.materials.iter().zip(layer_idx.iter()).any(|(m, &i)| *m != portions[i].material.name) {
+            self.materials.clear();
+            self.materials.extend(layer_idx.iter().map(|&i| portions[i].material.name.clone()));
+        }
+        lpol.clear();
+        lpol.extend(layer_idx[..n_solv.min(layer_idx.len())].iter().map(|&i| f32r(portions[i].material.polarity)));
+        let n_solv = lpol.len();
+        // Solutes, in the solute table's order; their partition is `s_amt` (row-major, n_solv).
+        rows.clear();
+        s_amt.clear();
+        for (r, (name, cells)) in vessel.solute_table().iter().enumerate() {
+            if let Some(p) = vessel.portion(name) {
+                rows.push((r, f32r(p.material.polarity), f32r(p.material.litres(1.0))));
+                s_amt.extend(cells.iter().take(n_solv).map(|x| f32r(*x)));
+                s_amt.resize(rows.len() * n_solv, 0.0);
+            }
+        }
+        let n_layers = v.len();
+
+        s.clear();
+        s.extend_from_slice(&self.variances);
+        let x = &self.positions;
+        let vtot = f32r(v.iter().sum());
+        // Densest first (a stable ascending sort, reversed, as the original's argsort()[::-1]).
+        order.clear();
+        order.extend(0..n_layers);
+        order.sort_by(|a, b| dens[*a].total_cmp(&dens[*b]));
+        order.reverse();
+        diff.clear();
+        diff.extend((0..n_layers).map(|j| f32r((0..n_layers).map(|i| dens[i] - dens[j]).sum::<f64>().abs().max(e3))));
+        let max_var = vtot / MAXVAR;
+        let mut solute_mixing: f64 = 0.0;
+        for i in 0..n_solv {
+            let vi = v[i];
+            let dv = vi - self.prev_volumes.get(i).copied().unwrap_or(0.0);
+            if s.len() <= i {
+                s.resize(i + 1, 0.0);
+            }
+            let cur = s[i].max(vi / MINVAR);
+            if dv > 1e-6 {
+                let xi = x.get(i).copied().unwrap_or(0.0);
+                let mut new_var = (dv / ((vi - dv).abs() + tol)) * ((vtot - xi) / MAXVAR);
+                new_var = max_var.min(cur.max(new_var));
+                if i < n_layers - 1 {
+                    let end = (n_layers - 1).min(s.len());
+                    s[..end].iter_mut().for_each(|sv| *sv += dv / MAXVAR + (new_var - cur) / 2.0);
+                }
+                s[i] = new_var;
+                let ratio = (new_var - cur) / ((max_var - cur).abs() + tol);
+                solute_mixing = solute_mixing.min((tmix - tseparate) * ratio);
+            } else {
+                s[i] = max_var.min(s[i] + dv / MINVAR);
+            }
+        }
+        if s.len() != n_layers {
+            // Rebuild: settled variances, the solvent entries kept.
+            s.resize(n_layers.max(n_solv), 0.0);
+            for j in n_solv..n_layers {
+                s[j] = v[j] / MINVAR;
+            }
+            s.truncate(n_layers);
+        }
+        sf.clear();
+        sf.extend(v.iter().map(|vi| vi / MINVAR));
+        let si = vtot / MAXVAR;
+        time.clear();
+        time.extend((0..n_layers).map(|j| {
+            let sj = s[j].max(sf[j] + tol).min(si - tol);
+            let ratio = ((si - sf[j]) / (sj - sf[j])).max(1.0);
+            (ratio.ln() / 2.0).sqrt() * vtot
+        }));
+        let last = n_layers - 1;
+        let (t_air, diff_air) = (time[last], diff[last]);
+        for j in n_solv..n_layers {
+            time[j] = t_air / diff_air * diff[j];
+        }
+        dt.clear();
+        dt.extend((0..n_layers).map(|j| {
+            let ratio = (v[j] / vtot).clamp(0.0, 1.0 - e3);
+            mixing * diff[j] / (1.0 - ratio).powi(2) * scaling
+        }));
+        if mixing < -1e-4 {
+            let dt_min = dt.iter().copied().fold(f64::INFINITY, f64::min);
+            for j in 0..n_layers {
+                time[j] = time[j].clamp(0.0, 3.278);
+                let t_max = 3.278 * dt[j] / dt_min;
+                if time[j] > t_max {
+                    time[j] = t_max;
+                }
+            }
+        }
+        g.clear();
+        g.extend((0..n_layers).map(|j| {
+            let tj = (time[j] + dt[j]).max(0.0);
+            (-2.0 * (tj / vtot).powi(2)).exp()
+        }));
+
+        // Solutes (eq. 8.12).
+        let a = &v[..n_solv];
+        let mut tau = f32r(-(self.solute_variance * (2.0 * std::f64::consts::PI).sqrt()).ln());
+        if mixing < 0.0 || solute_mixing < 0.0 {
+            tau = tau.min(tseparate);
+        }
+        mixing += solute_mixing;
+        if tau + mixing < tmix {
+            mixing = tmix - tau;
+        }
+        tau += mixing;
+        let a_sum: f64 = a.iter().sum();
+        let a_max = a.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if !(a.len() < 2 || a_sum - a_max < 1e-12 || mixing.abs() < 1e-12) {
+            let alpha = (t_scale * (tmix - tau)).exp();
+            let beta = (t_scale * (tmix - (tau - mixing))).exp();
+            for (k, &(_, spol, _)) in rows.iter().enumerate() {
+                let row = &mut s_amt[k * n_solv..(k + 1) * n_solv];
+                let ssum: f64 = row.iter().sum();
+                if ssum < 1e-6 {
+                    continue;
+                }
+                let ldif: f64 = lpol.iter().map(|l| (spol - l).abs()).sum();
+                let ldif0: f64 = lpol.iter().zip(a).map(|(l, aj)| aj * (spol - l).abs()).sum();
+                weights.clear();
+                if ldif > 0.0 {
+                    weights.extend(lpol.iter().map(|l| (1.0 - (spol - l).abs() / ldif) / (1.0 - ldif0 / (a_sum * ldif))));
+                } else {
+                    weights.resize(n_solv, 1.0);
+                }
+                st.clear();
+                st.extend((0..n_solv).map(|j| ssum * a[j] / a_sum * (alpha + (1.0 - alpha) * weights[j])));
+                st0.clear();
+                st0.extend((0..n_solv).map(|j| ssum * a[j] / a_sum * (beta + (1.0 - beta) * weights[j])));
+                if (tau - mixing - tmix).abs() > 1e-9 {
+                    let dot: f64 = st0.iter().zip(row.iter()).map(|(p, q)| p * q).sum();
+                    let n1: f64 = row.iter().map(|q| q * q).sum();
+                    let n2: f64 = st.iter().map(|q| q * q).sum();
+                    let mut cosine = dot / (n1 * n2).sqrt();
+                    if mixing < 0.0 {
+                        cosine = cosine.max(1.0 - cosine);
+                    } else {
+                        cosine = (cosine.powf(1.5) * (mixing * t_scale * 5.0).powf(1.5)).clamp(1e-2, 1.0);
+                    }
+                    for j in 0..n_solv {
+                        row[j] = f32r(row[j] * (1.0 - cosine) + st[j] * cosine);
+                    }
+                } else {
+                    for j in 0..n_solv {
+                        row[j] = f32r(st[j]);
+                    }
+                }
+            }
+        }
+        self.solute_variance = f32r((-tau).exp() / (2.0 * std::f64::consts::PI).sqrt());
+
+        // Layer volumes including dissolved solutes, then positions stacked by density.
+        v_layer.clear();
+        v_layer.extend_from_slice(v);
+        for (k, &(_, _, vsol)) in rows.iter().enumerate() {
+            for j in 0..n_solv {
+                let vol = s_amt[k * n_solv + j] * vsol;
+                v_layer[j] += vol;
+                v_layer[last] -= vol;
+            }
+        }
+        v_layer.iter_mut().for_each(|x| *x = f32r(*x));
+        // The settled centres ("means") go into `positions` first, then move towards the middle.
+        self.positions.clear();
+        self.positions.resize(n_layers, 0.0);
+        let mut cum = 0.0f64;
+        for &i in order.iter() {
+            self.positions[i] = f32r(cum + v_layer[i] / 2.0);
+            cum = f32r(cum + v_layer[i]);
+        }
+        for (pos, gj) in self.positions.iter_mut().zip(g.iter()) {
+            *pos = f32r(*pos + (cum / 2.0 - *pos) * gj);
+        }
+        self.draw_variances.clear();
+        self.draw_variances.extend((0..n_layers).map(|j| {
+            let sf2 = v_layer[j] / MINVAR;
+            f32r(sf2 + (si - sf2) * g[j])
+        }));
+        self.variances.clear();
+        self.variances.extend((0..n_layers).map(|j| f32r(sf[j] + (si - sf[j]) * g[j])));
+        self.layer_volumes.clear();
+        self.layer_volumes.extend_from_slice(v_layer);
+        self.prev_volumes.clear();
+        self.prev_volumes.extend_from_slice(v);
+        self.n_solvents = n_solv;
+        // Write the new partition back.
+        let table = vessel.solute_table_mut();
+        for (k, &(r, _, _)) in rows.iter().enumerate() {
+            for (dst, src) in table[r].1.iter_mut().zip(&s_amt[k * n_solv..(k + 1) * n_solv]) {
+                *dst = *src;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Most layers (solvents, misc materials, air) of the fast `mix`'s stack arrays.
+const MAX_LAYERS: usize = 24;
+/// Most solvents of the fast `mix`.
+const MAX_SOLVENTS: usize = 8;
+/// Most solute-table rows of the fast `mix`.
+const MAX_ROWS: usize = 16;
+
+/// `exp(x)`, without the call where the result is 0: below −1000 the exact value is under
+/// 1e−434, far below half the smallest subnormal (2^−1075 ≈ 2.5e−324), so every libm rounds it to
+/// +0 (tested against `f64::exp`).
+fn exp_or_zero(x: f64) -> f64 {
+    if x < -1000.0 { 0.0 } else { x.exp() }
+}
+
+/// `a == b` for material names, comparing the usual short names in 8-byte words instead of
+/// calling `memcmp`.
+fn same_name(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    let n = a.len();
+    if n != b.len() {
+        return false;
+    }
+    if n < 8 {
+        return a.iter().zip(b).all(|(x, y)| x == y);
+    }
+    a[..8] == b[..8] && a[n - 8..] == b[n - 8..] && (n <= 16 || a[8..n - 8] == b[8..n - 8])
+}
+
+/// `a == b` for lists of names.
+fn same_names(a: &[String], b: &[String]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| same_name(x, y))
+}
+
+/// The last argument and value of one function for one layer slot: a pure memo (a value is
+/// reused only for a bit-identical argument, so it never depends on which vessel was mixed
+/// before).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Memo {
+    arg: u64,
+    value: f64,
+    known: bool,
+}
+
+impl Memo {
+    const EMPTY: Memo = Memo { arg: 0, value: 0.0, known: false };
+
+    /// `x.ln()`, reused when `x` is the last argument.
+    fn ln(&mut self, x: f64) -> f64 {
+        if !(self.known && self.arg == x.to_bits()) {
+            *self = Memo { arg: x.to_bits(), value: x.ln(), known: true };
+        }
+        self.value
+    }
+
+    /// `exp_or_zero(x)`, reused when `x` is the last argument.
+    fn exp(&mut self, x: f64) -> f64 {
+        if !(self.known && self.arg == x.to_bits()) {
+            *self = Memo { arg: x.to_bits(), value: exp_or_zero(x), known: true };
+        }
+        self.value
+    }
+}
+
+/// Memos of the fast `mix`, one slot per layer: `ln` of the variance ratio, `exp` of the
+/// settling factor, and the density order and contrasts of the last densities.
+#[derive(Debug, Clone)]
+pub(super) struct MixMemo {
+    ln: [Memo; MAX_LAYERS],
+    exp: [Memo; MAX_LAYERS],
+    density: DensityMemo,
+}
+
+/// The density order and contrasts of the last densities seen.
+#[derive(Debug, Clone)]
+struct DensityMemo {
+    /// Densities the order and contrasts belong to (bits; `n_dens` of them).
+    dens: [u64; MAX_LAYERS],
+    n_dens: usize,
+    order: [usize; MAX_LAYERS],
+    diff: [f64; MAX_LAYERS],
+}
+
+impl Default for MixMemo {
+    fn default() -> MixMemo {
+        let density = DensityMemo { dens: [0; MAX_LAYERS], n_dens: usize::MAX, order: [0; MAX_LAYERS], diff: [0.0; MAX_LAYERS] };
+        MixMemo { ln: [Memo::EMPTY; MAX_LAYERS], exp: [Memo::EMPTY; MAX_LAYERS], density }
+    }
+}
+
+impl DensityMemo {
+    /// The layers densest first (a stable ascending sort, reversed, as the original's
+    /// `argsort()[::-1]`) and each layer's contrast |Σ_i (D_i − D_j)| clipped at `e3`, rounded
+    /// to f32, recomputed only when the densities changed.
+    fn order_and_contrast(&mut self, dens: &[f64], e3: f64) -> (&[usize], &[f64]) {
+        let n = dens.len();
+        let same = self.n_dens == n && self.dens[..n].iter().zip(dens).all(|(a, b)| *a == b.to_bits());
+        if !same {
+            for (k, d) in dens.iter().enumerate() {
+                self.dens[k] = d.to_bits();
+            }
+            self.n_dens = n;
+            // Stable insertion sort: the permutation any stable sort gives.
+            let order = &mut self.order[..n];
+            for (k, o) in order.iter_mut().enumerate() {
+                *o = k;
+            }
+            for k in 1..n {
+                let key = order[k];
+                let mut pos = k;
+                while pos > 0 && dens[order[pos - 1]].total_cmp(&dens[key]) == std::cmp::Ordering::Greater {
+                    order[pos] = order[pos - 1];
+                    pos -= 1;
+                }
+                order[pos] = key;
+            }
+            order.reverse();
+            for j in 0..n {
+                self.diff[j] = f32r((0..n).map(|i| dens[i] - dens[j]).sum::<f64>().abs().max(e3));
+            }
+        }
+        (&self.order[..n], &self.diff[..n])
+    }
+}
+
+/// The fast `mix`'s work arrays and memos (on the heap, so that nothing is zeroed per call).
+#[derive(Debug, Clone)]
+pub(super) struct FastArrays {
+    idx: [usize; MAX_LAYERS],
+    solvent_mols: [f64; MAX_SOLVENTS],
+    v: [f64; MAX_LAYERS],
+    dens: [f64; MAX_LAYERS],
+    lpol: [f64; MAX_SOLVENTS],
+    rows: [(usize, f64, f64); MAX_ROWS],
+    s_amt: [f64; MAX_ROWS * MAX_SOLVENTS],
+    s: [f64; MAX_LAYERS],
+    sf: [f64; MAX_LAYERS],
+    time: [f64; MAX_LAYERS],
+    dt: [f64; MAX_LAYERS],
+    g: [f64; MAX_LAYERS],
+    weights: [f64; MAX_SOLVENTS],
+    st: [f64; MAX_SOLVENTS],
+    st0: [f64; MAX_SOLVENTS],
+    v_layer: [f64; MAX_LAYERS],
+    positions: [f64; MAX_LAYERS],
+    memo: MixMemo,
+}
+
+impl Default for FastArrays {
+    fn default() -> FastArrays {
+        let (layers, solvents) = ([0.0; MAX_LAYERS], [0.0; MAX_SOLVENTS]);
+        FastArrays {
+            idx: [0; MAX_LAYERS],
+            solvent_mols: solvents,
+            v: layers,
+            dens: layers,
+            lpol: solvents,
+            rows: [(0, 0.0, 0.0); MAX_ROWS],
+            s_amt: [0.0; MAX_ROWS * MAX_SOLVENTS],
+            s: layers,
+            sf: layers,
+            time: layers,
+            dt: layers,
+            g: layers,
+            weights: solvents,
+            st: solvents,
+            st0: solvents,
+            v_layer: layers,
+            positions: layers,
+            memo: MixMemo::default(),
+        }
+    }
+}
+
+/// Work arrays of `mix`, kept between calls to avoid allocation (the reference's vectors, and
+/// the fast kernel's arrays and memos once it has run).
+#[derive(Debug, Clone, Default)]
+pub(super) struct MixScratch {
+    fast: Option<Box<FastArrays>>,
+    layer_idx: Vec<usize>,
+    v: Vec<f64>,
+    dens: Vec<f64>,
+    lpol: Vec<f64>,
+    rows: Vec<(usize, f64, f64)>,
+    s_amt: Vec<f64>,
+    s: Vec<f64>,
+    order: Vec<usize>,
+    diff: Vec<f64>,
+    sf: Vec<f64>,
+    time: Vec<f64>,
+    dt: Vec<f64>,
+    g: Vec<f64>,
+    weights: Vec<f64>,
+    st: Vec<f64>,
+    st0: Vec<f64>,
+    v_layer: Vec<f64>,
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use rand::{RngExt, SeedableRng};
+
+    use super::*;
+    use crate::catalog::{Catalog, DataSet};
+    use crate::layers::LayeredVessel;
+    use crate::legacy_rng::LegacyRng;
+    use crate::material::{Material, Phase};
+
+    fn bits(x: &[f64]) -> Vec<u64> {
+        x.iter().map(|v| v.to_bits()).collect()
+    }
+
+    /// Every output of `mix`, as bits: the layer arrays, the solute variance, colours,
+    /// materials and the vessel's solute table.
+    fn outputs(lv: &LayeredVessel) -> (Vec<Vec<u64>>, u64, Vec<u32>, Vec<String>, usize, Vec<String>, Vec<(String, Vec<u64>)>) {
+        let l = &lv.layers;
+        let arrays = vec![bits(&l.positions), bits(&l.variances), bits(&l.draw_variances), bits(&l.layer_volumes), bits(&l.prev_volumes)];
+        let table = lv.vessel.solute_table().iter().map(|(name, row)| (name.clone(), bits(row))).collect();
+        (arrays, l.solute_variance.to_bits(), l.colors.iter().map(|c| c.to_bits()).collect(), l.materials.clone(), l.n_solvents, l.solvents.clone(), table)
+    }
+
+    /// A dissolved instance of `name` (an ion gets the original's polarity 2.0 and a charge).
+    fn dissolved(cat: &Catalog, name: &str) -> (Material, Arc<Material>) {
+        let class = cat.material(name).unwrap().clone();
+        let mut m = class.as_ref().dissolved();
+        if name == "Na" || name == "Cl" {
+            m.polarity = 2.0;
+            m.charge = if name == "Na" { 1.0 } else { -1.0 };
+        }
+        m.phase = Phase::Liquid;
+        (m, class)
+    }
+
+    fn amount(rng: &mut impl RngExt) -> f64 {
+        match rng.random_range(0..8) {
+            0 => 0.0,
+            1 => 10f64.powf(rng.random_range(-15.0..-6.0)),
+            2 => rng.random_range(10.0..1e4),
+            _ => rng.random_range(0.0..6.0),
+        }
+    }
+
+    /// A random vessel: up to four solvents (some empty, some overfilling), dissolved solutes
+    /// (ions, alkanes), undissolved materials, or none of them.
+    fn random_vessel(cat: &Catalog, rng: &mut impl RngExt) -> Vessel {
+        let mut v = Vessel::new("mix", rng.random_range(0.05..3.0));
+        let mut names = Vec::new();
+        for name in ["H2O", "C6H14", "diethyl ether", "ethyl acetate"] {
+            if rng.random_bool(0.45) {
+                names.push((name, false));
+            }
+        }
+        for name in ["Na", "Cl", "dodecane", "fict_A"] {
+            if rng.random_bool(0.4) {
+                names.push((name, true));
+            }
+        }
+        for name in ["NaCl", "dodecane", "1-chlorohexane", "LiF"] {
+            if rng.random_bool(0.25) {
+                names.push((name, false));
+            }
+        }
+        for k in (1..names.len()).rev() {
+            names.swap(k, rng.random_range(0..=k));
+        }
+        for (name, solute) in names {
+            let mol = amount(rng);
+            if solute {
+                let (m, class) = dissolved(cat, name);
+                v.add_instance(m, class, mol).unwrap();
+            } else {
+                v.add(cat.material(name).unwrap(), mol).unwrap();
+            }
+        }
+        // Random splits of the solutes between the solvents, as mixing leaves them.
+        for (_, row) in v.solute_table_mut() {
+            row.iter_mut().for_each(|x| *x *= rng.random_range(0.0..2.0));
+        }
+        v.validate_solutes();
+        v
+    }
+
+    fn random_time(rng: &mut impl RngExt) -> f64 {
+        match rng.random_range(0..12) {
+            0 => 0.0,
+            1 => -1000.0,
+            2 => -rng.random_range(0.0..1.5),
+            3 => -rng.random_range(0.0..2e-4),
+            4 => rng.random_range(0.0..2e-4),
+            5 => 0.16,
+            6 => rng.random_range(0.0..20.0),
+            7 => -1e-12,
+            _ => 0.01,
+        }
+    }
+
+    #[test]
+    fn fast_mix_equals_the_reference_bit_for_bit_on_random_vessels() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(77);
+        let catalogs = [Catalog::builtin(DataSet::ChemGymRL).unwrap(), Catalog::builtin(DataSet::Corrected).unwrap()];
+        let mut fast = LayeredVessel::new(Vessel::new("fast", 1.0));
+        let (mut n_mixes, mut n_shaken, mut n_pours, mut n_no_solvent, mut n_multi) = (0, 0, 0, 0, 0);
+        for case in 0..3000 {
+            let cat = &catalogs[case as usize % 2];
+            let mut slow = LayeredVessel::new(random_vessel(cat, &mut rng));
+            let mut other = random_vessel(cat, &mut rng);
+            // `fast` keeps its work arrays (and memos) from the previous case: they must not
+            // matter.
+            fast.clone_from(&slow);
+            let (mut rng_fast, mut rng_slow) = (LegacyRng::new(case), LegacyRng::new(case));
+            for op in 0..rng.random_range(1..12) {
+                match rng.random_range(0..10) {
+                    0 => {
+                        // Pour in from another vessel (new solvents, or more of the same).
+                        let litres = rng.random_range(0.0..0.5);
+                        let mut other2 = other.clone();
+                        other.pour_by_volume(&mut slow.vessel, litres).unwrap();
+                        other2.pour_by_volume(&mut fast.vessel, litres).unwrap();
+                        n_pours += 1;
+                    }
+                    1 => {
+                        // Pour out.
+                        let litres = rng.random_range(0.0..0.5);
+                        let (mut sink1, mut sink2) = (Vessel::new("sink", 10.0), Vessel::new("sink", 10.0));
+                        slow.vessel.pour_by_volume(&mut sink1, litres).unwrap();
+                        fast.vessel.pour_by_volume(&mut sink2, litres).unwrap();
+                    }
+                    2 => {
+                        // Boil off (leaves 0-mol solvents listed).
+                        let (mut r1, mut r2) = (Vessel::new("r", 10.0), Vessel::new("r", 10.0));
+                        let (tf, ht) = (rng.random_range(300.0..900.0), rng.random_range(0.0..100.0));
+                        slow.vessel.heat_contact(tf, ht, Some(&mut r1)).unwrap();
+                        fast.vessel.heat_contact(tf, ht, Some(&mut r2)).unwrap();
+                    }
+                    3 => {
+                        // Settle and draw (the same image kernel on both sides: the reference
+                        // image is slow on overfull vessels).
+                        slow.layers.mix_reference(&mut slow.vessel, 0.01).unwrap();
+                        slow.layers.refresh_image(&mut rng_slow);
+                        fast.settle_and_draw_with(0.01, &mut rng_fast, Kernels::Fast).unwrap();
+                        n_mixes += 1;
+                    }
+                    _ => {
+                        let t = random_time(&mut rng);
+                        slow.layers.mix_reference(&mut slow.vessel, t).unwrap();
+                        fast.layers.mix(&mut fast.vessel, t).unwrap();
+                        n_mixes += 1;
+                        n_shaken += usize::from(t < 0.0);
+                    }
+                }
+                let solvent_mol: f64 = slow.vessel.solvents().iter().map(|s| slow.vessel.mol(s)).sum();
+                n_no_solvent += usize::from(solvent_mol <= 1e-12 && !slow.vessel.portions().is_empty());
+                n_multi += usize::from(slow.vessel.solvents().len() >= 2 && !slow.vessel.solute_table().is_empty());
+                assert_eq!(outputs(&fast), outputs(&slow), "case {case} op {op}");
+                assert_eq!(fast.vessel, slow.vessel, "case {case} op {op}");
+                assert_eq!(fast.layers.pixel_layers(), slow.layers.pixel_layers(), "case {case} op {op}");
+            }
+        }
+        assert!(n_mixes > 10_000 && n_shaken > 2000 && n_pours > 1000 && n_no_solvent > 1000 && n_multi > 3000, "{n_mixes} {n_shaken} {n_pours} {n_no_solvent} {n_multi}");
+    }
+
+    #[test]
+    fn fast_mix_equals_the_reference_along_repeated_settling_and_shaking() {
+        // Long runs of the same call (where the memos are reused) on the extraction vessel.
+        let cat = Catalog::builtin(DataSet::ChemGymRL).unwrap();
+        let mut v = Vessel::new("ev", 1.0);
+        v.add(cat.material("diethyl ether").unwrap(), 4.0).unwrap();
+        v.add(cat.material("C6H14").unwrap(), 2.0).unwrap();
+        for name in ["Na", "Cl", "dodecane"] {
+            let (m, class) = dissolved(&cat, name);
+            v.add_instance(m, class, 1.0).unwrap();
+        }
+        v.add(cat.material("NaCl").unwrap(), 0.3).unwrap();
+        let mut slow = LayeredVessel::new(v);
+        let mut fast = slow.clone();
+        for (t, n) in [(-1000.0, 1), (0.01, 400), (0.0, 50), (-0.2, 3), (0.16, 200), (0.0, 5), (5.0, 50)] {
+            for _ in 0..n {
+                slow.layers.mix_reference(&mut slow.vessel, t).unwrap();
+                fast.layers.mix(&mut fast.vessel, t).unwrap();
+                assert_eq!(outputs(&fast), outputs(&slow), "t {t}");
+            }
+        }
+    }
+
+    #[test]
+    fn vessels_too_large_for_the_stack_arrays_take_the_reference() {
+        let cat = Catalog::builtin(DataSet::ChemGymRL).unwrap();
+        let mut v = Vessel::new("big", 1.0);
+        for (k, class) in cat.materials().iter().enumerate().take(MAX_LAYERS) {
+            v.add(class, 0.01 * (k + 1) as f64).unwrap();
+        }
+        assert!(v.solvents().len() + v.portions().len() >= MAX_LAYERS);
+        let mut slow = LayeredVessel::new(v);
+        let mut fast = slow.clone();
+        for t in [-1.0, 0.01, 0.0, 0.16] {
+            slow.layers.mix_reference(&mut slow.vessel, t).unwrap();
+            fast.layers.mix(&mut fast.vessel, t).unwrap();
+            assert_eq!(outputs(&fast), outputs(&slow));
+        }
+        assert!(fast.layers.layer_volumes.len() > MAX_LAYERS / 2, "{}", fast.layers.layer_volumes.len());
+    }
+
+    #[test]
+    fn exp_below_the_cut_is_zero_like_the_library() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for k in 0..100_000 {
+            let x = match k % 3 {
+                0 => -rng.random_range(700.0..1100.0),
+                1 => -10f64.powf(rng.random_range(2.0..300.0)),
+                _ => rng.random_range(-50.0..50.0),
+            };
+            assert_eq!(exp_or_zero(x).to_bits(), x.exp().to_bits(), "{x}");
+        }
+        for x in [-1000.0, -1000.0 - 1e-10, f64::NEG_INFINITY, -f64::MAX, f64::NAN, -0.0, 0.0] {
+            assert_eq!(exp_or_zero(x).to_bits(), x.exp().to_bits(), "{x}");
+        }
+        // The memos start empty: the first value is always computed.
+        let (mut ln, mut exp) = (Memo::EMPTY, Memo::EMPTY);
+        assert_eq!((ln.ln(0.0), exp.exp(0.0)), (f64::NEG_INFINITY, 1.0));
+        assert_eq!((ln.ln(2.0), ln.ln(2.0), exp.exp(1.0)), (2f64.ln(), 2f64.ln(), 1f64.exp()));
+    }
+
+    #[test]
+    fn same_name_is_string_equality() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let alphabet = b"abAB,-5 \xc3";
+        let mut n_equal = 0;
+        for _ in 0..50_000 {
+            let len = rng.random_range(0..40);
+            let a: Vec<u8> = (0..len).map(|_| alphabet[rng.random_range(0..alphabet.len() - 1)]).collect();
+            let mut b = a.clone();
+            match rng.random_range(0..4) {
+                0 if len > 0 => b[rng.random_range(0..len)] = b'z',
+                1 => b.push(b'a'),
+                2 if len > 0 => {
+                    b.pop();
+                }
+                _ => {}
+            }
+            let (a, b) = (String::from_utf8(a).unwrap(), String::from_utf8(b).unwrap());
+            assert_eq!(same_name(&a, &b), a == b, "{a:?} {b:?}");
+            n_equal += usize::from(a == b);
+        }
+        assert!(n_equal > 10_000, "{n_equal}");
+        let (x, y) = (vec!["diethyl ether".to_owned(), "H2O".to_owned()], vec!["diethyl ether".to_owned(), "H2O".to_owned()]);
+        assert!(same_names(&x, &y) && !same_names(&x, &y[..1]) && !same_names(&y[1..], &x[..1]));
+    }
+}
