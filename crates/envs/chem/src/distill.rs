@@ -91,6 +91,13 @@ impl Integrator for AdaptiveEuler {
     }
 }
 
+/// The rate constants of the temperature (bits) a vessel last reacted at.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct RateCache {
+    temperature: Option<u64>,
+    k: [f64; FUSED_SPECIES],
+}
+
 /// Species and reactions up to which [`EulerReactor`] runs on the stack (larger sets use the
 /// plain [`Reactor`]).
 const FUSED_SPECIES: usize = 16;
@@ -113,6 +120,8 @@ pub(crate) struct EulerReactor {
     species: Vec<Arc<crate::material::Material>>,
     pre_exponential: Vec<f64>,
     activation_energy: Vec<f64>,
+    /// Per reaction, the first reaction with the same activation energy (bit for bit).
+    same_activation: Vec<usize>,
     /// Per reaction: (species, order) of the rate law and (species, coefficient) of the change.
     factors: Vec<Vec<(usize, f64)>>,
     changes: Vec<Vec<(usize, f64)>>,
@@ -202,6 +211,9 @@ impl EulerReactor {
             species: set.species.clone(),
             pre_exponential: set.reactions.iter().map(|r| r.pre_exponential).collect(),
             activation_energy: set.reactions.iter().map(|r| r.activation_energy).collect(),
+            same_activation: (0..set.reactions.len())
+                .map(|r| (0..=r).find(|&q| set.reactions[q].activation_energy.to_bits() == set.reactions[r].activation_energy.to_bits()).unwrap_or(r))
+                .collect(),
             factors,
             changes,
             changing,
@@ -218,16 +230,29 @@ impl EulerReactor {
 
     /// Lets the vessel react for `dt` s, as [`Reactor::react`] with [`AdaptiveEuler`] does:
     /// concentrations n/V over the filled volume V, Euler sub-steps, amounts ≤ 1e−12 mol set to 0.
+    #[cfg(test)]
     pub(crate) fn react(&self, vessel: &mut Vessel, dt: f64) -> Result<IntegrationStats> {
+        self.react_cached(vessel, dt, &mut RateCache::default())
+    }
+
+    /// [`EulerReactor::react`] with the rate constants of the vessel's last temperature kept in
+    /// `cache` (k depends on T only, eq. 8.7; one `exp` per distinct activation energy).
+    pub(crate) fn react_cached(&self, vessel: &mut Vessel, dt: f64, cache: &mut RateCache) -> Result<IntegrationStats> {
         if !(self.fused && dt.is_finite() && dt >= 0.0) {
             return self.reference.react(vessel, dt);
         }
         let n_species = self.species.len();
         let mut y = [0.0f64; FUSED_SPECIES];
         let y = &mut y[..n_species];
+        // Where each species sits in the vessel, so the amounts are written back without a
+        // second search (as `set_amount` would find them: the first portion of the species).
+        let mut slots = [usize::MAX; FUSED_SPECIES];
         let mut total = 0.0;
-        for (c, material) in y.iter_mut().zip(&self.species) {
-            *c = vessel.mol_of(material);
+        let portions = vessel.portions();
+        for ((c, slot), material) in y.iter_mut().zip(&mut slots).zip(&self.species) {
+            if let Some(idx) = portions.iter().position(|p| p.material.same_species(material)) {
+                (*c, *slot) = (portions[idx].mol, idx);
+            }
             total += *c;
         }
         if total < 1e-12 || dt == 0.0 {
@@ -238,19 +263,39 @@ impl EulerReactor {
             return Ok(IntegrationStats::default());
         }
         y.iter_mut().for_each(|x| *x /= volume);
-        let mut k = [0.0f64; FUSED_SPECIES];
-        for ((k, a), ea) in k.iter_mut().zip(&self.pre_exponential).zip(&self.activation_energy) {
-            *k = a * (-ea / (crate::reaction::GAS_CONSTANT * vessel.temperature)).exp();
+        let temperature = vessel.temperature.to_bits();
+        if cache.temperature != Some(temperature) {
+            self.rate_constants_into(vessel.temperature, &mut cache.k);
+            cache.temperature = Some(temperature);
         }
-        let stats = self.integrate(&k, y, dt)?;
-        for (material, c) in self.species.iter().zip(y.iter()) {
+        let stats = self.integrate(&cache.k[..self.pre_exponential.len()], y, dt)?;
+        for ((material, c), slot) in self.species.iter().zip(y.iter()).zip(slots) {
             let amount = c * volume;
             let amount = if amount > self.reference.threshold { amount } else { 0.0 };
-            vessel.set_amount(material, amount);
+            if slot == usize::MAX {
+                vessel.set_amount(material, amount);
+            } else {
+                vessel.portions_mut()[slot].mol = amount;
+            }
         }
         vessel.validate_solvents();
         vessel.validate_solutes();
         Ok(stats)
+    }
+
+    /// k_r = A_r·exp(−E_a,r/(R·T)) (eq. 8.7) as [`Reactor`] computes them, with one `exp` per
+    /// distinct E_a (the `precipitation` set has one).
+    fn rate_constants_into(&self, temperature: f64, k: &mut [f64; FUSED_SPECIES]) {
+        let mut boltzmann = [0.0f64; FUSED_SPECIES];
+        for r in 0..self.pre_exponential.len() {
+            let source = self.same_activation[r];
+            if source == r {
+                boltzmann[r] = (-self.activation_energy[r] / (crate::reaction::GAS_CONSTANT * temperature)).exp();
+            } else {
+                boltzmann[r] = boltzmann[source];
+            }
+            k[r] = self.pre_exponential[r] * boltzmann[r];
+        }
     }
 
     /// [`AdaptiveEuler::integrate`] with the rate law inlined.
@@ -667,6 +712,8 @@ pub struct DistillBench {
     /// The starting vessels per (target, second material), built once ([`DistillBench::build`]
     /// is deterministic); resets copy them into the current vessels' allocations.
     templates: Vec<Option<Vec<LayeredVessel>>>,
+    /// Per vessel, the salt reactions' rate constants at its last temperature.
+    rate_caches: Vec<RateCache>,
 }
 
 impl DistillBench {
@@ -696,6 +743,7 @@ impl DistillBench {
             act_space: Space::Discrete { n: 31 },
             kernels: Kernels::Fast,
             templates: Vec::new(),
+            rate_caches: Vec::new(),
         };
         bench.templates.resize(2 * bench.targets.len(), None);
         bench.reset_state(Some(0))?;
@@ -753,10 +801,13 @@ impl DistillBench {
     }
 
     fn react_all(&mut self) -> Result<()> {
-        for v in &mut self.vessels {
+        if self.rate_caches.len() != self.vessels.len() {
+            self.rate_caches.resize(self.vessels.len(), RateCache::default());
+        }
+        for (v, cache) in self.vessels.iter_mut().zip(&mut self.rate_caches) {
             let dt = v.vessel.default_dt;
             match self.kernels {
-                Kernels::Fast => self.reactor.react(&mut v.vessel, dt)?,
+                Kernels::Fast => self.reactor.react_cached(&mut v.vessel, dt, cache)?,
                 Kernels::Reference => self.reactor.reference.react(&mut v.vessel, dt)?,
             };
         }
