@@ -1,27 +1,45 @@
-//! `gomdp chem`: run and replay the ChemGymRL reaction benches, list materials and reactions,
-//! measure UV-Vis spectra (thesis chapter 6).
+//! `gomdp chem`: run and replay the ChemGymRL benches (reaction benches here, extraction and
+//! distillation benches through `chem_lab.rs`), list materials and reactions, measure UV-Vis
+//! spectra (thesis chapter 6).
 
+use std::io::Write as _;
 use std::path::PathBuf;
 
 use anyhow::Context as _;
 use clap::{Args, Subcommand, ValueEnum};
-use gomdp_chem::{Catalog, DataSet, ReactionEnv, ReactionPolicy, Spectrometer, Spectrum, Vessel, replay, run_episode};
+use gomdp_chem::{Catalog, DataSet, REACTION_BENCH_IDS, ReactionEnv, ReactionPolicy, Spectrometer, Spectrum, Vessel, replay, run_episode};
 use gomdp_core::{Action, EnvOptions, derive_seed};
 use indicatif::{ProgressBar, ProgressStyle};
+
+use super::chem_lab::{LAB_BENCH_IDS, LabBench, LabData, LabPolicy, LabRun, parse_action_indices, replay_bench, run_bench_episodes};
 
 /// Subcommands of `gomdp chem`.
 #[derive(Debug, Subcommand)]
 pub enum ChemCommand {
-    /// Run reaction-bench episodes with a policy and print returns per target.
+    /// Run bench episodes with a policy and print returns per target.
     ///
-    /// Episode k resets with seed SEED + k, which draws the same target as the original
-    /// ChemGymRL's `reset(seed=SEED + k)`.
+    /// Any reaction, extraction or distillation bench. Episode k resets with seed SEED + k, which draws the same target as the original
+    /// ChemGymRL's `reset(seed=SEED + k)`. Prints the mean, min and max return per target. On
+    /// the extraction and distillation benches this is `gomdp chem extract` / `gomdp chem
+    /// distill` (same episodes, same output).
     #[command(alias = "react")]
     Run(RunArgs),
     /// Replay a JSON list of actions from a seed and print the episode as JSON.
     ///
-    /// The output has the return, the target, the reaction vessel after every step and the
-    /// final amount of every material in every vessel.
+    /// Reaction benches: the actions are vectors (`[[1, 1, 0, 0, 1], ...]`; one 9-vector for a
+    /// bandit); the output has `format_version`, `env`, `seed`, `target`, `episodic_return`,
+    /// `actions`, `reaction_vessel` (the reaction vessel after reset and after every step) and
+    /// `final_vessels` (the amount of every material in every vessel at the end).
+    ///
+    /// Extraction and distillation benches: the actions are discrete indices (`[25, 9, 39, 2,
+    /// 4, 4, 4, 4, 40]`); the output has `format_version`, `env`, `seed`, `data`, `target`,
+    /// `episodic_return`, `actions`, `initial_vessels` (every vessel after reset), `steps` (per
+    /// step: `step` from 1, `action`, `reward`, and `vessels`, every vessel after the step) and
+    /// `final_vessels`. A vessel is `label`, `temperature` (K), `filled_volume` (L) and
+    /// `materials` (`name`, `mol`).
+    ///
+    /// In both, the episode must end exactly with the last action (on the extraction and
+    /// distillation benches the last action index is the end action).
     Replay(ReplayArgs),
     /// List the materials of a data set (optionally with your own materials file).
     Materials(DataArgs),
@@ -66,15 +84,25 @@ impl DataName {
 /// Arguments of `gomdp chem run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// Reaction bench id.
+    /// Bench id.
     ///
-    /// One of GenWurtzReact-v2, GenWurtzReact-v0, FictReact-v2, FictReactBandit-v0,
-    /// FictReactBandit-v1 (with or without the `gomdp/` prefix).
+    /// Reaction benches: GenWurtzReact-v2, GenWurtzReact-v0, FictReact-v2, FictReactBandit-v0,
+    /// FictReactBandit-v1; extraction and distillation benches: GenWurtzExtract-v2,
+    /// WaterOilExtract-v0, GenWurtzDistill-v2 (with or without the `gomdp/` prefix).
     #[arg(long, value_name = "ID", default_value = "GenWurtzReact-v2")]
     env: String,
     /// Policy to run.
+    ///
+    /// The heuristic is the original's for the bench (none for the bandits); on the extraction
+    /// and distillation benches it is the action sequence of `--level`.
     #[arg(long, value_enum, default_value_t = PolicyName::Heuristic)]
     policy: PolicyName,
+    /// Heuristic level of the extraction and distillation benches.
+    ///
+    /// 2 or 3 (default 2), as in `gomdp chem extract`; an error on a reaction bench and with
+    /// the random policy.
+    #[arg(long, value_name = "LEVEL", value_parser = clap::value_parser!(u8).range(2..=3))]
+    level: Option<u8>,
     /// Number of episodes.
     #[arg(long, value_name = "N", default_value_t = 200)]
     episodes: u64,
@@ -85,20 +113,37 @@ pub struct RunArgs {
     #[arg(long, value_enum, default_value_t = DataName::Chemgymrl)]
     data: DataName,
     /// Plot the amounts of every material through the first episode to this PNG.
+    ///
+    /// Reaction benches only; the extraction and distillation benches take `--layers-plot`
+    /// and `--actions-plot`.
     #[arg(long, value_name = "PATH")]
     plot: Option<PathBuf>,
+    /// Plot vessel 0's layers over the first episode to this PNG.
+    ///
+    /// The 100-pixel layer image after reset and after every step (figure 6.3's form);
+    /// extraction and distillation benches only.
+    #[arg(long, value_name = "PATH")]
+    layers_plot: Option<PathBuf>,
+    /// Plot the first episode's action sequence to this PNG.
+    ///
+    /// Figures 6.11/6.13's form; extraction and distillation benches only.
+    #[arg(long, value_name = "PATH")]
+    actions_plot: Option<PathBuf>,
 }
 
 /// Arguments of `gomdp chem replay`.
 #[derive(Debug, Args)]
 pub struct ReplayArgs {
-    /// Reaction bench id.
+    /// Bench id (any id `gomdp chem run` takes).
     #[arg(long, value_name = "ID")]
     env: String,
     /// Reset seed.
     #[arg(long, value_name = "SEED")]
     seed: u64,
-    /// JSON file with the list of actions, e.g. `[[1, 1, 0, 0, 1], ...]`.
+    /// JSON file with the list of actions.
+    ///
+    /// Vectors for the reaction benches (`[[1, 1, 0, 0, 1], ...]`), action indices for the
+    /// extraction and distillation benches (`[25, 9, 39, 40]`).
     #[arg(long, value_name = "PATH")]
     actions: PathBuf,
     /// Data set of materials and reactions.
@@ -150,8 +195,46 @@ fn options(data: DataName) -> EnvOptions {
     EnvOptions::new().with("data", data.data_set().name())
 }
 
+/// Which kind of bench an `--env` id names.
+enum BenchId {
+    /// A reaction bench (driven by gomdp-chem's `ReactionEnv`).
+    Reaction,
+    /// An extraction or distillation bench.
+    Lab(LabBench),
+}
+
+fn bench_id(id: &str) -> anyhow::Result<BenchId> {
+    if let Some(lab) = LabBench::from_id(id) {
+        return Ok(BenchId::Lab(lab));
+    }
+    let bare = id.strip_prefix("gomdp/").unwrap_or(id);
+    if REACTION_BENCH_IDS.iter().any(|known| known.strip_prefix("gomdp/") == Some(bare)) {
+        return Ok(BenchId::Reaction);
+    }
+    let known: Vec<&str> = REACTION_BENCH_IDS.iter().map(|k| k.strip_prefix("gomdp/").unwrap_or(k)).chain(LAB_BENCH_IDS).collect();
+    anyhow::bail!("unknown bench `{id}`; known: {}", known.join(", "))
+}
+
+impl DataName {
+    fn lab(self) -> LabData {
+        match self {
+            DataName::Chemgymrl => LabData::Chemgymrl,
+            DataName::Corrected => LabData::Corrected,
+        }
+    }
+}
+
 fn run_episodes(args: &RunArgs) -> anyhow::Result<()> {
     anyhow::ensure!(args.episodes > 0, "the number of episodes must be positive");
+    match bench_id(&args.env)? {
+        BenchId::Lab(lab) => return run_lab_episodes(args, lab),
+        BenchId::Reaction => {
+            let lab_only = [("--level", args.level.is_some()), ("--layers-plot", args.layers_plot.is_some()), ("--actions-plot", args.actions_plot.is_some())];
+            if let Some((option, _)) = lab_only.iter().find(|(_, given)| *given) {
+                anyhow::bail!("{option} applies to the extraction and distillation benches, not to the reaction bench {}", args.env);
+            }
+        }
+    }
     let mut env = ReactionEnv::make(&args.env, &options(args.data)).with_context(|| format!("building {}", args.env))?;
     let dim = gomdp_core::Env::action_space(&env).flat_dim();
     let bar = ProgressBar::new(args.episodes);
@@ -193,11 +276,39 @@ fn run_episodes(args: &RunArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `gomdp chem run` on an extraction or distillation bench: `gomdp chem extract|distill`'s episodes.
+fn run_lab_episodes(args: &RunArgs, lab: LabBench) -> anyhow::Result<()> {
+    anyhow::ensure!(args.plot.is_none(), "--plot draws the reaction benches' amounts; {} takes --layers-plot or --actions-plot", args.env);
+    let policy = match args.policy {
+        PolicyName::Heuristic => LabPolicy::Heuristic,
+        PolicyName::Random => {
+            anyhow::ensure!(args.level.is_none(), "--level sets the heuristic's level; it does nothing with the random policy on {}", args.env);
+            LabPolicy::Random
+        }
+    };
+    run_bench_episodes(&LabRun {
+        bench: lab,
+        policy,
+        level: args.level.unwrap_or(2),
+        actions: None,
+        episodes: args.episodes,
+        seed: args.seed,
+        data: args.data.lab(),
+        layers_plot: args.layers_plot.as_deref(),
+        actions_plot: args.actions_plot.as_deref(),
+    })
+}
+
 fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
+    let kind = bench_id(&args.env)?;
     let text = std::fs::read_to_string(&args.actions).with_context(|| format!("reading {}", args.actions.display()))?;
+    if let BenchId::Lab(lab) = kind {
+        let actions = parse_action_indices(&text, &args.actions.display().to_string())?;
+        return replay_bench(lab, args.data.lab(), args.seed, &actions);
+    }
     let actions: Vec<Vec<f32>> = serde_json::from_str(&text).with_context(|| format!("{} must hold a JSON list of actions (lists of numbers)", args.actions.display()))?;
     let trace = replay(&args.env, &options(args.data), args.seed, &actions)?;
-    println!("{}", serde_json::to_string_pretty(&trace)?);
+    writeln!(std::io::stdout().lock(), "{}", serde_json::to_string_pretty(&trace)?)?;
     Ok(())
 }
 
