@@ -468,35 +468,33 @@ impl EulerReactor {
         }
         let n_values = S + bi.constants.len();
         let peak = values[..n_values].iter().copied().fold(0.0f64, f64::max);
-        let mut live = Live { u: [0; R], v: [0; R], k: [0.0; R], len: 0 };
+        let mut live = Live { terms: [(0, 0, 0.0, 0.0); R], len: 0 };
         // With a_r = ±1 the sign goes into the rate constant: (a·k·c_u)·c_v = a·((k·c_u)·c_v)
         // exactly, one multiplication less per sub-step.
         let unit = ex.coeff.iter().all(|a| a.abs() == 1.0);
-        let mut coeff = [0.0f64; R];
         for r in 0..R {
             if !k[r].is_finite() {
                 return None;
             }
             let dead = (bi.u[r] >= S && values[bi.u[r]] == 0.0) || (bi.v[r] >= S && values[bi.v[r]] == 0.0);
             if !dead {
-                let l = live.len;
-                (live.u[l], live.v[l]) = (bi.u[r], bi.v[r]);
-                (live.k[l], coeff[l]) = if unit { (ex.coeff[r] * k[r], 1.0) } else { (k[r], ex.coeff[r]) };
+                let (rate_constant, coeff) = if unit { (ex.coeff[r] * k[r], 1.0) } else { (k[r], ex.coeff[r]) };
+                live.terms[live.len] = (bi.u[r], bi.v[r], rate_constant, coeff);
                 live.len += 1;
             }
         }
         let start = ExtentRun { stats: IntegrationStats::default(), changing: std::array::from_fn(|s| values[s]), peak };
         let (live, values) = (&live, &values);
         let run = match (live.len, unit) {
-            (0, _) => self.run_extent::<0, true, R, S>(live, &coeff, values, start, duration),
-            (1, true) => self.run_extent::<1, true, R, S>(live, &coeff, values, start, duration),
-            (2, true) => self.run_extent::<2, true, R, S>(live, &coeff, values, start, duration),
-            (3, true) => self.run_extent::<3, true, R, S>(live, &coeff, values, start, duration),
-            (_, true) => self.run_extent::<R, true, R, S>(live, &coeff, values, start, duration),
-            (1, false) => self.run_extent::<1, false, R, S>(live, &coeff, values, start, duration),
-            (2, false) => self.run_extent::<2, false, R, S>(live, &coeff, values, start, duration),
-            (3, false) => self.run_extent::<3, false, R, S>(live, &coeff, values, start, duration),
-            (_, false) => self.run_extent::<R, false, R, S>(live, &coeff, values, start, duration),
+            (0, _) => self.run_extent::<0, true, R, S>(live, values, start, duration),
+            (1, true) => self.run_extent::<1, true, R, S>(live, values, start, duration),
+            (2, true) => self.run_extent::<2, true, R, S>(live, values, start, duration),
+            (3, true) => self.run_extent::<3, true, R, S>(live, values, start, duration),
+            (_, true) => self.run_extent::<R, true, R, S>(live, values, start, duration),
+            (1, false) => self.run_extent::<1, false, R, S>(live, values, start, duration),
+            (2, false) => self.run_extent::<2, false, R, S>(live, values, start, duration),
+            (3, false) => self.run_extent::<3, false, R, S>(live, values, start, duration),
+            (_, false) => self.run_extent::<R, false, R, S>(live, values, start, duration),
         }?;
         // Every rate is at most k_max·peak² and every sum at most R times that (to rounding):
         // when that bound is finite, no sum was inf or NaN and no left-out rate was anything
@@ -514,13 +512,12 @@ impl EulerReactor {
     }
 
     /// The sub-steps of [`EulerReactor::integrate_extent`] with the first `L` reactions of
-    /// `live` (coefficients `coeff` unless `UNIT`), in [`AdaptiveEuler::integrate`]'s order of
+    /// `live` (times their coefficients unless `UNIT`), in [`AdaptiveEuler::integrate`]'s order of
     /// operations. The changing species stay in registers: the factors are picked by slot.
     #[inline(always)]
     fn run_extent<const L: usize, const UNIT: bool, const R: usize, const S: usize>(
         &self,
         live: &Live<R>,
-        coeff: &[f64; R],
         values: &[f64; FUSED_SPECIES],
         start: ExtentRun<S>,
         duration: f64,
@@ -540,9 +537,9 @@ impl EulerReactor {
             }
             // Σ_r a_r·rate_r over the live reactions, in reaction order.
             let mut sum = 0.0f64;
-            for l in 0..L {
-                let rate = live.k[l] * pick(live.u[l], &c, values) * pick(live.v[l], &c, values);
-                let term = if UNIT { rate } else { coeff[l] * rate };
+            for (l, &(u, v, rate_constant, coeff)) in live.terms[..L].iter().enumerate() {
+                let rate = rate_constant * pick(u, &c, values) * pick(v, &c, values);
+                let term = if UNIT { rate } else { coeff * rate };
                 sum = if l == 0 { term } else { sum + term };
             }
             if sum == 0.0 {
@@ -599,7 +596,7 @@ impl EulerReactor {
     /// The remaining sub-steps once the amounts are at rest (ratio 0), from the current one;
     /// `None` past the sub-step limit.
     fn finish_at_rest(&self, mut factor: f64, mut left: f64, ddt: f64, mut stats: IntegrationStats) -> Option<IntegrationStats> {
-        if !(factor > 0.0) {
+        if factor.is_nan() || factor <= 0.0 {
             return None;
         }
         loop {
@@ -624,11 +621,9 @@ impl EulerReactor {
 }
 
 /// The reactions of a [`SingleExtent`] step whose rates are not identically 0: value slots of
-/// the two factors and rate constant (times a_r = ±1 when all are); the first `len` are used.
+/// the two factors, rate constant (times a_r when all a_r are ±1) and a_r; the first `len`.
 struct Live<const R: usize> {
-    u: [usize; R],
-    v: [usize; R],
-    k: [f64; R],
+    terms: [(usize, usize, f64, f64); R],
     len: usize,
 }
 
