@@ -54,9 +54,10 @@ fn bench_env(c: &mut Criterion, name: &str, env: &mut dyn Env) {
 /// each step of random GenWurtzExtract-v2 episodes, the three working vessels and the stock
 /// vessel the step poured from, if any (the vessels a step mixes), each mixed as its slot's next
 /// call (so work arrays carry over from the same vessel's previous mix, as in the bench) with
-/// t = 0.01 (settling, most calls), −0.4 (shaking), 0.16 or 0.
+/// t in the proportions of the bench's calls: 0.01 (settling after an action), 0 (after a stock
+/// pour or a settle action; 38 % of calls), −0.4 (shaking) and 0.16 (a settle action).
 fn bench_mix(c: &mut Criterion) {
-    const TIMES: [f64; 8] = [0.01, 0.01, 0.01, -0.4, 0.01, 0.16, 0.0, 0.01];
+    const TIMES: [f64; 16] = [0.01, 0.0, 0.01, 0.0, 0.01, -0.4, 0.0, 0.01, 0.01, 0.0, 0.16, 0.0, 0.01, 0.01, 0.0, 0.01];
     let mut env = ExtractBench::new(ExtractKind::WurtzV2, &ExtractConfig::new(DataSet::ChemGymRL)).unwrap();
     let mut obs = vec![0.0f32; env.observation_space().flat_dim()];
     let mut steps: Vec<(Vec<(usize, LayeredVessel)>, f64)> = Vec::new();

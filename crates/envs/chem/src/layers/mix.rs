@@ -22,13 +22,14 @@ impl LayerState {
     ///
     /// Same bits as [`LayerState::mix_reference`] in every output (tested on random vessels and
     /// along episodes): the same floating-point operations in the same order, with the
-    /// per-call bookkeeping taken out. Work arrays live on the stack (vessels with more than
-    /// 7 solvents or 23 layers or 16 solute rows take the reference), material names compare
-    /// without a `memcmp` call, the density order and contrasts are kept while the densities
-    /// are bit for bit unchanged, `ln` runs only for the layers whose T is used (misc layers take
-    /// the air's), `ln`/`exp` of a layer whose argument is bit for bit the previous call's are
-    /// reused, `exp` of arguments below −1000 is 0 without a call, and the settling factor
-    /// (25·5·t)^1.5 is computed once per call instead of once per solute.
+    /// per-call bookkeeping taken out. The work arrays are fixed-size and allocated once per
+    /// layer state (vessels with more than 8 solvents, 16 solute rows or 23 solvents and
+    /// portions together take the reference); name lookups compare lengths first and bytes
+    /// without a `memcmp` call; each layer's density is looked up once; the density order and
+    /// contrasts are kept while the densities are bit for bit unchanged; `ln` runs only for the
+    /// layers whose T is used (misc layers take the air's); `exp` of arguments below −1000 is 0
+    /// without a call; the settling factor (25·5·t)^1.5 is computed once per call instead of
+    /// once per solute; a change of solvents remaps the arrays without allocating.
     pub fn mix(&mut self, vessel: &mut Vessel, t: f64) -> Result<()> {
         if vessel.ignore_layout {
             return Ok(());
@@ -38,7 +39,7 @@ impl LayerState {
             return Err(Error::InvalidArgument { what: "mixing time", value: t.to_string() });
         }
         if !same_names(vessel.solvents(), &self.solvents) {
-            self.sync_solvents(vessel);
+            self.sync_solvents_in_place(vessel);
         }
         let fits = vessel.solvents().len() <= MAX_SOLVENTS
             && vessel.solvents().len() + vessel.portions().len() < MAX_LAYERS
@@ -54,17 +55,26 @@ impl LayerState {
         let e3 = f32r(1e-3);
         let scaling = f32r(1e-2);
         let t_scale = 25.0;
-        let arrays = &mut **self.scratch.mix.fast.get_or_insert_with(Box::default);
-        let FastArrays { idx, solvent_mols, v, dens, lpol, rows, s_amt, s, sf, time, dt, g, weights, st, st0, v_layer, positions, memo } = arrays;
-        let MixMemo { ln: ln_memo, exp: exp_memo, density } = memo;
+        if self.scratch.mix.fast.is_none() {
+            self.scratch.mix.fast = Some(Box::default());
+        }
+        let Some(arrays) = self.scratch.mix.fast.as_deref_mut() else { return self.mix_reference(vessel, t) };
+        let FastArrays { idx, name_lens, solvent_mols, v, dens, lpol, rows, s_amt, s, sf, time, dt, g, weights, st, st0, v_layer, positions, density } = arrays;
 
         // Layer materials: solvents, then misc (undissolved non-solvents), then air.
         let portions = vessel.portions();
         let solvents = vessel.solvents();
+        // Lookups by name (the first portion of that name, as `Vessel::portion`) scan the name
+        // lengths first.
+        for (len, p) in name_lens.iter_mut().zip(portions) {
+            *len = p.material.name.len();
+        }
+        let name_lens = &name_lens[..portions.len()];
+        let find = |name: &str| (0..name_lens.len()).find(|&i| name_lens[i] == name.len() && same_bytes(portions[i].material.name.as_bytes(), name.as_bytes()));
         let mut n = 0;
         for (k, name) in solvents.iter().enumerate() {
             solvent_mols[k] = 0.0;
-            if let Some(i) = portions.iter().position(|p| same_name(&p.material.name, name)) {
+            if let Some(i) = find(name) {
                 solvent_mols[k] = portions[i].mol;
                 idx[n] = i;
                 n += 1;
@@ -81,16 +91,17 @@ impl LayerState {
         let idx = &idx[..n];
         let n_layers = n + 1;
         let last = n;
-        for (vj, &i) in v.iter_mut().zip(idx) {
-            *vj = portions[i].litres();
+        for j in 0..n {
+            // `Portion::litres` (1e-3·n·M/ρ) with ρ looked up once.
+            let (mol, m) = (portions[idx[j]].mol, &portions[idx[j]].material);
+            let rho = m.current_density();
+            v[j] = 1e-3 * mol * m.molar_mass / rho;
+            dens[j] = f32r(rho * 1000.0);
         }
         let filled: f64 = v[..n].iter().sum();
         v[last] = vessel.volume - filled;
         let v = &mut v[..n_layers];
         v.iter_mut().for_each(|x| *x = f32r(*x));
-        for (dj, &i) in dens.iter_mut().zip(idx) {
-            *dj = f32r(portions[i].material.current_density() * 1000.0);
-        }
         dens[last] = f32r(AIR_DENSITY);
         let dens = &dens[..n_layers];
         self.colors.clear();
@@ -108,11 +119,14 @@ impl LayerState {
         // Solutes, in the solute table's order; their partition is `s_amt` (row-major, n_solv).
         let mut n_rows = 0;
         for (r, (name, cells)) in vessel.solute_table().iter().enumerate() {
-            if let Some(p) = portions.iter().find(|p| same_name(&p.material.name, name)) {
-                rows[n_rows] = (r, f32r(p.material.polarity), f32r(p.material.litres(1.0)));
-                for (j, dst) in s_amt[n_rows * n_solv..(n_rows + 1) * n_solv].iter_mut().enumerate() {
-                    *dst = cells.get(j).map_or(0.0, |x| f32r(*x));
+            if let Some(i) = find(name) {
+                let m = &portions[i].material;
+                rows[n_rows] = (r, f32r(m.polarity), f32r(m.litres(1.0)));
+                let (row, kept) = (&mut s_amt[n_rows * n_solv..(n_rows + 1) * n_solv], cells.len().min(n_solv));
+                for j in 0..kept {
+                    row[j] = f32r(cells[j]);
                 }
+                row[kept..].iter_mut().for_each(|x| *x = 0.0);
                 n_rows += 1;
             }
         }
@@ -164,15 +178,15 @@ impl LayerState {
         let sf = &sf[..n_layers];
         let si = vtot / MAXVAR;
         // T of the solvents and the air; misc layers take the air's, scaled by their contrast.
-        let time_of = |j: usize, ln: &mut Memo| {
+        let time_of = |j: usize| {
             let sj = s[j].max(sf[j] + tol).min(si - tol);
             let ratio = ((si - sf[j]) / (sj - sf[j])).max(1.0);
-            (ln.ln(ratio) / 2.0).sqrt() * vtot
+            (ratio.ln() / 2.0).sqrt() * vtot
         };
         for j in 0..n_solv {
-            time[j] = time_of(j, &mut ln_memo[j]);
+            time[j] = time_of(j);
         }
-        let t_air = time_of(last, &mut ln_memo[last]);
+        let t_air = time_of(last);
         let diff_air = diff[last];
         for j in n_solv..n_layers {
             time[j] = t_air / diff_air * diff[j];
@@ -193,7 +207,7 @@ impl LayerState {
         }
         for j in 0..n_layers {
             let tj = (time[j] + dt[j]).max(0.0);
-            g[j] = exp_memo[j].exp(-2.0 * (tj / vtot).powi(2));
+            g[j] = exp_or_zero(-2.0 * (tj / vtot).powi(2));
         }
         let g = &g[..n_layers];
 
@@ -295,11 +309,42 @@ impl LayerState {
         // Write the new partition back.
         let table = vessel.solute_table_mut();
         for (k, &(r, _, _)) in rows.iter().enumerate() {
-            for (dst, src) in table[r].1.iter_mut().zip(&s_amt[k * n_solv..(k + 1) * n_solv]) {
-                *dst = *src;
-            }
+            let cells = &mut table[r].1;
+            let kept = cells.len().min(n_solv);
+            cells[..kept].copy_from_slice(&s_amt[k * n_solv..k * n_solv + kept]);
         }
         Ok(())
+    }
+
+    /// `sync_solvents` without allocating (the same arrays: per-solvent variances and
+    /// previous volumes follow their solvent by name, new solvents start at 0, the last entry is
+    /// kept, and positions restart at 0 unless the set of solvents is unchanged).
+    fn sync_solvents_in_place(&mut self, vessel: &Vessel) {
+        let current = vessel.solvents();
+        if current.len() > MAX_SOLVENTS {
+            self.sync_solvents(vessel);
+            return;
+        }
+        let old = &self.solvents;
+        let same_set = current.len() == old.len() && current.iter().all(|s| old.iter().any(|n| same_name(n, s)));
+        let n = current.len();
+        let (mut variances, mut prev_volumes) = ([0.0f64; MAX_SOLVENTS + 1], [0.0f64; MAX_SOLVENTS + 1]);
+        for (k, name) in current.iter().enumerate() {
+            let at = old.iter().position(|o| same_name(o, name));
+            variances[k] = at.and_then(|i| self.variances.get(i).copied()).unwrap_or(0.0);
+            prev_volumes[k] = at.and_then(|i| self.prev_volumes.get(i).copied()).unwrap_or(0.0);
+        }
+        variances[n] = self.variances.last().copied().unwrap_or(0.0);
+        prev_volumes[n] = self.prev_volumes.last().copied().unwrap_or(0.0);
+        self.variances.clear();
+        self.variances.extend_from_slice(&variances[..=n]);
+        self.prev_volumes.clear();
+        self.prev_volumes.extend_from_slice(&prev_volumes[..=n]);
+        if !same_set {
+            self.positions.clear();
+            self.positions.resize(n + 1, 0.0);
+        }
+        current.clone_into(&mut self.solvents);
     }
 
     /// [`LayerState::mix`] with the implementation `kernels` picks: [`Kernels::Fast`] is
@@ -568,8 +613,13 @@ fn exp_or_zero(x: f64) -> f64 {
 
 /// `a == b` for material names, comparing the usual short names in 8-byte words instead of
 /// calling `memcmp`.
+#[inline]
 fn same_name(a: &str, b: &str) -> bool {
-    let (a, b) = (a.as_bytes(), b.as_bytes());
+    a.len() == b.len() && same_bytes(a.as_bytes(), b.as_bytes())
+}
+
+/// `a == b` for byte strings.
+fn same_bytes(a: &[u8], b: &[u8]) -> bool {
     let n = a.len();
     if n != b.len() {
         return false;
@@ -585,45 +635,6 @@ fn same_names(a: &[String], b: &[String]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| same_name(x, y))
 }
 
-/// The last argument and value of one function for one layer slot: a pure memo (a value is
-/// reused only for a bit-identical argument, so it never depends on which vessel was mixed
-/// before).
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Memo {
-    arg: u64,
-    value: f64,
-    known: bool,
-}
-
-impl Memo {
-    const EMPTY: Memo = Memo { arg: 0, value: 0.0, known: false };
-
-    /// `x.ln()`, reused when `x` is the last argument.
-    fn ln(&mut self, x: f64) -> f64 {
-        if !(self.known && self.arg == x.to_bits()) {
-            *self = Memo { arg: x.to_bits(), value: x.ln(), known: true };
-        }
-        self.value
-    }
-
-    /// `exp_or_zero(x)`, reused when `x` is the last argument.
-    fn exp(&mut self, x: f64) -> f64 {
-        if !(self.known && self.arg == x.to_bits()) {
-            *self = Memo { arg: x.to_bits(), value: exp_or_zero(x), known: true };
-        }
-        self.value
-    }
-}
-
-/// Memos of the fast `mix`, one slot per layer: `ln` of the variance ratio, `exp` of the
-/// settling factor, and the density order and contrasts of the last densities.
-#[derive(Debug, Clone)]
-pub(super) struct MixMemo {
-    ln: [Memo; MAX_LAYERS],
-    exp: [Memo; MAX_LAYERS],
-    density: DensityMemo,
-}
-
 /// The density order and contrasts of the last densities seen.
 #[derive(Debug, Clone)]
 struct DensityMemo {
@@ -632,13 +643,6 @@ struct DensityMemo {
     n_dens: usize,
     order: [usize; MAX_LAYERS],
     diff: [f64; MAX_LAYERS],
-}
-
-impl Default for MixMemo {
-    fn default() -> MixMemo {
-        let density = DensityMemo { dens: [0; MAX_LAYERS], n_dens: usize::MAX, order: [0; MAX_LAYERS], diff: [0.0; MAX_LAYERS] };
-        MixMemo { ln: [Memo::EMPTY; MAX_LAYERS], exp: [Memo::EMPTY; MAX_LAYERS], density }
-    }
 }
 
 impl DensityMemo {
@@ -680,6 +684,7 @@ impl DensityMemo {
 #[derive(Debug, Clone)]
 pub(super) struct FastArrays {
     idx: [usize; MAX_LAYERS],
+    name_lens: [usize; MAX_LAYERS],
     solvent_mols: [f64; MAX_SOLVENTS],
     v: [f64; MAX_LAYERS],
     dens: [f64; MAX_LAYERS],
@@ -696,7 +701,7 @@ pub(super) struct FastArrays {
     st0: [f64; MAX_SOLVENTS],
     v_layer: [f64; MAX_LAYERS],
     positions: [f64; MAX_LAYERS],
-    memo: MixMemo,
+    density: DensityMemo,
 }
 
 impl Default for FastArrays {
@@ -704,6 +709,7 @@ impl Default for FastArrays {
         let (layers, solvents) = ([0.0; MAX_LAYERS], [0.0; MAX_SOLVENTS]);
         FastArrays {
             idx: [0; MAX_LAYERS],
+            name_lens: [0; MAX_LAYERS],
             solvent_mols: solvents,
             v: layers,
             dens: layers,
@@ -720,7 +726,7 @@ impl Default for FastArrays {
             st0: solvents,
             v_layer: layers,
             positions: layers,
-            memo: MixMemo::default(),
+            density: DensityMemo { dens: [0; MAX_LAYERS], n_dens: usize::MAX, order: [0; MAX_LAYERS], diff: [0.0; MAX_LAYERS] },
         }
     }
 }
@@ -969,10 +975,6 @@ mod tests {
         for x in [-1000.0, -1000.0 - 1e-10, f64::NEG_INFINITY, -f64::MAX, f64::NAN, -0.0, 0.0] {
             assert_eq!(exp_or_zero(x).to_bits(), x.exp().to_bits(), "{x}");
         }
-        // The memos start empty: the first value is always computed.
-        let (mut ln, mut exp) = (Memo::EMPTY, Memo::EMPTY);
-        assert_eq!((ln.ln(0.0), exp.exp(0.0)), (f64::NEG_INFINITY, 1.0));
-        assert_eq!((ln.ln(2.0), ln.ln(2.0), exp.exp(1.0)), (2f64.ln(), 2f64.ln(), 1f64.exp()));
     }
 
     #[test]
