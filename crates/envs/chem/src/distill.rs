@@ -833,7 +833,12 @@ impl DistillBench {
         let slot = 2 * self.target + usize::from(second);
         if self.templates[slot].is_none() {
             let bv = self.build(&self.targets[self.target], second)?;
-            self.templates[slot] = Some(vec![LayeredVessel::new(bv), LayeredVessel::new(self.fresh("Beaker 1")), LayeredVessel::new(self.fresh("Beaker 2"))]);
+            let mut template = vec![LayeredVessel::new(bv), LayeredVessel::new(self.fresh("Beaker 1")), LayeredVessel::new(self.fresh("Beaker 2"))];
+            // Every episode's first images are drawn from these states.
+            for vessel in &mut template {
+                vessel.prepare_first_image()?;
+            }
+            self.templates[slot] = Some(template);
         }
         if let Some(template) = &self.templates[slot] {
             self.vessels.clone_from(template);

@@ -1052,7 +1052,7 @@ mod tests {
     }
 
     #[test]
-    fn extraction_resets_draw_their_first_image_from_the_template_table() {
+    fn bench_resets_draw_their_first_image_from_the_template_table() {
         use crate::{DataSet, ExtractBench, ExtractConfig, ExtractKind};
         for kind in [ExtractKind::WurtzV2, ExtractKind::WaterOilV0] {
             let mut bench = ExtractBench::new(kind, &ExtractConfig::new(DataSet::ChemGymRL)).unwrap();
@@ -1063,6 +1063,16 @@ mod tests {
                 let ev = &bench.vessels()[0].layers;
                 assert!(ev.scratch.image.table_pixels > 0, "{kind:?} seed {seed}: {ev:?}");
             }
+        }
+        // The distillation bench's boil vessel too (the `chemgymrl` data: its reset does not
+        // react before the first image).
+        let mut bench = crate::DistillBench::new(&crate::DistillConfig::new(DataSet::ChemGymRL)).unwrap();
+        let mut obs = vec![0.0; 3 * 130];
+        for seed in 0..4 {
+            bench.reset_state(Some(seed)).unwrap();
+            bench.observe(&mut obs).unwrap();
+            let bv = &bench.vessels()[0].layers;
+            assert!(bv.scratch.image.table_pixels > 0, "DiT seed {seed}: {bv:?}");
         }
     }
 
