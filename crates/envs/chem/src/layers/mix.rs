@@ -962,6 +962,50 @@ mod tests {
     }
 
     #[test]
+    fn solvent_changes_remap_the_arrays_like_sync_solvents() {
+        // Old and new solvent lists (subsets in any order, including the same set reordered; old
+        // lists with a duplicate), with arrays of any length, remapped both ways.
+        let cat = Catalog::builtin(DataSet::ChemGymRL).unwrap();
+        let names = ["H2O", "C6H14", "diethyl ether", "ethyl acetate", "ethoxyethane"];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let pick = |rng: &mut rand_chacha::ChaCha8Rng| -> Vec<String> {
+            let mut list: Vec<String> = names.iter().filter(|_| rng.random_bool(0.5)).map(|s| (*s).to_owned()).collect();
+            for k in (1..list.len()).rev() {
+                list.swap(k, rng.random_range(0..=k));
+            }
+            if rng.random_bool(0.05) && !list.is_empty() {
+                list.push(list[0].clone());
+            }
+            list
+        };
+        let mut n_same_set = 0;
+        for case in 0..5000 {
+            let (old, new) = (pick(&mut rng), pick(&mut rng));
+            let mut state = LayerState::new(1.0);
+            state.solvents = old;
+            let values = |rng: &mut rand_chacha::ChaCha8Rng| (0..rng.random_range(0..7)).map(|_| rng.random_range(0.0..1.0)).collect::<Vec<f64>>();
+            state.variances = values(&mut rng);
+            state.prev_volumes = values(&mut rng);
+            state.positions = values(&mut rng);
+            let mut vessel = Vessel::new("sync", 1.0);
+            for name in &new {
+                vessel.add(cat.material(name).unwrap(), 1.0).unwrap();
+            }
+            let new: Vec<String> = vessel.solvents().to_vec();
+            let mut slow = state.clone();
+            slow.sync_solvents(&vessel);
+            if same_names(&new, &state.solvents) {
+                continue;
+            }
+            n_same_set += usize::from(new.len() == state.solvents.len() && new.iter().all(|s| state.solvents.contains(s)));
+            let mut fast = state.clone();
+            fast.sync_solvents_in_place(&vessel);
+            assert_eq!((bits(&fast.variances), bits(&fast.prev_volumes), bits(&fast.positions), &fast.solvents), (bits(&slow.variances), bits(&slow.prev_volumes), bits(&slow.positions), &slow.solvents), "case {case}");
+        }
+        assert!(n_same_set > 30, "{n_same_set}");
+    }
+
+    #[test]
     fn exp_below_the_cut_is_zero_like_the_library() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         for k in 0..100_000 {
