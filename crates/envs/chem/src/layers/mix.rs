@@ -183,8 +183,8 @@ impl LayerState {
             let ratio = ((si - sf[j]) / (sj - sf[j])).max(1.0);
             (ratio.ln() / 2.0).sqrt() * vtot
         };
-        for j in 0..n_solv {
-            time[j] = time_of(j);
+        for (j, tj) in time[..n_solv].iter_mut().enumerate() {
+            *tj = time_of(j);
         }
         let t_air = time_of(last);
         let diff_air = diff[last];
@@ -773,7 +773,10 @@ mod tests {
 
     /// Every output of `mix`, as bits: the layer arrays, the solute variance, colours,
     /// materials and the vessel's solute table.
-    fn outputs(lv: &LayeredVessel) -> (Vec<Vec<u64>>, u64, Vec<u32>, Vec<String>, usize, Vec<String>, Vec<(String, Vec<u64>)>) {
+    /// Layer arrays, solute variance, colours, materials, solvent count, solvents, solute table.
+    type Outputs = (Vec<Vec<u64>>, u64, Vec<u32>, Vec<String>, usize, Vec<String>, Vec<(String, Vec<u64>)>);
+
+    fn outputs(lv: &LayeredVessel) -> Outputs {
         let l = &lv.layers;
         let arrays = vec![bits(&l.positions), bits(&l.variances), bits(&l.draw_variances), bits(&l.layer_volumes), bits(&l.prev_volumes)];
         let table = lv.vessel.solute_table().iter().map(|(name, row)| (name.clone(), bits(row))).collect();
