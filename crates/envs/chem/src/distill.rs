@@ -932,7 +932,7 @@ impl DiscreteBench for DistillBench {
                 (1, 0.01, s.vessel.pour_by_volume(&mut d.vessel, (a - 20) as f64 / 9.0)?, false)
             }
             30 => {
-                self.vessels[0].mix(0.0)?;
+                self.vessels[0].mix_with(0.0, self.kernels)?;
                 (0, 0.0, EventStatus::Done, true)
             }
             _ => return Err(Error::InvalidArgument { what: "distillation action", value: a.to_string() }),

@@ -413,7 +413,7 @@ impl DiscreteBench for ExtractBench {
 
     fn bench_apply(&mut self, a: usize) -> Result<(bool, f64)> {
         if a == 40 {
-            self.run(0, |bench| bench.vessels[0].mix(0.0).map(|()| EventStatus::Done), 0.0)?;
+            self.run(0, |bench| bench.vessels[0].mix_with(0.0, bench.kernels).map(|()| EventStatus::Done), 0.0)?;
             return Ok((true, 0.0));
         }
         let (block, k) = (a / 5, a % 5);
@@ -422,7 +422,7 @@ impl DiscreteBench for ExtractBench {
         let (src, dt, status) = match block {
             0 => (0, 0.01, self.between(0, 1, |s, t| s.drain_by_pixel(&mut t.vessel, 2 * (k + 1), mode))?),
             1 => (0, 0.01, {
-                self.vessels[0].mix(-amount)?;
+                self.vessels[0].mix_with(-amount, self.kernels)?;
                 EventStatus::Done
             }),
             2 => (1, 0.01, self.between(1, 0, |s, t| s.vessel.pour_by_volume(&mut t.vessel, amount))?),
@@ -433,7 +433,7 @@ impl DiscreteBench for ExtractBench {
             7 => {
                 let t = 32f64.powf(amount) / 200.0;
                 for v in 0..3 {
-                    self.vessels[v].mix(t)?;
+                    self.vessels[v].mix_with(t, self.kernels)?;
                     self.vessels[v].settle_and_draw_with(0.0, &mut self.layer_rng, self.kernels)?;
                 }
                 for v in 3..self.n_working {

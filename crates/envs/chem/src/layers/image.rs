@@ -479,12 +479,23 @@ impl LayeredVessel {
 /// taken at once (same result: the largest drops to the next largest, ties in index order).
 fn take_excess(n: &mut [i64], count: i64) {
     let mut left = count;
-    while left > 0 {
-        let m = (0..n.len()).fold(0, |m, j| if n[j] > n[m] { j } else { m });
-        let next = (0..n.len()).filter(|&j| j != m).map(|j| n[j]).max().unwrap_or(i64::MIN);
-        let step = if next < n[m] { (n[m] - next).min(left) } else { 1 };
-        n[m] -= step;
-        left -= step;
+    while left > 0 && !n.is_empty() {
+        // The k budgets tied at the largest value lose one each in index order (after the
+        // first loses one, the next is the first largest), so whole rounds go at once, down to
+        // the next value below.
+        let top = n.iter().copied().max().unwrap_or(0);
+        let k = n.iter().filter(|&&x| x == top).count() as i64;
+        let next = n.iter().copied().filter(|&x| x < top).max();
+        let rounds = next.map_or(i64::MAX, |v| top - v).min(left / k);
+        if rounds == 0 {
+            // A last partial round: the first `left` of the tied budgets.
+            for x in n.iter_mut().filter(|x| **x == top).take(left as usize) {
+                *x -= 1;
+            }
+            return;
+        }
+        n.iter_mut().filter(|x| **x == top).for_each(|x| *x -= rounds);
+        left -= rounds * k;
     }
 }
 
@@ -840,10 +851,20 @@ mod tests {
             }
             n
         };
-        for (n, count) in [(vec![50i64, 50, 30, 3], 30i64), (vec![1000, 7, -900], 907), (vec![40, 40, 40, 0], 20), (vec![5, 90, 12, 0], 7), (vec![13_156_500, 1, -13_156_400], 13_156_401)] {
+        for (n, count) in [(vec![50i64, 50, 30, 3], 30i64), (vec![1000, 7, -900], 907), (vec![40, 40, 40, 0], 20), (vec![5, 90, 12, 0], 7), (vec![13_156_500, 1, -13_156_400], 13_156_401), (vec![3_000_000, 3_000_000, -5_999_900], 5_999_999), (vec![7, 7, 7, 7], 6)] {
             let mut fast = n.clone();
             take_excess(&mut fast, count);
             assert_eq!(fast, slow(n.clone(), count), "{n:?} {count}");
+        }
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for case in 0..3000 {
+            let len = rng.random_range(1..=6usize);
+            let n: Vec<i64> = (0..len).map(|_| if rng.random_bool(0.3) { 40 } else { rng.random_range(-50..200) }).collect();
+            let count = rng.random_range(0..300);
+            let mut fast = n.clone();
+            take_excess(&mut fast, count);
+            assert_eq!(fast, slow(n.clone(), count), "case {case}: {n:?} {count}");
         }
     }
 
