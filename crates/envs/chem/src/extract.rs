@@ -103,7 +103,20 @@ pub struct ExtractBench {
     kernels: Kernels,
     /// The starting vessels of each target, built once ([`ExtractBench::build`] is
     /// deterministic); resets copy them into the current vessels' allocations.
-    templates: Vec<Option<Vec<LayeredVessel>>>,
+    templates: Vec<Option<Template>>,
+}
+
+/// A target's starting vessels, and the same vessels as the reset's observation finds them:
+/// each working vessel without an image mixed with t = 0 (what `observe` does before drawing
+/// its first image), its image's pixel table attached.
+#[derive(Debug, Clone)]
+struct Template {
+    vessels: Vec<LayeredVessel>,
+    observed: Vec<LayeredVessel>,
+    /// The working vessels whose first image the observation draws, in its order.
+    draws: Vec<usize>,
+    /// R of the starting vessels.
+    reward: f64,
 }
 
 fn ion(cat: &Catalog, name: &str, charge: f64, boiling_point: Option<f64>) -> Result<(Material, Arc<Material>)> {
@@ -264,6 +277,13 @@ impl ExtractBench {
     /// Resets with `seed` (target draw as `np.random.seed(seed); np.random.choice(targets)`; the
     /// layer image's MT19937 is seeded with the same seed; `None` continues both streams).
     pub fn reset_state(&mut self, seed: Option<u64>) -> Result<()> {
+        self.reset_from(seed, false)
+    }
+
+    /// [`ExtractBench::reset_state`], then, when `observed`, the observation's first images
+    /// drawn from the template's premixed vessels (the same vessels, images and draws as the
+    /// observation's mix with t = 0 and draw, without the mix).
+    fn reset_from(&mut self, seed: Option<u64>, observed: bool) -> Result<()> {
         if let Some(s) = seed {
             self.target_rng.reseed_pair(&mut self.layer_rng, s);
         }
@@ -276,18 +296,42 @@ impl ExtractBench {
             None => self.target_rng.choice(self.targets.len()),
         };
         if self.templates[self.target].is_none() {
-            let mut built = self.build(&self.targets[self.target])?;
-            // Every episode's first images are drawn from these states.
-            for vessel in &mut built[..self.n_working] {
-                vessel.prepare_first_image()?;
+            let template = self.template()?;
+            self.templates[self.target] = Some(template);
+        }
+        let Some(template) = &self.templates[self.target] else {
+            return Err(Error::Config("reset template missing".to_owned()));
+        };
+        if observed {
+            self.vessels.clone_from(&template.observed);
+            for &v in &template.draws {
+                self.vessels[v].layers.refresh_image(&mut self.layer_rng);
             }
-            self.templates[self.target] = Some(built);
+        } else {
+            self.vessels.clone_from(&template.vessels);
         }
-        if let Some(template) = &self.templates[self.target] {
-            self.vessels.clone_from(template);
-        }
-        self.clock.begin(self.reward_value());
+        self.clock.begin(template.reward);
         Ok(())
+    }
+
+    /// Builds the current target's [`Template`] (and leaves its vessels in `vessels`).
+    fn template(&mut self) -> Result<Template> {
+        let mut vessels = self.build(&self.targets[self.target])?;
+        let mut observed = vessels.clone();
+        let mut draws = Vec::new();
+        for v in 0..self.n_working {
+            // Every episode's first images are drawn from these states.
+            vessels[v].prepare_first_image()?;
+            let lv = &mut observed[v];
+            if lv.layers.image().is_none() && !lv.vessel.ignore_layout {
+                lv.mix(0.0)?;
+                lv.attach_image_table();
+                draws.push(v);
+            }
+        }
+        self.vessels.clone_from(&vessels);
+        let reward = self.reward_value();
+        Ok(Template { vessels, observed, draws, reward })
     }
 
     /// Starts an episode from given vessels (the lab's hand-over): `vessels[0]` becomes the
@@ -396,7 +440,8 @@ impl Env for ExtractBench {
     }
 
     fn reset_into(&mut self, seed: Option<u64>, obs: &mut [f32]) -> gomdp_core::Result<Info> {
-        self.reset_state(seed)?;
+        // The reference kernels take the plain way: mix and draw in `observe`.
+        self.reset_from(seed, self.kernels == Kernels::Fast)?;
         self.observe(obs)?;
         Ok(Info::new().with("target", InfoValue::Text(self.target().to_owned())))
     }
@@ -581,6 +626,38 @@ mod tests {
                 assert_eq!(r1.terminated, r2.terminated);
                 if r1.terminated {
                     break;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn premixed_resets_equal_a_reset_then_observe() {
+        // `reset_into` copies the template's premixed vessels and draws their images; the plain
+        // way resets and lets `observe` mix and draw: the same vessels, observations, reward
+        // and random streams (checked along a random episode after each reset).
+        for data in [DataSet::ChemGymRL, DataSet::Corrected] {
+            for kind in [ExtractKind::WurtzV2, ExtractKind::WaterOilV0] {
+                let mut fast = ExtractBench::new(kind, &ExtractConfig::new(data)).unwrap();
+                let mut plain = ExtractBench::new(kind, &ExtractConfig::new(data)).unwrap();
+                let dim = fast.observation_space().flat_dim();
+                let (mut o_fast, mut o_plain) = (vec![0.0f32; dim], vec![0.0f32; dim]);
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+                for seed in [Some(0), Some(1), None, Some(7), None, Some(12)] {
+                    fast.reset_into(seed, &mut o_fast).unwrap();
+                    plain.reset_state(seed).unwrap();
+                    plain.observe(&mut o_plain).unwrap();
+                    assert_eq!(o_fast, o_plain, "{kind:?} {data:?} seed {seed:?}");
+                    assert!(fast.vessels == plain.vessels, "{kind:?} {data:?} seed {seed:?}");
+                    for _ in 0..rng.random_range(0..40) {
+                        let a = Action::Discrete(rng.random_range(0..41));
+                        let (r1, r2) = (fast.step_into(&a, &mut o_fast).unwrap(), plain.step_into(&a, &mut o_plain).unwrap());
+                        assert_eq!((r1.reward.to_bits(), r1.terminated, r1.truncated), (r2.reward.to_bits(), r2.terminated, r2.truncated));
+                        assert_eq!(o_fast, o_plain, "{kind:?} {data:?} seed {seed:?}");
+                        if r1.terminated || r1.truncated {
+                            break;
+                        }
+                    }
                 }
             }
         }

@@ -466,11 +466,17 @@ impl LayeredVessel {
         }
         let mut probe = self.clone();
         probe.layers.mix(&mut probe.vessel, 0.0)?;
-        let l = &probe.layers;
+        probe.attach_image_table();
+        self.layers.image_table = probe.layers.image_table.take();
+        Ok(())
+    }
+
+    /// Attaches the pixel table of the current layer state (a template about to be drawn).
+    pub(crate) fn attach_image_table(&mut self) {
+        let l = &self.layers;
         if !l.layer_volumes.is_empty() {
             self.layers.image_table = Some(Arc::new(PixelTable::new(&l.layer_volumes, &l.positions, &l.draw_variances)));
         }
-        Ok(())
     }
 }
 
