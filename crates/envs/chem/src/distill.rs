@@ -10,7 +10,7 @@ use gomdp_core::{Action, Env, Info, InfoValue, Space, StepResult};
 
 use crate::catalog::{Catalog, DataSet};
 use crate::error::{Error, Result};
-use crate::extract::{DiscreteBench, EpisodeClock, dissolved_amount, pair, step_discrete};
+use crate::extract::{DiscreteBench, EpisodeClock, ResetTemplate, dissolved_amount, pair, step_discrete};
 use crate::integrator::{IntegrationStats, Integrator, OdeSystem};
 use crate::layers::{Kernels, LayeredVessel, settle_working, write_image};
 use crate::legacy_rng::LegacyRng;
@@ -706,7 +706,7 @@ pub struct DistillBench {
     kernels: Kernels,
     /// The starting vessels per (target, second material), built once ([`DistillBench::build`]
     /// is deterministic); resets copy them into the current vessels' allocations.
-    templates: Vec<Option<Vec<LayeredVessel>>>,
+    templates: Vec<Option<ResetTemplate>>,
     /// Per vessel, the salt reactions' rate constants at its last temperature.
     rate_caches: Vec<RateCache>,
 }
@@ -820,6 +820,14 @@ impl DistillBench {
     /// Resets with `seed`: target and second-material coin from `np.random.seed(seed)`'s stream,
     /// layer image stream seeded with the same seed (`None` continues both).
     pub fn reset_state(&mut self, seed: Option<u64>) -> Result<()> {
+        self.reset_from(seed, false)
+    }
+
+    /// [`DistillBench::reset_state`], then, when `observed`, the first observation's images
+    /// drawn from the template's vessels as that observation finds them (see
+    /// [`ResetTemplate`]): the same vessels, reward, images and draws, without the mixes and
+    /// the corrected data's first reaction step.
+    fn reset_from(&mut self, seed: Option<u64>, observed: bool) -> Result<()> {
         if let Some(s) = seed {
             self.target_rng.reseed_pair(&mut self.layer_rng, s);
         }
@@ -832,18 +840,39 @@ impl DistillBench {
         let second = self.config.second_material.unwrap_or(coin);
         let slot = 2 * self.target + usize::from(second);
         if self.templates[slot].is_none() {
-            let bv = self.build(&self.targets[self.target], second)?;
-            let mut template = vec![LayeredVessel::new(bv), LayeredVessel::new(self.fresh("Beaker 1")), LayeredVessel::new(self.fresh("Beaker 2"))];
-            // Every episode's first images are drawn from these states.
-            for vessel in &mut template {
-                vessel.prepare_first_image()?;
-            }
+            let template = self.template(second)?;
             self.templates[slot] = Some(template);
         }
-        if let Some(template) = &self.templates[slot] {
-            self.vessels.clone_from(template);
+        let Some(template) = &self.templates[slot] else {
+            return Err(Error::Config("reset template missing".to_owned()));
+        };
+        if observed {
+            self.vessels.clone_from(&template.observed);
+            for &v in &template.draws {
+                self.vessels[v].layers.refresh_image(&mut self.layer_rng);
+            }
+            self.clock.begin(template.reward);
+            return Ok(());
         }
+        self.vessels.clone_from(&template.vessels);
         self.begin()
+    }
+
+    /// Builds the current target's [`ResetTemplate`] (its vessels after `begin` are left in
+    /// `vessels`).
+    fn template(&mut self, second: bool) -> Result<ResetTemplate> {
+        let bv = self.build(&self.targets[self.target], second)?;
+        let mut vessels = vec![LayeredVessel::new(bv), LayeredVessel::new(self.fresh("Beaker 1")), LayeredVessel::new(self.fresh("Beaker 2"))];
+        for vessel in &mut vessels {
+            // `reset_state` + `observe` draw their first images from these states (the
+            // `chemgymrl` data: no reaction step first).
+            vessel.prepare_first_image()?;
+        }
+        self.vessels.clone_from(&vessels);
+        self.begin()?;
+        let observed = self.vessels.clone();
+        let reward = self.reward_value();
+        ResetTemplate::new(vessels, observed, 3, reward)
     }
 
     /// Starts an episode from a given boil vessel (the lab's hand-over, unchanged); Beakers are
@@ -901,7 +930,8 @@ impl Env for DistillBench {
     }
 
     fn reset_into(&mut self, seed: Option<u64>, obs: &mut [f32]) -> gomdp_core::Result<Info> {
-        self.reset_state(seed)?;
+        // The reference kernels take the plain way: mix and draw in `observe`.
+        self.reset_from(seed, self.kernels == Kernels::Fast)?;
         self.observe(obs)?;
         Ok(Info::new().with("target", InfoValue::Text(self.target().to_owned())).with("salt", InfoValue::Bool(self.has_salt())))
     }
@@ -978,6 +1008,37 @@ mod tests {
     use rand::{RngExt, SeedableRng};
 
     use super::*;
+
+    #[test]
+    fn premixed_resets_equal_a_reset_then_observe() {
+        // `reset_into` copies the template as the first observation finds it and draws its
+        // images; the plain way resets (the corrected data's first reaction step included) and
+        // lets `observe` mix and draw: the same observations, rewards and streams along
+        // random episodes after each reset.
+        for data in [DataSet::ChemGymRL, DataSet::Corrected] {
+            let mut fast = DistillBench::new(&DistillConfig::new(data)).unwrap();
+            let mut plain = DistillBench::new(&DistillConfig::new(data)).unwrap();
+            let dim = fast.observation_space().flat_dim();
+            let (mut o_fast, mut o_plain) = (vec![0.0f32; dim], vec![0.0f32; dim]);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
+            for seed in [Some(0), Some(1), None, Some(2), Some(5), None, Some(9)] {
+                fast.reset_into(seed, &mut o_fast).unwrap();
+                plain.reset_state(seed).unwrap();
+                plain.observe(&mut o_plain).unwrap();
+                assert_eq!(o_fast, o_plain, "{data:?} seed {seed:?}");
+                assert!(fast.vessels() == plain.vessels(), "{data:?} seed {seed:?}");
+                for _ in 0..rng.random_range(0..30) {
+                    let a = Action::Discrete(rng.random_range(0..31));
+                    let (r1, r2) = (fast.step_into(&a, &mut o_fast).unwrap(), plain.step_into(&a, &mut o_plain).unwrap());
+                    assert_eq!((r1.reward.to_bits(), r1.terminated), (r2.reward.to_bits(), r2.terminated), "{data:?} seed {seed:?}");
+                    assert_eq!(o_fast, o_plain, "{data:?} seed {seed:?}");
+                    if r1.terminated || r1.truncated {
+                        break;
+                    }
+                }
+            }
+        }
+    }
 
     fn same_contents(a: &Vessel, b: &Vessel) -> bool {
         a.portions().len() == b.portions().len()

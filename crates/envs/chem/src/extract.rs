@@ -103,20 +103,7 @@ pub struct ExtractBench {
     kernels: Kernels,
     /// The starting vessels of each target, built once ([`ExtractBench::build`] is
     /// deterministic); resets copy them into the current vessels' allocations.
-    templates: Vec<Option<Template>>,
-}
-
-/// A target's starting vessels, and the same vessels as the reset's observation finds them:
-/// each working vessel without an image mixed with t = 0 (what `observe` does before drawing
-/// its first image), its image's pixel table attached.
-#[derive(Debug, Clone)]
-struct Template {
-    vessels: Vec<LayeredVessel>,
-    observed: Vec<LayeredVessel>,
-    /// The working vessels whose first image the observation draws, in its order.
-    draws: Vec<usize>,
-    /// R of the starting vessels.
-    reward: f64,
+    templates: Vec<Option<ResetTemplate>>,
 }
 
 fn ion(cat: &Catalog, name: &str, charge: f64, boiling_point: Option<f64>) -> Result<(Material, Arc<Material>)> {
@@ -314,24 +301,17 @@ impl ExtractBench {
         Ok(())
     }
 
-    /// Builds the current target's [`Template`] (and leaves its vessels in `vessels`).
-    fn template(&mut self) -> Result<Template> {
+    /// Builds the current target's [`ResetTemplate`] (and leaves its vessels in `vessels`).
+    fn template(&mut self) -> Result<ResetTemplate> {
         let mut vessels = self.build(&self.targets[self.target])?;
-        let mut observed = vessels.clone();
-        let mut draws = Vec::new();
-        for v in 0..self.n_working {
-            // Every episode's first images are drawn from these states.
-            vessels[v].prepare_first_image()?;
-            let lv = &mut observed[v];
-            if lv.layers.image().is_none() && !lv.vessel.ignore_layout {
-                lv.mix(0.0)?;
-                lv.attach_image_table();
-                draws.push(v);
-            }
+        let observed = vessels.clone();
+        for vessel in &mut vessels[..self.n_working] {
+            // `reset_state` + `observe` draw their first images from these states.
+            vessel.prepare_first_image()?;
         }
         self.vessels.clone_from(&vessels);
         let reward = self.reward_value();
-        Ok(Template { vessels, observed, draws, reward })
+        ResetTemplate::new(vessels, observed, self.n_working, reward)
     }
 
     /// Starts an episode from given vessels (the lab's hand-over): `vessels[0]` becomes the
@@ -508,6 +488,39 @@ impl DiscreteBench for ExtractBench {
             .with("outcome", InfoValue::Text(if ret > 0.0 { "success" } else { "failure" }.into()))
             .with("target", InfoValue::Text(target))
             .with("target_mol", InfoValue::Float(mol))
+    }
+}
+
+/// A bench's starting vessels for one target, and the same vessels as the reset's first
+/// observation finds them: after the bench's reset work (DiT's corrected first reaction step)
+/// and, for each working vessel without an image, the observation's mix with t = 0, with that
+/// image's pixel table attached. Resets copy `observed` and draw `draws`' images: the same
+/// vessels, images and draws as resetting and observing, without the mixes.
+#[derive(Debug, Clone)]
+pub(crate) struct ResetTemplate {
+    /// The starting vessels.
+    pub vessels: Vec<LayeredVessel>,
+    /// The vessels as the first observation draws them.
+    pub observed: Vec<LayeredVessel>,
+    /// The working vessels whose first image the observation draws, in its order.
+    pub draws: Vec<usize>,
+    /// R at the start of the episode.
+    pub reward: f64,
+}
+
+impl ResetTemplate {
+    /// `observed` from the vessels after the reset's work (`after`), the first `n_working`
+    /// observed.
+    pub fn new(vessels: Vec<LayeredVessel>, mut observed: Vec<LayeredVessel>, n_working: usize, reward: f64) -> Result<ResetTemplate> {
+        let mut draws = Vec::new();
+        for (v, lv) in observed.iter_mut().enumerate().take(n_working) {
+            if lv.layers.image().is_none() && !lv.vessel.ignore_layout {
+                lv.mix(0.0)?;
+                lv.attach_image_table();
+                draws.push(v);
+            }
+        }
+        Ok(ResetTemplate { vessels, observed, draws, reward })
     }
 }
 
