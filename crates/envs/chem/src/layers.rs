@@ -131,13 +131,28 @@ impl Clone for LayerState {
         self.colors.clone_from(&source.colors);
         self.materials.clone_from(&source.materials);
         self.n_solvents = source.n_solvents;
-        match (&mut self.image, &source.image) {
-            (Some(dst), Some(src)) => dst.clone_from(src),
-            (dst, src) => dst.clone_from(src),
+        // Buffers the source lacks are parked in the work arrays, not freed: a reset copies
+        // image-less templates over the last episode's vessels, which draw again at once.
+        if source.image.is_none() {
+            if let Some(old) = self.image.take() {
+                self.scratch.image.spare_image = old;
+            }
+        } else {
+            self.image.clone_from(&source.image);
         }
         self.indices.clone_from(&source.indices);
-        self.pending.clone_from(&source.pending);
-        self.pending_layers.clone_from(&source.pending_layers);
+        if source.pending.is_none() {
+            if let Some(old) = self.pending.take() {
+                self.scratch.image.draws = old;
+            }
+        } else {
+            self.pending.clone_from(&source.pending);
+        }
+        if source.pending_layers.is_none() {
+            self.drop_pending_layers();
+        } else {
+            self.pending_layers.clone_from(&source.pending_layers);
+        }
         self.lazy.clone_from(&source.lazy);
         self.image_table.clone_from(&source.image_table);
     }
@@ -258,7 +273,7 @@ impl LayerState {
             };
             self.image = Some(image);
             self.indices = indices;
-            self.pending_layers = None;
+            self.drop_pending_layers();
             self.scratch.image.draws = draws;
         }
     }
@@ -266,7 +281,19 @@ impl LayerState {
     /// Keeps the layer arrays a pending image was drawn from before a mix changes them.
     fn keep_pending_layers(&mut self) {
         if self.pending.is_some() && self.pending_layers.is_none() {
-            self.pending_layers = Some(Box::new((self.layer_volumes.clone(), self.positions.clone(), self.draw_variances.clone(), self.colors.clone())));
+            let mut kept = self.scratch.image.spare_layers.take().unwrap_or_default();
+            kept.0.clone_from(&self.layer_volumes);
+            kept.1.clone_from(&self.positions);
+            kept.2.clone_from(&self.draw_variances);
+            kept.3.clone_from(&self.colors);
+            self.pending_layers = Some(kept);
+        }
+    }
+
+    /// Forgets the pending image's layer arrays, keeping their allocation for the next one.
+    fn drop_pending_layers(&mut self) {
+        if let Some(kept) = self.pending_layers.take() {
+            self.scratch.image.spare_layers = Some(kept);
         }
     }
 

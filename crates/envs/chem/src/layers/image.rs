@@ -36,7 +36,7 @@ impl LayerState {
         if let Some(old) = self.pending.take() {
             self.scratch.image.draws = old;
         }
-        self.pending_layers = None;
+        self.drop_pending_layers();
         self.lazy = std::cell::OnceCell::new();
         if self.draws_every_pixel() {
             let mut draws = self.image_draws_buffer();
@@ -95,7 +95,7 @@ impl LayerState {
     /// many exact recomputations with a large one); returns the number of recomputed pixels.
     pub(super) fn refresh_image_margin(&mut self, rng: &mut impl UnitDraw, margin: f64) -> usize {
         let n_layers = self.layer_volumes.len();
-        let mut image = self.image.take().unwrap_or_else(|| Vec::with_capacity(LAYER_PIXELS));
+        let mut image = self.image.take().unwrap_or_else(|| std::mem::take(&mut self.scratch.image.spare_image));
         image.clear();
         self.indices.clear();
         if n_layers == 0 {
@@ -228,7 +228,7 @@ impl LayerState {
     /// [`LayerState::refresh_image_reference`] from any source of draws in [0, 1).
     fn refresh_image_reference_from(&mut self, rng: &mut impl UnitDraw) {
         self.pending = None;
-        self.pending_layers = None;
+        self.drop_pending_layers();
         self.lazy = std::cell::OnceCell::new();
         let a = &self.layer_volumes;
         let n_layers = a.len();
@@ -828,6 +828,9 @@ pub(super) struct ImageScratch {
     table_pixels: usize,
     /// Recycled buffer of a pending image's draws.
     pub(super) draws: Vec<f64>,
+    /// A recycled image buffer and pending-image layer arrays (see `LayerState::clone_from`).
+    pub(super) spare_image: Vec<f32>,
+    pub(super) spare_layers: Option<Box<super::ImageLayers>>,
 }
 
 impl ImageScratch {
