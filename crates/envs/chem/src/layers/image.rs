@@ -17,14 +17,21 @@ impl LayerState {
     /// per pixel until the top layer fills the rest).
     ///
     /// Same images, indices and draws as [`LayerState::refresh_image_reference`] (tested on
-    /// random states, on scripted rare draws and along episodes), computed with less work: the
-    /// Gaussians use a reciprocal of σ instead of a division (relative error ≈ 1e−12), the
-    /// cumulative pick compares A_j with (r − 1e−6)·S instead of dividing, the argmins are
-    /// recomputed only when their layer runs out of pixels, and nothing is allocated. Every
-    /// decision of a pixel (the clip at MINP, j_min's MINP and 1e−12 tests, ΣP against 1e−6,
-    /// the cumulative pick) is taken from these values only when it is at least a relative
-    /// 1e−8 of Σ|P| away from its threshold, 10⁴ times the worst error; otherwise the pixel is
-    /// recomputed with the reference's arithmetic. Only decisions leave the kernel (indices
+    /// random states, on scripted rare draws and along episodes), computed with less work. Each
+    /// pixel goes to the first of these that can decide it:
+    ///
+    /// 1. a pixel table (`PixelTable`) of the reference's own weights and shares, when the state is the one
+    ///    the table was computed for (a bench's reset template): exact by construction;
+    /// 2. the log-domain tier (`Margins::log_pick`): clipped, exhausted and lone layers need no
+    ///    `exp`, several live layers n − 1 of them;
+    /// 3. Gaussians with a reciprocal of σ instead of a division (relative error ≈ 1e−12) and a
+    ///    cumulative pick that compares A_j with (r − 1e−6)·S instead of dividing;
+    /// 4. the reference's arithmetic.
+    ///
+    /// Tiers 2 and 3 take a decision (the clip at MINP, j_min's MINP and 1e−12 tests, ΣP against
+    /// 1e−6, the cumulative pick) only when it is at least a relative 1e−8 away from its
+    /// threshold, 10⁴ times their worst error. The argmins are recomputed only when their layer
+    /// runs out of pixels, and nothing is allocated. Only decisions leave the kernel (indices
     /// and colours), so the outputs are the reference's exactly.
     ///
     /// An image no budget of which can run out within the 100 pixels (every budget negative
