@@ -509,8 +509,9 @@ pub(crate) struct ResetTemplate {
 }
 
 impl ResetTemplate {
-    /// `observed` from the vessels after the reset's work (`after`), the first `n_working`
-    /// observed.
+    /// The template of starting `vessels` whose state after the reset's own work is `observed`
+    /// (mixed here with t = 0 where the first observation will draw: its first `n_working`
+    /// vessels without an image) and whose starting R is `reward`.
     pub fn new(vessels: Vec<LayeredVessel>, mut observed: Vec<LayeredVessel>, n_working: usize, reward: f64) -> Result<ResetTemplate> {
         let mut draws = Vec::new();
         for (v, lv) in observed.iter_mut().enumerate().take(n_working) {
