@@ -485,7 +485,15 @@ impl EulerReactor {
         }
         let start = ExtentRun { stats: IntegrationStats::default(), changing: std::array::from_fn(|s| values[s]), peak };
         let (live, values) = (&live, &values);
-        let run = match (live.len, unit) {
+        let pair = if unit { DissolutionPair::find(live, values, &start.changing) } else { None };
+        let run = match (pair, live.len, unit) {
+            (Some(p), ..) => match (p.constant_first, p.equal_ions) {
+                (false, true) => self.run_pair::<false, true, S>(&p, start, duration),
+                (true, true) => self.run_pair::<true, true, S>(&p, start, duration),
+                (false, false) => self.run_pair::<false, false, S>(&p, start, duration),
+                (true, false) => self.run_pair::<true, false, S>(&p, start, duration),
+            },
+            (None, l, u) => match (l, u) {
             (0, _) => self.run_extent::<0, true, R, S>(live, values, start, duration),
             (1, true) => self.run_extent::<1, true, R, S>(live, values, start, duration),
             (2, true) => self.run_extent::<2, true, R, S>(live, values, start, duration),
@@ -495,6 +503,7 @@ impl EulerReactor {
             (2, false) => self.run_extent::<2, false, R, S>(live, values, start, duration),
             (3, false) => self.run_extent::<3, false, R, S>(live, values, start, duration),
             (_, false) => self.run_extent::<R, false, R, S>(live, values, start, duration),
+            },
         }?;
         // Every rate is at most k_max·peak² and every sum at most R times that (to rounding):
         // when that bound is finite, no sum was inf or NaN and no left-out rate was anything
@@ -556,33 +565,7 @@ impl EulerReactor {
                     low = if x < low { x } else { low };
                 }
             }
-            let ratio = step.abs() / (low + 1e-6);
-            while ratio * factor < 5e-4 && factor < 10.0 {
-                factor *= 2.0;
-            }
-            while ratio * factor > 0.1 {
-                factor *= 0.5;
-            }
-            if factor == 0.0 {
-                // An infinite ratio halved the factor to 0: time no longer advances (the
-                // reference runs into its sub-step limit, or hangs once at rest).
-                return None;
-            }
-            let last = factor * ddt >= left;
-            if last {
-                factor = left / ddt;
-                left = 0.0;
-            }
-            left -= factor * ddt;
-            // (Σ·ddt)·factor is Σ·(ddt·factor) when factor is a power of two and every value
-            // stays in the normal range (scaling by 2^e commutes with rounding there); ddt·factor
-            // does not wait for Σ. The last sub-step's factor left/ddt is not a power of two.
-            let magnitude = step.abs();
-            let change = if !last && (2f64.powi(-900)..2f64.powi(1000)).contains(&magnitude) && factor >= 2f64.powi(-100) {
-                sum * (ddt * factor)
-            } else {
-                step * factor
-            };
+            let change = advance(sum, step, low, &mut factor, &mut left, ddt)?;
             c[0] += change;
             for x in &mut c[1..] {
                 *x -= change;
@@ -617,6 +600,144 @@ impl EulerReactor {
                 return None;
             }
         }
+    }
+}
+
+impl EulerReactor {
+    /// [`EulerReactor::run_extent`] for the [`DissolutionPair`] shape (two live reactions, all
+    /// a_r = ±1): the same operations in the same order on named values instead of slots picked
+    /// per factor, and with equal ions (`EQUAL`: the two decreasing species' values have the same
+    /// bits, as NaCl's own Na and Cl do) one of them carried for both, since every operation
+    /// applies to both alike. `CONSTANT_FIRST`: the dissolution's rate is (k·solvent)·c_0, whose
+    /// first product is the same every sub-step; otherwise (k·c_0)·solvent. The sum of the two
+    /// rates is the same in either order (IEEE addition is commutative), so the reaction order
+    /// does not matter.
+    #[inline(always)]
+    fn run_pair<const CONSTANT_FIRST: bool, const EQUAL: bool, const S: usize>(
+        &self,
+        pair: &DissolutionPair,
+        start: ExtentRun<S>,
+        duration: f64,
+    ) -> Option<ExtentRun<S>> {
+        let ddt = duration / self.euler.steps.max(1) as f64;
+        let mut left = duration;
+        let mut factor = 1.0f64;
+        let ExtentRun { mut stats, changing: mut c, mut peak } = start;
+        let (k_dissolve, solvent, k_precipitate) = (pair.k_dissolve, pair.solvent, pair.k_precipitate);
+        let k_solvent = k_dissolve * solvent;
+        let (mut x0, mut x1, mut x2) = (c[0], c[1], c[2]);
+        while left > 0.0 {
+            if stats.accepted >= self.euler.max_iterations {
+                return None;
+            }
+            x0 = x0.max(0.0);
+            peak = if x0 > peak { x0 } else { peak };
+            x1 = x1.max(0.0);
+            peak = if x1 > peak { x1 } else { peak };
+            if !EQUAL {
+                x2 = x2.max(0.0);
+                peak = if x2 > peak { x2 } else { peak };
+            }
+            let dissolve = if CONSTANT_FIRST { k_solvent * x0 } else { k_dissolve * x0 * solvent };
+            let precipitate = if EQUAL { k_precipitate * x1 * x1 } else { k_precipitate * x1 * x2 };
+            let sum = dissolve + precipitate;
+            if sum == 0.0 {
+                stats = self.finish_at_rest(factor, left, ddt, stats)?;
+                break;
+            }
+            let step = sum * ddt;
+            let low = if step > 0.0 {
+                if !EQUAL && x2 < x1 { x2 } else { x1 }
+            } else {
+                x0
+            };
+            let change = advance(sum, step, low, &mut factor, &mut left, ddt)?;
+            x0 += change;
+            x1 -= change;
+            if !EQUAL {
+                x2 -= change;
+            }
+            stats.accepted += 1;
+            stats.evaluations += 1;
+        }
+        (c[0], c[1], c[2]) = (x0, x1, if EQUAL { x1 } else { x2 });
+        Some(ExtentRun { stats, changing: c, peak })
+    }
+}
+
+/// One sub-step's control of [`AdaptiveEuler::integrate`] from the extent's change `step` = Σ·ddt
+/// and the smallest decreasing value `low`: the factor doubled or halved against the ratio
+/// |step|/(low + 1e−6), the last sub-step cut to the time left; returns the change of the
+/// first species, `None` when the factor fell to 0.
+#[inline(always)]
+fn advance(sum: f64, step: f64, low: f64, factor: &mut f64, left: &mut f64, ddt: f64) -> Option<f64> {
+    let ratio = step.abs() / (low + 1e-6);
+    while ratio * *factor < 5e-4 && *factor < 10.0 {
+        *factor *= 2.0;
+    }
+    while ratio * *factor > 0.1 {
+        *factor *= 0.5;
+    }
+    if *factor == 0.0 {
+        // An infinite ratio halved the factor to 0: time no longer advances (the reference
+        // runs into its sub-step limit, or hangs once at rest).
+        return None;
+    }
+    let last = *factor * ddt >= *left;
+    if last {
+        *factor = *left / ddt;
+        *left = 0.0;
+    }
+    *left -= *factor * ddt;
+    // (Σ·ddt)·factor is Σ·(ddt·factor) when factor is a power of two and every value stays in
+    // the normal range (scaling by 2^e commutes with rounding there); ddt·factor does not wait
+    // for Σ. The last sub-step's factor left/ddt is not a power of two.
+    let magnitude = step.abs();
+    Some(if !last && (2f64.powi(-900)..2f64.powi(1000)).contains(&magnitude) && *factor >= 2f64.powi(-100) {
+        sum * (ddt * *factor)
+    } else {
+        step * *factor
+    })
+}
+
+/// A [`SingleExtent`] step of three changing species with two live reactions, a dissolution
+/// A → B + C whose rate is k·c_A·c_solvent and a precipitation B + C → A whose rate is
+/// k·c_B·c_C, both with a_r = ±1 folded into k (the `precipitation` set in a vessel with one
+/// solvent, DiT's hexane): the shape [`EulerReactor::run_pair`] runs.
+struct DissolutionPair {
+    k_dissolve: f64,
+    solvent: f64,
+    k_precipitate: f64,
+    /// The dissolution's rate law lists the solvent before A.
+    constant_first: bool,
+    /// B and C have the same bits.
+    equal_ions: bool,
+}
+
+impl DissolutionPair {
+    fn find<const R: usize, const S: usize>(live: &Live<R>, values: &[f64; FUSED_SPECIES], changing: &[f64; S]) -> Option<DissolutionPair> {
+        if S != 3 || live.len != 2 {
+            return None;
+        }
+        // Value slots follow the species order, so a law over B and C reads (k·c_B)·c_C.
+        let is_ions = |u: usize, v: usize| u == 1 && v == 2;
+        let is_dissolution = |u: usize, v: usize| (u == 0 && v >= S) || (u >= S && v == 0);
+        let (a, b) = (live.terms[0], live.terms[1]);
+        let (dissolve, ions) = if is_dissolution(a.0, a.1) && is_ions(b.0, b.1) {
+            (a, b)
+        } else if is_dissolution(b.0, b.1) && is_ions(a.0, a.1) {
+            (b, a)
+        } else {
+            return None;
+        };
+        let constant_first = dissolve.0 >= S;
+        Some(DissolutionPair {
+            k_dissolve: dissolve.2,
+            solvent: values[if constant_first { dissolve.0 } else { dissolve.1 }],
+            k_precipitate: ions.2,
+            constant_first,
+            equal_ions: changing[1].to_bits() == changing[2].to_bits(),
+        })
     }
 }
 
@@ -1120,6 +1241,97 @@ mod tests {
         assert!(by_live[1..].iter().all(|n| *n > 30), "{by_live:?}");
         assert!(at_rest > 200, "{at_rest}");
         assert!((25..=30).contains(&declined), "{declined}");
+    }
+
+    /// The `precipitation` set with its species reordered as `order` (indices into the
+    /// catalog's species), the rate laws and changes permuted alike.
+    fn permuted_precipitation(data: DataSet, order: &[usize]) -> Arc<crate::reaction::ReactionSet> {
+        let cat = shared_catalog(data).unwrap();
+        let mut set = cat.reaction_set("precipitation").unwrap().as_ref().clone();
+        set.species = order.iter().map(|&i| set.species[i].clone()).collect();
+        set.reactants = order.iter().map(|&i| set.reactants[i].clone()).collect();
+        for r in &mut set.reactions {
+            r.orders = order.iter().map(|&i| r.orders[i]).collect();
+            r.change = order.iter().map(|&i| r.change[i]).collect();
+        }
+        Arc::new(set)
+    }
+
+    #[test]
+    fn dissolution_pair_kernel_equals_the_unrolled_loop() {
+        // The two-reaction kernel (one solvent present) against the unrolled loop, with Na and
+        // Cl equal (one carried for both) and different, in the catalog's species order
+        // ((k·c_NaCl)·c_solvent) and with the solvents first ((k·c_solvent)·c_NaCl), and
+        // against the plain reactor on vessels of the reordered set.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(31);
+        let catalog_order = [0, 1, 2, 3, 4, 5];
+        let solvents_first = [3, 4, 5, 0, 1, 2];
+        for data in [DataSet::ChemGymRL, DataSet::Corrected] {
+            for (order, constant_first) in [(catalog_order, false), (solvents_first, true)] {
+                let set = permuted_precipitation(data, &order);
+                let mut fused = EulerReactor::new(set.clone());
+                fused.euler.max_iterations = 100_000;
+                let (bi, ex) = (fused.bimolecular.clone().unwrap(), fused.extent.clone().unwrap());
+                // Where NaCl, Na, Cl and the solvents sit in the reordered species.
+                let at = |catalog: usize| order.iter().position(|&i| i == catalog).unwrap();
+                let mut shapes = [0usize; 2];
+                for case in 0..3000 {
+                    let value = |rng: &mut rand_chacha::ChaCha8Rng| match rng.random_range(0..5) {
+                        0 => 0.0,
+                        1 => 10f64.powf(rng.random_range(-15.0..-5.0)),
+                        _ => rng.random_range(0.0..8.0),
+                    };
+                    let mut y0 = vec![0.0; 6];
+                    y0[at(0)] = value(&mut rng);
+                    y0[at(1)] = value(&mut rng);
+                    y0[at(2)] = if rng.random_bool(0.5) { y0[at(1)] } else { value(&mut rng) };
+                    // Mostly one solvent (the pair's shape), sometimes none or several.
+                    let solvents = if rng.random_bool(0.8) { 1 } else { rng.random_range(0..4) };
+                    let mut which = [3, 4, 5];
+                    which.sort_by_key(|_| rng.random_range(0..100));
+                    for &w in &which[..solvents] {
+                        y0[at(w)] = rng.random_range(0.01..12.0);
+                    }
+                    let k = set.rate_constants(rng.random_range(250.0..900.0));
+                    let dt = if case % 7 == 0 { rng.random_range(0.001..0.05) } else { 0.01 };
+                    let (mut fast, mut slow) = (y0.clone(), y0.clone());
+                    let Some(stats) = fused.integrate_extent(&bi, &ex, &k, &mut fast, dt) else {
+                        assert_eq!(fast, y0, "case {case}: a declined step leaves the input");
+                        continue;
+                    };
+                    let reference = fused.integrate_bimolecular(&bi, &k, &mut slow, dt).unwrap();
+                    assert_eq!(stats, reference, "case {case}");
+                    assert_eq!(fast, slow, "case {case}: {y0:?}");
+                    if solvents == 1 {
+                        shapes[usize::from(y0[at(1)].to_bits() == y0[at(2)].to_bits())] += 1;
+                    }
+                }
+                // Both kinds of ions, each with hundreds of equilibria.
+                assert!(shapes.iter().all(|n| *n > 800), "{constant_first}: {shapes:?}");
+                // The same on vessels, against the plain reactor.
+                let cat = shared_catalog(data).unwrap();
+                for case in 0..150 {
+                    let mut v = Vessel::new("v", 1.0);
+                    let solvent = ["C6H14", "H2O", "diethyl ether"][case % 3];
+                    v.add(cat.material(solvent).unwrap(), rng.random_range(0.5..6.0)).unwrap();
+                    let salt = rng.random_range(0.0..2.0);
+                    v.add(cat.material("NaCl").unwrap(), salt).unwrap();
+                    if case % 2 == 0 {
+                        let ions = rng.random_range(0.0..1.0);
+                        v.add(cat.material("Na").unwrap(), ions).unwrap();
+                        v.add(cat.material("Cl").unwrap(), ions).unwrap();
+                    }
+                    v.temperature = rng.random_range(250.0..900.0);
+                    let (mut a, mut b) = (v.clone(), v);
+                    for _ in 0..3 {
+                        let sa = fused.react(&mut a, 0.01).unwrap();
+                        let sb = fused.reference().react(&mut b, 0.01).unwrap();
+                        assert_eq!(sa.accepted, sb.accepted, "case {case}");
+                        assert!(same_contents(&a, &b), "case {case}: {a:?} vs {b:?}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]
