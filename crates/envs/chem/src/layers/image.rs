@@ -620,7 +620,9 @@ impl Margins {
     /// cumulative share is 0 before it and exactly 1 at it), and several compare their shares
     /// e^(λ_j − λmax) (each within ~1e−13, a layer below e^−40 taken as 0) with (r − 1e−6)·S.
     /// `lam` is scratch (one entry per layer). Draws below 2e−6 are left to the other tiers.
-    #[inline]
+    /// Inlined into the pixel loop, which keeps its constants in registers across pixels: 4 %
+    /// fewer instructions per GenWurtzExtract-v2 step than a call per pixel.
+    #[inline(always)]
     fn log_pick(&self, xl: f64, r: f64, j_min: usize, layers: &[Lay], lam: &mut [f64]) -> Option<usize> {
         if r < 2e-6 {
             return None;
