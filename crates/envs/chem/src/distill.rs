@@ -273,7 +273,11 @@ impl EulerReactor {
             let amount = c * volume;
             let amount = if amount > self.reference.threshold { amount } else { 0.0 };
             if slot == usize::MAX {
-                vessel.set_amount(material, amount);
+                // Absent before, so `set_amount` would find no portion either: it adds one
+                // only for a positive amount.
+                if amount > 0.0 {
+                    vessel.set_amount(material, amount);
+                }
             } else {
                 vessel.portions_mut()[slot].mol = amount;
             }
