@@ -2,8 +2,10 @@
 //! draws the same target as the original for the same seed (spec §1).
 //!
 //! MT19937 with `init_genrand`, evaluated lazily: the state words and the twist are computed only
-//! up to the outputs actually drawn (a target draw needs ~400 of the 624 words), which makes a
-//! seeded reset several times cheaper than a full re-initialisation while giving the reference
+//! up to the outputs actually drawn (a target draw after [`LegacyRng::new`] or
+//! [`LegacyRng::reseed`] needs ~400 of the 624 words). [`LegacyRng::reseed_pair`], a bench's
+//! seeded reset of its two streams, runs the initialisation chain once, with a step one addition
+//! shorter, and twists the 200 words an image draws in its shadow. Every path gives the reference
 //! generator's outputs bit for bit (checked against `rand_mt` in the tests).
 
 const N: usize = 624;
@@ -14,6 +16,10 @@ const LOWER: u32 = 0x7fff_ffff;
 /// Words twisted at a time: a seeded reset that draws one target pays for a few dozen words,
 /// an image that draws hundreds pays the per-chunk bookkeeping once per chunk.
 const CHUNK: usize = 32;
+/// Words of the first block that [`LegacyRng::reseed_pair`] twists while seeding: the 200 that
+/// one 100-pixel layer image draws (a bench's reset draws at most one full image, and its target
+/// a few words of the same stream); later words are twisted on demand.
+const SEEDED_WORDS: usize = 200;
 
 /// MT19937 seeded with `init_genrand(seed)`, as `numpy.random.seed(seed)` does for an integer.
 #[derive(Debug, Clone)]
@@ -52,15 +58,59 @@ impl LegacyRng {
     }
 
     /// Re-seeds `self` and `other` with the same seed (a bench's target and layer-image
-    /// streams), computing the initial generation's serial chain once for both.
+    /// streams), computing the initial generation's serial chain once for both and twisting
+    /// the first [`SEEDED_WORDS`] words on the way (see [`LegacyRng::seed_and_twist`]).
     pub fn reseed_pair(&mut self, other: &mut LegacyRng, seed: u64) {
-        self.reseed(seed);
-        self.init_upto(N);
+        self.seed_and_twist(seed);
         other.state.copy_from_slice(&self.state[..]);
-        other.initialized = N;
-        other.twisted = 0;
+        other.out[..SEEDED_WORDS].copy_from_slice(&self.out[..SEEDED_WORDS]);
+        other.initialized = self.initialized;
+        other.twisted = self.twisted;
         other.idx = 0;
         other.first_block = true;
+    }
+
+    /// Re-seeds with `init_genrand(seed)` and twists words 0..[`SEEDED_WORDS`] of the first
+    /// block while the initialisation chain runs; the rest of the block follows on demand.
+    ///
+    /// The chain x_i = 1812433253·(x_{i−1} ⊕ (x_{i−1} ≫ 30)) + i is serial. Here each step
+    /// starts from the product p = x_i − i: x_i ≫ 30 equals p ≫ 30, known one addition earlier,
+    /// unless adding i < 1024 carries into bit 30, which needs bits 10..29 of p all set (then
+    /// the step is taken the plain way, out of line); the chain's step is one addition shorter
+    /// ([`next_product`]). Word k's twist reads the initial words k, k + 1 and k + 397, so the
+    /// words are twisted (and tempered) eight at a time as soon as the chain has produced the
+    /// words they read, in the shadow of the chain's next steps instead of after it, and the
+    /// chain stops at word 596, the last that twisting words below 200 reads (27 steps short of
+    /// 624). The words and their order are the reference's: word k < 227 reads only untwisted
+    /// words, as in the reference's in-place twist.
+    fn seed_and_twist(&mut self, seed: u64) {
+        const BLOCK: usize = 8;
+        const _: () = assert!(SEEDED_WORDS % BLOCK == 0 && SEEDED_WORDS <= N - M);
+        let st = &mut *self.state;
+        let out = &mut *self.out;
+        let x0 = seed as u32;
+        st[0] = x0;
+        let mut p = INIT_MULT.wrapping_mul(x0 ^ (x0 >> 30));
+        let mut i = 1;
+        while i < M {
+            let x = p.wrapping_add(i as u32);
+            st[i] = x;
+            p = next_product(p, x);
+            i += 1;
+        }
+        for j in M..M + SEEDED_WORDS {
+            let x = p.wrapping_add(j as u32);
+            st[j] = x;
+            p = next_product(p, x);
+            let k = j + 1 - M;
+            if k % BLOCK == 0 {
+                twist_block::<BLOCK>(st, out, k - BLOCK);
+            }
+        }
+        self.initialized = M + SEEDED_WORDS;
+        self.twisted = SEEDED_WORDS;
+        self.idx = 0;
+        self.first_block = true;
     }
 
     fn init_upto(&mut self, end: usize) {
@@ -69,10 +119,12 @@ impl LegacyRng {
             return;
         }
         let start = self.initialized;
-        let mut prev = self.state[start - 1];
-        for (i, slot) in self.state[start..end].iter_mut().enumerate() {
-            prev = 1_812_433_253u32.wrapping_mul(prev ^ (prev >> 30)).wrapping_add((start + i) as u32);
-            *slot = prev;
+        let mut x = self.state[start - 1];
+        let mut p = x.wrapping_sub((start - 1) as u32);
+        for i in start..end {
+            p = next_product(p, x);
+            x = p.wrapping_add(i as u32);
+            self.state[i] = x;
         }
         self.initialized = end;
     }
@@ -82,10 +134,6 @@ impl LegacyRng {
     /// i ≥ 227), without the modulo: the three index ranges are separate loops.
     fn twist_range(&mut self, start: usize, end: usize) {
         let st = &mut *self.state;
-        let twist = |cur: u32, next: u32, far: u32| {
-            let y = (cur & UPPER) | (next & LOWER);
-            far ^ (y >> 1) ^ if y & 1 != 0 { MATRIX_A } else { 0 }
-        };
         for i in start..end.min(N - M) {
             st[i] = twist(st[i], st[i + 1], st[i + M]);
         }
@@ -163,6 +211,57 @@ impl LegacyRng {
     }
 }
 
+/// `init_genrand`'s multiplier.
+const INIT_MULT: u32 = 1_812_433_253;
+/// Bits 10..29 of a product p: adding i < 1024 to p carries into bit 30 only when all are set.
+const CARRY_BITS: u32 = 0x3fff_fc00;
+
+/// The chain's next product 1812433253·(x ⊕ (x ≫ 30)) from word x = p + i (i < 1024) and its
+/// product p: x ≫ 30 is p ≫ 30 when the addition carries nothing into bit 30.
+#[inline(always)]
+fn next_product(p: u32, x: u32) -> u32 {
+    if p & CARRY_BITS == CARRY_BITS {
+        return next_product_carried(x);
+    }
+    INIT_MULT.wrapping_mul(x ^ (p >> 30))
+}
+
+/// [`next_product`] the plain way (out of line, so that the common case stays a branch the
+/// processor predicts instead of a select on the chain).
+#[cold]
+#[inline(never)]
+fn next_product_carried(x: u32) -> u32 {
+    INIT_MULT.wrapping_mul(x ^ (x >> 30))
+}
+
+/// MT19937's twist of a word from its own value, the next word's and the word 397 ahead.
+#[inline(always)]
+fn twist(cur: u32, next: u32, far: u32) -> u32 {
+    let y = (cur & UPPER) | (next & LOWER);
+    far ^ (y >> 1) ^ if y & 1 != 0 { MATRIX_A } else { 0 }
+}
+
+/// Twists and tempers words k0..k0 + B (< 227) of the first block, whose initial words up to
+/// k0 + B − 1 + 397 are computed (one block of [`LegacyRng::seed_and_twist`]; the compiler
+/// vectorises it).
+#[inline(always)]
+fn twist_block<const B: usize>(st: &mut [u32; N], out: &mut [u32; N], k0: usize) {
+    let mut cur = [0u32; B];
+    cur.copy_from_slice(&st[k0..k0 + B]);
+    let mut next = [0u32; B];
+    next.copy_from_slice(&st[k0 + 1..k0 + 1 + B]);
+    let mut far = [0u32; B];
+    far.copy_from_slice(&st[k0 + M..k0 + M + B]);
+    let mut y = [0u32; B];
+    for l in 0..B {
+        y[l] = twist(cur[l], next[l], far[l]);
+    }
+    st[k0..k0 + B].copy_from_slice(&y);
+    for (o, &w) in out[k0..k0 + B].iter_mut().zip(&y) {
+        *o = temper(w);
+    }
+}
+
 /// MT19937's output tempering.
 #[inline]
 fn temper(mut y: u32) -> u32 {
@@ -225,6 +324,54 @@ mod tests {
         let mut eager = rand_mt::Mt::new(7);
         for _ in 0..700 {
             assert_eq!(reseeded.next_u32(), eager.next_u32());
+        }
+    }
+
+    /// The number of steps of `init_genrand(seed)`'s chain whose product has bits 10..29 all
+    /// set (taken out of line by the seeding) and of those where adding i really carries.
+    fn carry_steps(seed: u32) -> (usize, usize) {
+        let (mut x, mut masked, mut carried) = (seed, 0, 0);
+        for i in 1..N as u32 {
+            let p = INIT_MULT.wrapping_mul(x ^ (x >> 30));
+            x = p.wrapping_add(i);
+            masked += usize::from(p & CARRY_BITS == CARRY_BITS);
+            carried += usize::from(p >> 30 != x >> 30);
+        }
+        (masked, carried)
+    }
+
+    #[test]
+    fn seeding_pairs_equal_rand_mt_including_carried_chain_steps() {
+        // Seeds 2901 and 4307 carry into bit 30 at chain steps 339 and 518 (before and inside
+        // the fused twist), 7661 only sets bits 10..29 (step 480), 7974 carries at step 609
+        // (after the seeding, in the lazy chain): the out-of-line step must give the same
+        // words; ordinary seeds and 64-bit ones too. Reads cross the seeded words (200), the
+        // first twist range (227) and the block.
+        assert_eq!(carry_steps(2901), (1, 1));
+        assert_eq!(carry_steps(4307), (1, 1));
+        assert_eq!(carry_steps(7661), (1, 0));
+        assert_eq!(carry_steps(7974), (1, 1));
+        assert_eq!(carry_steps(5489), (0, 0));
+        let (mut a, mut b) = (LegacyRng::new(0), LegacyRng::new(0));
+        for seed in [2901u64, 4307, 7661, 7974, 5489, 0, 1, 123_456_789, u64::from(u32::MAX), (7u64 << 32) | 4307] {
+            for (reads_a, reads_b) in [(1usize, 200usize), (3, 1400), (700, 5), (201, 230)] {
+                a.reseed_pair(&mut b, seed);
+                let (mut ea, mut eb) = (rand_mt::Mt::new(seed as u32), rand_mt::Mt::new(seed as u32));
+                for k in 0..reads_a {
+                    assert_eq!(a.next_u32(), ea.next_u32(), "seed {seed} target stream word {k}");
+                }
+                for k in 0..reads_b / 2 {
+                    let (x, y) = (eb.next_u32() >> 5, eb.next_u32() >> 6);
+                    let expected = (f64::from(x) * 67_108_864.0 + f64::from(y)) / 9_007_199_254_740_992.0;
+                    assert_eq!(b.rand().to_bits(), expected.to_bits(), "seed {seed} image stream draw {k}");
+                }
+                // The rest of the state is the reference's: both continue into the next block
+                // in step.
+                for k in 0..700 {
+                    assert_eq!(a.next_u32(), ea.next_u32(), "seed {seed} target stream word {} after", reads_a + k);
+                    assert_eq!(b.next_u32(), eb.next_u32(), "seed {seed} image stream word {} after", reads_b / 2 * 2 + k);
+                }
+            }
         }
     }
 }
