@@ -154,7 +154,10 @@ impl Clone for LayerState {
             self.pending_layers.clone_from(&source.pending_layers);
         }
         self.lazy.clone_from(&source.lazy);
-        self.image_table.clone_from(&source.image_table);
+        match (&mut self.image_table, &source.image_table) {
+            (Some(dst), Some(src)) => crate::vessel::share_arc(dst, src),
+            (dst, src) => dst.clone_from(src),
+        }
     }
 }
 

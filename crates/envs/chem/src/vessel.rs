@@ -29,7 +29,7 @@ pub struct VesselQuirks {
 }
 
 /// An amount of one material in a vessel, with its per-instance properties.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct Portion {
     /// The instance's properties (identity = `material.name`); shared until changed
     /// (`Arc::make_mut` gives an instance its own copy).
@@ -37,6 +37,29 @@ pub struct Portion {
     /// Amount in mol.
     pub mol: f64,
     class: Arc<Material>,
+}
+
+impl Clone for Portion {
+    fn clone(&self) -> Portion {
+        Portion { material: Arc::clone(&self.material), mol: self.mol, class: Arc::clone(&self.class) }
+    }
+
+    /// Copies `source` into `self`, keeping `self`'s materials where they already share
+    /// `source`'s (a reset copying a template over its own last copy): no reference-count
+    /// traffic, whose atomic operations wait for every earlier store.
+    fn clone_from(&mut self, source: &Portion) {
+        share_arc(&mut self.material, &source.material);
+        self.mol = source.mol;
+        share_arc(&mut self.class, &source.class);
+    }
+}
+
+/// Makes `dst` share `src`'s allocation, touching the reference counts only when it does not.
+#[inline]
+pub(crate) fn share_arc<T: ?Sized>(dst: &mut Arc<T>, src: &Arc<T>) {
+    if !Arc::ptr_eq(dst, src) {
+        *dst = Arc::clone(src);
+    }
 }
 
 impl Portion {
@@ -493,6 +516,43 @@ mod tests {
 
     fn catalog() -> Catalog {
         Catalog::builtin(DataSet::ChemGymRL).unwrap()
+    }
+
+    #[test]
+    fn clone_from_equals_clone_and_shares_the_source_materials() {
+        // A vessel copied over another (a reset over the last episode's vessel) equals the
+        // source's clone, whatever it held, and shares the source's materials afterwards,
+        // including portions whose material the destination already shared.
+        let cat = catalog();
+        let mut source = Vessel::new("extraction_vessel", 1.0);
+        source.add(cat.material("diethyl ether").unwrap(), 4.0).unwrap();
+        let na = cat.material("Na").unwrap();
+        let mut ion = na.dissolved();
+        ion.charge = 1.0;
+        source.add_instance(ion, na.clone(), 1.0).unwrap();
+        source.add(cat.material("dodecane").unwrap(), 1.0).unwrap();
+        let mut other = Vessel::new("Beaker 1", 2.0);
+        other.add(cat.material("H2O").unwrap(), 3.0).unwrap();
+        other.temperature = 350.0;
+        let mut copied = source.clone();
+        copied.pour_by_fraction(&mut other, 0.5).unwrap();
+        for mut dst in [Vessel::new("empty", 0.5), other, copied, source.clone()] {
+            dst.clone_from(&source);
+            assert_eq!(dst, source.clone());
+            assert_eq!(dst.label, "extraction_vessel");
+            for (d, s) in dst.portions().iter().zip(source.portions()) {
+                assert!(Arc::ptr_eq(&d.material, &s.material) && Arc::ptr_eq(d.class(), s.class()), "{}", s.material.name);
+            }
+        }
+        // A shared material that the source then changes is not changed in the copy.
+        let mut dst = source.clone();
+        let mut changed = source.clone();
+        Arc::make_mut(&mut changed.portions_mut()[0].material).polarity = 9.0;
+        dst.clone_from(&changed);
+        assert_eq!(dst.portions()[0].material.polarity, 9.0);
+        assert_ne!(source.portions()[0].material.polarity, 9.0);
+        dst.clone_from(&source);
+        assert_eq!(dst, source);
     }
 
     #[test]
