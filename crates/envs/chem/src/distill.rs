@@ -302,7 +302,9 @@ impl EulerReactor {
         }
     }
 
-    /// [`AdaptiveEuler::integrate`] with the rate law inlined.
+    /// [`AdaptiveEuler::integrate`] with the rate law inlined. Kept out of line: inlined into
+    /// the caller, its sub-step loops were compiled a few instructions longer.
+    #[inline(never)]
     fn integrate(&self, k: &[f64], y: &mut [f64], duration: f64) -> Result<IntegrationStats> {
         if let Some(bi) = &self.bimolecular {
             if let Some(ex) = &self.extent
