@@ -5,8 +5,10 @@
 //! up to the outputs actually drawn (a target draw after [`LegacyRng::new`] or
 //! [`LegacyRng::reseed`] needs ~400 of the 624 words). [`LegacyRng::reseed_pair`], a bench's
 //! seeded reset of its two streams, runs the initialisation chain once, with a step one addition
-//! shorter, and twists the 200 words an image draws in its shadow. Every path gives the reference
-//! generator's outputs bit for bit (checked against `rand_mt` in the tests).
+//! shorter, and twists the 200 words an image draws in its shadow. `rand()` reads values
+//! computed a chunk at a time, so that a draw is one load (the image kernel's picks branch on it,
+//! and a mispredicted branch waits for the draw). Every path gives the reference generator's
+//! outputs bit for bit (checked against `rand_mt` in the tests).
 
 const N: usize = 624;
 const M: usize = 397;
@@ -29,6 +31,12 @@ pub struct LegacyRng {
     /// The tempered outputs of the twisted words (tempered a chunk at a time, which the
     /// compiler vectorises, instead of one word per draw).
     out: Box<[u32; N]>,
+    /// `rand()`'s values of the current block's word pairs (2m, 2m + 1), valid for the even
+    /// words from `idx` up to `paired` (computed a chunk at a time, which the compiler
+    /// vectorises, instead of one value per draw).
+    pairs: Box<[f64; N / 2]>,
+    /// End of the valid `pairs`; at most `idx` (none valid) once a single word is drawn.
+    paired: usize,
     /// Number of words of the initial generation computed so far.
     initialized: usize,
     /// Number of words of the current block already twisted (and drawable).
@@ -45,12 +53,13 @@ impl LegacyRng {
     pub fn new(seed: u64) -> LegacyRng {
         let mut state = Box::new([0u32; N]);
         state[0] = seed as u32;
-        LegacyRng { state, out: Box::new([0u32; N]), initialized: 1, twisted: 0, idx: 0, first_block: true }
+        LegacyRng { state, out: Box::new([0u32; N]), pairs: Box::new([0.0; N / 2]), paired: 0, initialized: 1, twisted: 0, idx: 0, first_block: true }
     }
 
     /// Re-seeds in place (no allocation).
     pub fn reseed(&mut self, seed: u64) {
         self.state[0] = seed as u32;
+        self.paired = 0;
         self.initialized = 1;
         self.twisted = 0;
         self.idx = 0;
@@ -64,6 +73,7 @@ impl LegacyRng {
         self.seed_and_twist(seed);
         other.state.copy_from_slice(&self.state[..]);
         other.out[..SEEDED_WORDS].copy_from_slice(&self.out[..SEEDED_WORDS]);
+        other.paired = 0;
         other.initialized = self.initialized;
         other.twisted = self.twisted;
         other.idx = 0;
@@ -107,6 +117,7 @@ impl LegacyRng {
                 twist_block::<BLOCK>(st, out, k - BLOCK);
             }
         }
+        self.paired = 0;
         self.initialized = M + SEEDED_WORDS;
         self.twisted = SEEDED_WORDS;
         self.idx = 0;
@@ -155,6 +166,7 @@ impl LegacyRng {
             self.idx = 0;
             self.twisted = 0;
             self.first_block = false;
+            self.paired = 0;
         }
         let start = self.twisted;
         let end = if self.first_block { (start + CHUNK).min(N) } else { N };
@@ -172,6 +184,8 @@ impl LegacyRng {
     /// The next 32-bit output.
     #[inline]
     pub fn next_u32(&mut self) -> u32 {
+        // The next draw may start at an odd word, which no pair value covers.
+        self.paired = 0;
         if self.idx >= self.twisted {
             self.refill();
         }
@@ -198,16 +212,35 @@ impl LegacyRng {
     /// `np.random.rand()`: a 53-bit float in [0, 1).
     #[inline]
     pub fn rand(&mut self) -> f64 {
-        let (a, b) = if self.idx + 2 <= self.twisted {
-            let (a, b) = (self.out[self.idx], self.out[self.idx + 1]);
+        if self.idx < self.paired {
+            let r = self.pairs[self.idx / 2];
             self.idx += 2;
-            (a, b)
-        } else {
-            (self.next_u32(), self.next_u32())
-        };
-        let (a, b) = (a >> 5, b >> 6);
-        // Dividing by 2⁵³ and multiplying by 2⁻⁵³ give the same bits.
-        (f64::from(a) * 67_108_864.0 + f64::from(b)) * (1.0 / 9_007_199_254_740_992.0)
+            return r;
+        }
+        self.rand_pairing()
+    }
+
+    /// [`LegacyRng::rand`] when no pair value is ready: from an even word, computes the values
+    /// of every twisted pair ahead (twisting the next chunk first if none is left), else takes
+    /// two words.
+    #[inline(never)]
+    fn rand_pairing(&mut self) -> f64 {
+        if self.idx % 2 == 0 {
+            if self.idx >= self.twisted {
+                self.refill();
+            }
+            let (start, end) = (self.idx, self.idx + (self.twisted - self.idx) / 2 * 2);
+            if end > start {
+                for (r, w) in self.pairs[start / 2..end / 2].iter_mut().zip(self.out[start..end].chunks_exact(2)) {
+                    *r = unit_double(w[0], w[1]);
+                }
+                self.paired = end;
+                self.idx += 2;
+                return self.pairs[start / 2];
+            }
+        }
+        let (a, b) = (self.next_u32(), self.next_u32());
+        unit_double(a, b)
     }
 }
 
@@ -260,6 +293,14 @@ fn twist_block<const B: usize>(st: &mut [u32; N], out: &mut [u32; N], k0: usize)
     for (o, &w) in out[k0..k0 + B].iter_mut().zip(&y) {
         *o = temper(w);
     }
+}
+
+/// `np.random.rand()` from two consecutive outputs: 53 random bits in [0, 1). Dividing by 2⁵³
+/// and multiplying by 2⁻⁵³ give the same bits.
+#[inline(always)]
+fn unit_double(a: u32, b: u32) -> f64 {
+    let (a, b) = (a >> 5, b >> 6);
+    (f64::from(a) * 67_108_864.0 + f64::from(b)) * (1.0 / 9_007_199_254_740_992.0)
 }
 
 /// MT19937's output tempering.
@@ -370,6 +411,44 @@ mod tests {
                 for k in 0..700 {
                     assert_eq!(a.next_u32(), ea.next_u32(), "seed {seed} target stream word {} after", reads_a + k);
                     assert_eq!(b.next_u32(), eb.next_u32(), "seed {seed} image stream word {} after", reads_b / 2 * 2 + k);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rand_and_single_words_interleaved_equal_rand_mt() {
+        // rand() reads precomputed pair values from even words; a single-word draw in between
+        // shifts the parity, and the values must follow (across chunks and blocks, after
+        // `new`, `reseed` and `reseed_pair`).
+        use rand::{RngExt, SeedableRng};
+        let mut pick = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let (mut a, mut b) = (LegacyRng::new(4), LegacyRng::new(0));
+        for round in 0..12u32 {
+            let seed = 1000 + round;
+            let rng = match round % 3 {
+                0 => {
+                    a = LegacyRng::new(u64::from(seed));
+                    &mut a
+                }
+                1 => {
+                    a.reseed(u64::from(seed));
+                    &mut a
+                }
+                _ => {
+                    b.reseed_pair(&mut a, u64::from(seed));
+                    &mut a
+                }
+            };
+            let mut eager = rand_mt::Mt::new(seed);
+            let single = [0.0, 0.01, 0.2, 0.5][round as usize % 4];
+            for k in 0..2500 {
+                if pick.random_bool(single) {
+                    assert_eq!(rng.next_u32(), eager.next_u32(), "round {round} draw {k}");
+                } else {
+                    let (x, y) = (eager.next_u32() >> 5, eager.next_u32() >> 6);
+                    let expected = (f64::from(x) * 67_108_864.0 + f64::from(y)) / 9_007_199_254_740_992.0;
+                    assert_eq!(rng.rand().to_bits(), expected.to_bits(), "round {round} draw {k}");
                 }
             }
         }
