@@ -29,7 +29,9 @@ impl LayerState {
     /// contrasts are kept while the densities are bit for bit unchanged; `ln` runs only for the
     /// layers whose T is used (misc layers take the air's); `exp` of arguments below −1000 is 0
     /// without a call; the settling factor (25·5·t)^1.5 is computed once per call instead of
-    /// once per solute; a change of solvents remaps the arrays without allocating.
+    /// once per solute; every `ln`, `exp` and `powf` is answered from a memo by its argument's
+    /// bits when those bits recur (`Memos`); a change of solvents remaps the arrays without
+    /// allocating.
     pub fn mix(&mut self, vessel: &mut Vessel, t: f64) -> Result<()> {
         if vessel.ignore_layout {
             return Ok(());
