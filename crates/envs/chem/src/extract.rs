@@ -283,7 +283,8 @@ impl ExtractBench {
             None => self.target_rng.choice(self.targets.len()),
         };
         if self.templates[self.target].is_none() {
-            let template = self.template()?;
+            let mut template = self.template()?;
+            template.share_materials_with(self.templates.iter().flatten());
             self.templates[self.target] = Some(template);
         }
         let Some(template) = &self.templates[self.target] else {
@@ -523,6 +524,18 @@ impl ResetTemplate {
         }
         Ok(ResetTemplate { vessels, observed, draws, reward })
     }
+
+    /// Lets this template's vessels share the equal materials of the templates built before
+    /// it (see [`Vessel::share_equal_materials`]); the vessels are unchanged.
+    pub fn share_materials_with<'a>(&mut self, others: impl IntoIterator<Item = &'a ResetTemplate>) {
+        for other in others {
+            for (mine, theirs) in [(&mut self.vessels, &other.vessels), (&mut self.observed, &other.observed)] {
+                for (a, b) in mine.iter_mut().zip(theirs) {
+                    a.vessel.share_equal_materials(&b.vessel);
+                }
+            }
+        }
+    }
 }
 
 /// Episode bookkeeping shared by the extraction and distillation benches.
@@ -675,6 +688,35 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn templates_of_different_targets_share_their_equal_materials() {
+        // Every Wurtz target's template holds the same ether, ions and stock solvents: after
+        // resets to each target, they are one allocation each (resets copy them without
+        // touching reference counts), and each target's own product is its own.
+        let mut env = ExtractBench::new(ExtractKind::WurtzV2, &ExtractConfig::new(DataSet::ChemGymRL)).unwrap();
+        let mut obs = vec![0.0f32; env.observation_space().flat_dim()];
+        let mut seed = 0;
+        while env.templates.iter().any(Option::is_none) {
+            env.reset_into(Some(seed), &mut obs).unwrap();
+            seed += 1;
+        }
+        let templates: Vec<&ResetTemplate> = env.templates.iter().flatten().collect();
+        let first = &templates[0].observed;
+        for t in &templates[1..] {
+            for v in [0, 3, 4] {
+                for k in 0..first[v].vessel.portions().len().min(3) {
+                    let (a, b) = (&t.observed[v].vessel.portions()[k], &first[v].vessel.portions()[k]);
+                    assert!(Arc::ptr_eq(&a.material, &b.material), "vessel {v} portion {k} {}", a.material.name);
+                    assert!(Arc::ptr_eq(a.class(), b.class()));
+                    assert!(Arc::ptr_eq(&t.vessels[v].vessel.portions()[k].material, &a.material));
+                }
+            }
+        }
+        let products: Vec<&str> = templates.iter().map(|t| t.vessels[0].vessel.portions()[3].material.name.as_str()).collect();
+        assert_eq!(products.len(), 7);
+        assert_eq!(products.iter().filter(|n| **n == "dodecane").count(), 2, "{products:?}");
     }
 
     #[test]

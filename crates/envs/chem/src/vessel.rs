@@ -54,6 +54,29 @@ impl Clone for Portion {
     }
 }
 
+impl Vessel {
+    /// Makes this vessel's portions share the materials (instances and classes) of `other`'s
+    /// portions that are equal to theirs, bit for bit (a bench's reset templates for different
+    /// targets, built separately, hold equal solvents and ions: sharing them lets a reset
+    /// from one template over another's copy skip their reference counts).
+    pub(crate) fn share_equal_materials(&mut self, other: &Vessel) {
+        for p in &mut self.contents {
+            for q in &other.contents {
+                share_if_identical(&mut p.material, &q.material);
+                share_if_identical(&mut p.class, &q.class);
+            }
+        }
+    }
+}
+
+/// Points `dst` at `src` when both hold the same material, every field equal and printed the
+/// same (so −0.0 and 0.0 stay apart).
+fn share_if_identical(dst: &mut Arc<Material>, src: &Arc<Material>) {
+    if !Arc::ptr_eq(dst, src) && **dst == **src && format!("{dst:?}") == format!("{src:?}") {
+        *dst = Arc::clone(src);
+    }
+}
+
 /// Makes `dst` share `src`'s allocation, touching the reference counts only when it does not.
 #[inline]
 pub(crate) fn share_arc<T: ?Sized>(dst: &mut Arc<T>, src: &Arc<T>) {
@@ -553,6 +576,34 @@ mod tests {
         assert_ne!(source.portions()[0].material.polarity, 9.0);
         dst.clone_from(&source);
         assert_eq!(dst, source);
+    }
+
+    #[test]
+    fn equal_materials_are_shared_and_different_ones_kept() {
+        // Two separately built vessels: the equal ether instance and class become shared, the
+        // ions differ from their counterparts (charge +1 against −0.0 and 0.0) and stay apart.
+        let cat = catalog();
+        let na = cat.material("Na").unwrap();
+        let build = |charge: f64| {
+            let mut v = Vessel::new("v", 1.0);
+            v.add_instance(cat.material("diethyl ether").unwrap().as_ref().clone(), cat.material("diethyl ether").unwrap().clone(), 4.0).unwrap();
+            let mut ion = na.dissolved();
+            ion.charge = charge;
+            v.add_instance(ion, na.clone(), 1.0).unwrap();
+            v
+        };
+        let (reference, mut same, mut zero, mut negative_zero) = (build(1.0), build(1.0), build(0.0), build(-0.0));
+        let before = same.clone();
+        for v in [&mut same, &mut zero, &mut negative_zero] {
+            v.share_equal_materials(&reference);
+        }
+        assert_eq!(same, before);
+        assert!(Arc::ptr_eq(&same.portions()[0].material, &reference.portions()[0].material));
+        assert!(Arc::ptr_eq(&same.portions()[1].material, &reference.portions()[1].material));
+        assert!(!Arc::ptr_eq(&zero.portions()[1].material, &reference.portions()[1].material));
+        negative_zero.share_equal_materials(&zero);
+        assert!(!Arc::ptr_eq(&negative_zero.portions()[1].material, &zero.portions()[1].material));
+        assert_eq!(negative_zero.portions()[1].material.charge.to_bits(), (-0.0f64).to_bits());
     }
 
     #[test]
