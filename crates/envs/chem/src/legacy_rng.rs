@@ -71,7 +71,7 @@ impl LegacyRng {
     /// the first [`SEEDED_WORDS`] words on the way (see [`LegacyRng::seed_and_twist`]).
     pub fn reseed_pair(&mut self, other: &mut LegacyRng, seed: u64) {
         self.seed_and_twist(seed);
-        other.state.copy_from_slice(&self.state[..]);
+        other.state[..M + SEEDED_WORDS].copy_from_slice(&self.state[..M + SEEDED_WORDS]);
         other.out[..SEEDED_WORDS].copy_from_slice(&self.out[..SEEDED_WORDS]);
         other.paired = 0;
         other.initialized = self.initialized;
