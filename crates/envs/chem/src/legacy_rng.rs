@@ -95,7 +95,7 @@ impl LegacyRng {
     /// words, as in the reference's in-place twist.
     fn seed_and_twist(&mut self, seed: u64) {
         const BLOCK: usize = 8;
-        const _: () = assert!(SEEDED_WORDS % BLOCK == 0 && SEEDED_WORDS <= N - M);
+        const _: () = assert!(SEEDED_WORDS.is_multiple_of(BLOCK) && SEEDED_WORDS <= N - M);
         let st = &mut *self.state;
         let out = &mut *self.out;
         let x0 = seed as u32;
@@ -113,7 +113,7 @@ impl LegacyRng {
             st[j] = x;
             p = next_product(p, x);
             let k = j + 1 - M;
-            if k % BLOCK == 0 {
+            if k.is_multiple_of(BLOCK) {
                 twist_block::<BLOCK>(st, out, k - BLOCK);
             }
         }
@@ -225,7 +225,7 @@ impl LegacyRng {
     /// two words.
     #[inline(never)]
     fn rand_pairing(&mut self) -> f64 {
-        if self.idx % 2 == 0 {
+        if self.idx.is_multiple_of(2) {
             if self.idx >= self.twisted {
                 self.refill();
             }
