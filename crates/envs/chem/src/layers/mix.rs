@@ -29,9 +29,7 @@ impl LayerState {
     /// contrasts are kept while the densities are bit for bit unchanged; `ln` runs only for the
     /// layers whose T is used (misc layers take the air's); `exp` of arguments below −1000 is 0
     /// without a call; the settling factor (25·5·t)^1.5 is computed once per call instead of
-    /// once per solute; every `ln`, `exp` and `powf` is answered from a memo by its argument's
-    /// bits when those bits recur (`Memos`); a change of solvents remaps the arrays without
-    /// allocating.
+    /// once per solute; a change of solvents remaps the arrays without allocating.
     pub fn mix(&mut self, vessel: &mut Vessel, t: f64) -> Result<()> {
         if vessel.ignore_layout {
             return Ok(());
@@ -61,7 +59,7 @@ impl LayerState {
             self.scratch.mix.fast = Some(Box::default());
         }
         let Some(arrays) = self.scratch.mix.fast.as_deref_mut() else { return self.mix_reference(vessel, t) };
-        let FastArrays { idx, name_lens, solvent_mols, v, dens, lpol, rows, s_amt, s, sf, time, dt, g, weights, st, st0, v_layer, positions, density, memos } = arrays;
+        let FastArrays { idx, name_lens, solvent_mols, v, dens, lpol, rows, s_amt, s, sf, time, dt, g, weights, st, st0, v_layer, positions, density } = arrays;
 
         // Layer materials: solvents, then misc (undissolved non-solvents), then air.
         let portions = vessel.portions();
@@ -180,10 +178,10 @@ impl LayerState {
         let sf = &sf[..n_layers];
         let si = vtot / MAXVAR;
         // T of the solvents and the air; misc layers take the air's, scaled by their contrast.
-        let mut time_of = |j: usize| {
+        let time_of = |j: usize| {
             let sj = s[j].max(sf[j] + tol).min(si - tol);
             let ratio = ((si - sf[j]) / (sj - sf[j])).max(1.0);
-            (memos.ln_ratio.get(ratio) / 2.0).sqrt() * vtot
+            (ratio.ln() / 2.0).sqrt() * vtot
         };
         for (j, tj) in time[..n_solv].iter_mut().enumerate() {
             *tj = time_of(j);
@@ -209,13 +207,13 @@ impl LayerState {
         }
         for j in 0..n_layers {
             let tj = (time[j] + dt[j]).max(0.0);
-            g[j] = memos.exp_layer.get(-2.0 * (tj / vtot).powi(2));
+            g[j] = exp_or_zero(-2.0 * (tj / vtot).powi(2));
         }
         let g = &g[..n_layers];
 
         // Solutes (eq. 8.12).
         let a = &v[..n_solv];
-        let mut tau = memos.tau.get(self.solute_variance);
+        let mut tau = f32r(-(self.solute_variance * (2.0 * std::f64::consts::PI).sqrt()).ln());
         if mixing < 0.0 || solute_mixing < 0.0 {
             tau = tau.min(tseparate);
         }
@@ -227,10 +225,10 @@ impl LayerState {
         let a_sum: f64 = a.iter().sum();
         let a_max = a.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         if !(a.len() < 2 || a_sum - a_max < 1e-12 || mixing.abs() < 1e-12) {
-            let alpha = memos.exp_solute.get(t_scale * (tmix - tau));
-            let beta = memos.exp_solute.get(t_scale * (tmix - (tau - mixing)));
+            let alpha = exp_or_zero(t_scale * (tmix - tau));
+            let beta = exp_or_zero(t_scale * (tmix - (tau - mixing)));
             // The reference's per-row (25·5·t)^1.5, once.
-            let settle_factor = if mixing < 0.0 { 0.0 } else { memos.settle.get(mixing) };
+            let settle_factor = if mixing < 0.0 { 0.0 } else { (mixing * t_scale * 5.0).powf(1.5) };
             for (k, &(_, spol, _)) in rows.iter().enumerate() {
                 let row = &mut s_amt[k * n_solv..(k + 1) * n_solv];
                 let ssum: f64 = row.iter().sum();
@@ -271,7 +269,7 @@ impl LayerState {
                 }
             }
         }
-        self.solute_variance = memos.variance.get(tau);
+        self.solute_variance = f32r(exp_or_zero(-tau) / (2.0 * std::f64::consts::PI).sqrt());
 
         // Layer volumes including dissolved solutes, then positions stacked by density.
         v_layer[..n_layers].copy_from_slice(v);
@@ -682,86 +680,6 @@ impl DensityMemo {
     }
 }
 
-/// Entries of each [`Memo`] (a power of two).
-const MEMO_SLOTS: usize = 64;
-
-/// A direct-mapped memo of a pure function of one `f64`, by the argument's bits: a hit returns
-/// the value `f` gave for the same bits, so it is the same bits as calling `f` again. Every
-/// slot starts as the argument +0 with its value f(+0).
-#[derive(Debug, Clone)]
-struct Memo {
-    f: fn(f64) -> f64,
-    keys: [u64; MEMO_SLOTS],
-    values: [f64; MEMO_SLOTS],
-    /// Calls answered from the memo (for the tests).
-    #[cfg(test)]
-    hits: usize,
-}
-
-impl Memo {
-    fn new(f: fn(f64) -> f64) -> Memo {
-        Memo {
-            f,
-            keys: [0.0f64.to_bits(); MEMO_SLOTS],
-            values: [f(0.0); MEMO_SLOTS],
-            #[cfg(test)]
-            hits: 0,
-        }
-    }
-
-    /// f(x), from the memo when x's bits were the last ones stored in their slot.
-    #[inline]
-    fn get(&mut self, x: f64) -> f64 {
-        let bits = x.to_bits();
-        // Most arguments are f32 values (low 29 bits 0): the slot comes from the high bits.
-        let slot = (bits.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 58) as usize % MEMO_SLOTS;
-        if self.keys[slot] == bits {
-            #[cfg(test)]
-            {
-                self.hits += 1;
-            }
-            return self.values[slot];
-        }
-        let y = (self.f)(x);
-        (self.keys[slot], self.values[slot]) = (bits, y);
-        y
-    }
-}
-
-/// The transcendental functions of `mix`, each as the reference writes it, with their memos.
-/// The same arguments recur: a vessel that settles step after step advances τ by the same t
-/// from the same starting values every episode (the layer state keeps its work arrays across
-/// resets), and layer times repeat while the contents do not change; in random episodes about
-/// half of these calls are answered from the memos.
-#[derive(Debug, Clone)]
-struct Memos {
-    /// ln of a layer's variance ratio (its time T, eq. 8.10).
-    ln_ratio: Memo,
-    /// exp_or_zero(−2(T/V)²) of a layer (eq. 8.9).
-    exp_layer: Memo,
-    /// τ = f32(−ln(C0·√(2π))) from the solute variance C0.
-    tau: Memo,
-    /// C0 = f32(exp_or_zero(−τ)/√(2π)) from τ.
-    variance: Memo,
-    /// α and β, exp_or_zero(25(t_mix − τ)) (eq. 8.12).
-    exp_solute: Memo,
-    /// (25·5·t)^1.5.
-    settle: Memo,
-}
-
-impl Default for Memos {
-    fn default() -> Memos {
-        Memos {
-            ln_ratio: Memo::new(f64::ln),
-            exp_layer: Memo::new(exp_or_zero),
-            tau: Memo::new(|c0| f32r(-(c0 * (2.0 * std::f64::consts::PI).sqrt()).ln())),
-            variance: Memo::new(|tau| f32r(exp_or_zero(-tau) / (2.0 * std::f64::consts::PI).sqrt())),
-            exp_solute: Memo::new(exp_or_zero),
-            settle: Memo::new(|t| (t * 25.0 * 5.0).powf(1.5)),
-        }
-    }
-}
-
 /// The fast `mix`'s work arrays and memos (on the heap, so that nothing is zeroed per call).
 #[derive(Debug, Clone)]
 pub(super) struct FastArrays {
@@ -784,7 +702,6 @@ pub(super) struct FastArrays {
     v_layer: [f64; MAX_LAYERS],
     positions: [f64; MAX_LAYERS],
     density: DensityMemo,
-    memos: Memos,
 }
 
 impl Default for FastArrays {
@@ -810,7 +727,6 @@ impl Default for FastArrays {
             v_layer: layers,
             positions: layers,
             density: DensityMemo { dens: [0; MAX_LAYERS], n_dens: usize::MAX, order: [0; MAX_LAYERS], diff: [0.0; MAX_LAYERS] },
-            memos: Memos::default(),
         }
     }
 }
@@ -1005,35 +921,6 @@ mod tests {
             }
         }
         assert!(n_mixes > 10_000 && n_shaken > 2000 && n_pours > 1000 && n_no_solvent > 1000 && n_multi > 3000, "{n_mixes} {n_shaken} {n_pours} {n_no_solvent} {n_multi}");
-        // The memos carried over from case to case answered calls of every kind.
-        let memos = &fast.layers.scratch.mix.fast.as_ref().unwrap().memos;
-        let hits = [&memos.ln_ratio, &memos.exp_layer, &memos.tau, &memos.variance, &memos.exp_solute, &memos.settle].map(|m| m.hits);
-        assert!(hits.iter().all(|h| *h > 300), "{hits:?}");
-    }
-
-    #[test]
-    fn memos_return_the_functions_bits() {
-        // Arguments that share slots, repeat, or are special (±0, NaN, ±inf, subnormal, f32
-        // values whose low bits are 0): every answer is f's, bit for bit, from the memo or not.
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
-        let functions: [fn(f64) -> f64; 3] = [f64::ln, exp_or_zero, |t| (t * 25.0 * 5.0).powf(1.5)];
-        for f in functions {
-            let mut memo = Memo::new(f);
-            let pool: Vec<f64> = (0..300)
-                .map(|k| match k % 6 {
-                    0 => f32r(rng.random_range(-30.0..30.0)),
-                    1 => rng.random_range(-1e3..1e3),
-                    2 => [0.0, -0.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 5e-324, 1.0][k % 7],
-                    3 => f64::from_bits(rng.random::<u64>()),
-                    _ => f32r(rng.random_range(0.0..2.0)),
-                })
-                .collect();
-            for _ in 0..20_000 {
-                let x = pool[rng.random_range(0..pool.len())];
-                assert_eq!(memo.get(x).to_bits(), f(x).to_bits(), "{x:e}");
-            }
-            assert!(memo.hits > 2000, "{}", memo.hits);
-        }
     }
 
     #[test]
