@@ -168,10 +168,10 @@ fn vec_env_rows_match_single_envs() {
     for _ in 0..5 {
         venv.step(&vec![Action::Discrete(1); n]).unwrap();
         for (i, e) in singles.iter_mut().enumerate() {
-            if let Ok((obs, r, ..)) = e.step(&Action::Discrete(1)) {
-                if venv.rewards()[i] == r {
-                    assert_eq!(obs, venv.observations()[2 * i..2 * i + 2]);
-                }
+            if let Ok((obs, r, ..)) = e.step(&Action::Discrete(1))
+                && venv.rewards()[i] == r
+            {
+                assert_eq!(obs, venv.observations()[2 * i..2 * i + 2]);
             }
         }
     }

@@ -436,7 +436,6 @@ fn chart_table(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Figure, Str
     let nav_err = |e: gomdp_nav::Error| Error::Config(e.to_string());
     let n_shards = config.n_shards();
     let per_chart: Vec<_> = (0..n_shards)
-        .into_iter()
         .map(|shard| -> Result<_> {
             let (d, c) = config.locate(shard).map_err(nav_err)?;
             let (stream, n_islands) = config.chart_identity(d, c);

@@ -305,7 +305,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let line = dir.join("line.png");
         let s = Series::new("sin", (0..50).map(|i| (i as f64 / 10.0, (i as f64 / 10.0).sin())).collect(), 0);
-        line_plot(&line, &Axes::new("t", "x (m)", "y (m)"), &[s.clone()]).unwrap();
+        line_plot(&line, &Axes::new("t", "x (m)", "y (m)"), std::slice::from_ref(&s)).unwrap();
         let heat = dir.join("heat.png");
         let grid = Grid {
             values: vec![vec![0.0, 0.5], vec![f64::NAN, 1.0]],

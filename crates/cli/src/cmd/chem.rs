@@ -250,10 +250,10 @@ fn run_episodes(args: &RunArgs) -> anyhow::Result<()> {
             Action::Continuous(a) => a,
             _ => Vec::new(),
         })?;
-        if k == 0 {
-            if let Some(path) = &args.plot {
-                gomdp_experiments::chem::plot_amounts(path, &trace, env.bench().vessels()[0].default_dt)?;
-            }
+        if k == 0
+            && let Some(path) = &args.plot
+        {
+            gomdp_experiments::chem::plot_amounts(path, &trace, env.bench().vessels()[0].default_dt)?;
         }
         match per_target.iter_mut().find(|(t, _)| *t == trace.target) {
             Some((_, returns)) => returns.push(trace.episodic_return),

@@ -272,10 +272,10 @@ pub fn run_check(args: CheckArgs) -> anyhow::Result<()> {
     write!(out, "{}", gomdp_report(model))?;
     // A separated-path model (thesis §3.4) gets a note on its reward form: the thesis's +1 form is
     // not a generalized GOMDP, the cost form is.
-    if let TabularModel::Discounted(m) = model {
-        if let Some(note) = gomdp_analysis::gomdp_form_note(m) {
-            writeln!(out, "note: {note}")?;
-        }
+    if let TabularModel::Discounted(m) = model
+        && let Some(note) = gomdp_analysis::gomdp_form_note(m)
+    {
+        writeln!(out, "note: {note}")?;
     }
     Ok(())
 }

@@ -40,7 +40,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for episode in 0..episodes {
         env.reset_into(Some(episode), &mut obs)?;
         checksum += f64::from(obs.iter().sum::<f32>());
-        while !resets_only {
+        if resets_only {
+            continue;
+        }
+        loop {
             let action = env.action_space().sample(rng.rng());
             let result = env.step_into(&action, &mut obs)?;
             steps += 1;
