@@ -499,17 +499,15 @@ impl EulerReactor {
                 (false, false) => self.run_pair::<false, false, S>(&p, start, duration),
                 (true, false) => self.run_pair::<true, false, S>(&p, start, duration),
             },
-            (None, l, u) => match (l, u) {
-            (0, _) => self.run_extent::<0, true, R, S>(live, values, start, duration),
-            (1, true) => self.run_extent::<1, true, R, S>(live, values, start, duration),
-            (2, true) => self.run_extent::<2, true, R, S>(live, values, start, duration),
-            (3, true) => self.run_extent::<3, true, R, S>(live, values, start, duration),
-            (_, true) => self.run_extent::<R, true, R, S>(live, values, start, duration),
-            (1, false) => self.run_extent::<1, false, R, S>(live, values, start, duration),
-            (2, false) => self.run_extent::<2, false, R, S>(live, values, start, duration),
-            (3, false) => self.run_extent::<3, false, R, S>(live, values, start, duration),
-            (_, false) => self.run_extent::<R, false, R, S>(live, values, start, duration),
-            },
+            (None, 0, _) => self.run_extent::<0, true, R, S>(live, values, start, duration),
+            (None, 1, true) => self.run_extent::<1, true, R, S>(live, values, start, duration),
+            (None, 2, true) => self.run_extent::<2, true, R, S>(live, values, start, duration),
+            (None, 3, true) => self.run_extent::<3, true, R, S>(live, values, start, duration),
+            (None, _, true) => self.run_extent::<R, true, R, S>(live, values, start, duration),
+            (None, 1, false) => self.run_extent::<1, false, R, S>(live, values, start, duration),
+            (None, 2, false) => self.run_extent::<2, false, R, S>(live, values, start, duration),
+            (None, 3, false) => self.run_extent::<3, false, R, S>(live, values, start, duration),
+            (None, _, false) => self.run_extent::<R, false, R, S>(live, values, start, duration),
         }?;
         // Every rate is at most k_max·peak² and every sum at most R times that (to rounding):
         // when that bound is finite, no sum was inf or NaN and no left-out rate was anything
