@@ -1,52 +1,433 @@
-//! Chapter 6, part 2 in the report: the extraction bench's heuristics against the original
-//! ChemGymRL's returns, and the lab workflows RxN -> ExT -> DiT and RxN -> DiT (thesis §6.3.2).
+//! Chapter 6, part 2: the extraction and distillation benches' episodes, their layer images
+//! and action sequences as plots, and their part of the report (the benches' heuristics against
+//! the original ChemGymRL's returns, spec §9, and the lab workflows RxN -> ExT -> DiT and
+//! RxN -> DiT, thesis §6.3.2). `gomdp chem run|replay|extract|distill` play their episodes with
+//! [`play_episode`] too.
 
-use gomdp_chem::{DataSet, ExtractBench, ExtractConfig, ExtractKind, LabConfig, Workflow, run_workflow, wurtz_extract_heuristic};
-use gomdp_core::{Action, Env};
+use std::path::Path;
+
+use gomdp_chem::{
+    DataSet, DistillBench, DistillConfig, ExtractBench, ExtractConfig, ExtractKind, LabConfig, LayeredVessel, VesselState, Workflow, distill_action_label, run_workflow,
+    water_oil_heuristic, wurtz_distill_heuristic, wurtz_extract_heuristic,
+};
+use gomdp_core::{Action, Env, EnvRng, InfoValue, Space};
 
 use crate::error::{Error, Result};
-use crate::report::{ReproduceContext, Section, Table};
+use crate::plot::{ActionStrip, Axes, Grid, action_strips, heatmap};
+use crate::report::{Figure, ReproduceContext, Section, Table};
 
 fn chem_err(e: impl std::fmt::Display) -> Error {
     Error::Config(format!("chemistry lab: {e}"))
 }
 
-/// The return of one extraction episode replaying `actions` from `seed`.
-fn extraction_return(data: DataSet, seed: u64, actions: &[usize]) -> Result<(String, f64)> {
-    let mut env = ExtractBench::new(ExtractKind::WurtzV2, &ExtractConfig::new(data)).map_err(chem_err)?;
-    env.reset(Some(seed))?;
-    let target = env.target().to_owned();
-    let mut total = 0.0;
-    for &a in actions {
-        let (_, r, terminated, truncated, _) = env.step(&Action::Discrete(a))?;
-        total += r;
-        if terminated || truncated {
+/// Ids of the extraction and distillation benches, without the `gomdp/` namespace.
+pub const LAB_BENCH_IDS: [&str; 3] = ["GenWurtzExtract-v2", "WaterOilExtract-v0", "GenWurtzDistill-v2"];
+
+/// The extraction and distillation benches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LabBench {
+    /// `GenWurtzExtract-v2`.
+    WurtzExtract,
+    /// `WaterOilExtract-v0`.
+    WaterOilExtract,
+    /// `GenWurtzDistill-v2`.
+    WurtzDistill,
+}
+
+impl LabBench {
+    /// The bench named `id` (with or without the `gomdp/` prefix), if it is a lab bench.
+    #[must_use]
+    pub fn from_id(id: &str) -> Option<LabBench> {
+        match id.strip_prefix("gomdp/").unwrap_or(id) {
+            "GenWurtzExtract-v2" => Some(LabBench::WurtzExtract),
+            "WaterOilExtract-v0" => Some(LabBench::WaterOilExtract),
+            "GenWurtzDistill-v2" => Some(LabBench::WurtzDistill),
+            _ => None,
+        }
+    }
+
+    /// The original's id, without the namespace.
+    #[must_use]
+    pub fn id(self) -> &'static str {
+        match self {
+            LabBench::WurtzExtract => ExtractKind::WurtzV2.id(),
+            LabBench::WaterOilExtract => ExtractKind::WaterOilV0.id(),
+            LabBench::WurtzDistill => LAB_BENCH_IDS[2],
+        }
+    }
+
+    /// A new bench with `data_set`.
+    pub fn build(self, data_set: DataSet) -> Result<LabEnv> {
+        Ok(match self {
+            LabBench::WurtzExtract => LabEnv::Extract(ExtractBench::new(ExtractKind::WurtzV2, &ExtractConfig::new(data_set))?),
+            LabBench::WaterOilExtract => LabEnv::Extract(ExtractBench::new(ExtractKind::WaterOilV0, &ExtractConfig::new(data_set))?),
+            LabBench::WurtzDistill => LabEnv::Distill(DistillBench::new(&DistillConfig::new(data_set))?),
+        })
+    }
+
+    /// The original's heuristic action sequence at `level` (the distillation one depends on
+    /// whether the episode has salt).
+    #[must_use]
+    pub fn heuristic(self, level: u8, salt: bool) -> Vec<usize> {
+        match self {
+            LabBench::WurtzExtract => wurtz_extract_heuristic(level),
+            LabBench::WaterOilExtract => water_oil_heuristic(level),
+            LabBench::WurtzDistill => wurtz_distill_heuristic(level, salt),
+        }
+    }
+
+    /// What action `a` does, as (event, amount); an index outside the action space is named as
+    /// such.
+    #[must_use]
+    pub fn action_label(self, a: usize) -> (String, String) {
+        let label = match self {
+            LabBench::WurtzExtract => ExtractKind::WurtzV2.action_label(a),
+            LabBench::WaterOilExtract => ExtractKind::WaterOilV0.action_label(a),
+            LabBench::WurtzDistill => distill_action_label(a),
+        };
+        label.unwrap_or_else(|| (format!("action {a}"), "invalid".to_owned()))
+    }
+
+    /// The runs of `actions` as a strip of labelled boxes (see [`action_strips`]).
+    pub fn action_strip(self, name: impl Into<String>, actions: &[usize], colors: &mut Vec<String>) -> ActionStrip {
+        ActionStrip::from_actions(name, actions, |a| self.action_label(a), colors)
+    }
+}
+
+/// An extraction or a distillation bench.
+#[derive(Debug)]
+pub enum LabEnv {
+    /// GenWurtzExtract-v2 or WaterOilExtract-v0.
+    Extract(ExtractBench),
+    /// GenWurtzDistill-v2.
+    Distill(DistillBench),
+}
+
+impl LabEnv {
+    /// The bench as an environment.
+    pub fn env(&mut self) -> &mut dyn Env {
+        match self {
+            LabEnv::Extract(b) => b,
+            LabEnv::Distill(b) => b,
+        }
+    }
+
+    /// The episode's target material.
+    #[must_use]
+    pub fn target(&self) -> String {
+        match self {
+            LabEnv::Extract(b) => b.target().to_owned(),
+            LabEnv::Distill(b) => b.target().to_owned(),
+        }
+    }
+
+    /// The bench's vessels (the working vessel first).
+    #[must_use]
+    pub fn vessels(&self) -> &[LayeredVessel] {
+        match self {
+            LabEnv::Extract(b) => b.vessels(),
+            LabEnv::Distill(b) => b.vessels(),
+        }
+    }
+
+    /// The current layer image of vessel 0 (pixel 0 = bottom).
+    #[must_use]
+    pub fn image(&self) -> Vec<f32> {
+        self.vessels()[0].layers.image().map(<[f32]>::to_vec).unwrap_or_default()
+    }
+
+    /// Every vessel's contents and conditions.
+    #[must_use]
+    pub fn vessel_states(&self) -> Vec<VesselState> {
+        self.vessels().iter().map(|v| VesselState::of(&v.vessel)).collect()
+    }
+
+    /// The number of discrete actions.
+    pub fn n_actions(&mut self) -> Result<usize> {
+        match self.env().action_space() {
+            Space::Discrete { n } => usize::try_from(*n).map_err(|_| Error::Config(format!("action space of {n} actions is too large"))),
+            other => Err(Error::Config(format!("expected a discrete action space, got {other}"))),
+        }
+    }
+}
+
+/// Where an episode's actions come from.
+#[derive(Debug)]
+pub enum EpisodePolicy<'a> {
+    /// This list, in order; the episode stops when it runs out.
+    Given(&'a [usize]),
+    /// The bench's heuristic at this level.
+    Heuristic(u8),
+    /// Uniform random actions from this stream.
+    Random(Box<EnvRng>),
+}
+
+/// How much of an episode [`play_episode`] keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Recording {
+    /// Actions, rewards and the return.
+    Returns,
+    /// Also vessel 0's layer image and every vessel after reset and after each step.
+    Full,
+}
+
+/// One played episode.
+#[derive(Debug, Clone)]
+pub struct LabEpisode {
+    /// The reset seed.
+    pub seed: u64,
+    /// The target material.
+    pub target: String,
+    /// Whether the distillation bench's episode started with salt (false on extraction).
+    pub salt: bool,
+    /// Actions taken.
+    pub actions: Vec<usize>,
+    /// Reward of each step.
+    pub rewards: Vec<f64>,
+    /// Sum of the rewards.
+    pub episodic_return: f64,
+    /// Whether the bench ended the episode (terminated or truncated).
+    pub ended: bool,
+    /// Vessel 0's layer image after reset and after each step (with [`Recording::Full`]).
+    pub images: Vec<Vec<f32>>,
+    /// Every vessel after reset and after each step (with [`Recording::Full`]).
+    pub vessels: Vec<Vec<VesselState>>,
+}
+
+/// Resets `bench` with `seed` and steps it with the actions of `policy` until the episode ends
+/// (or a given list runs out). An action outside the bench's space is an error naming it.
+pub fn play_episode(bench: &mut LabEnv, lab: LabBench, seed: u64, policy: &mut EpisodePolicy<'_>, recording: Recording) -> Result<LabEpisode> {
+    let n_actions = bench.n_actions()?;
+    let (_, info) = bench.env().reset(Some(seed))?;
+    let salt = matches!(info.get("salt"), Some(InfoValue::Bool(true)));
+    let heuristic = match policy {
+        EpisodePolicy::Heuristic(level) => lab.heuristic(*level, salt),
+        _ => Vec::new(),
+    };
+    let space = bench.env().action_space().clone();
+    let full = recording == Recording::Full;
+    let mut played = LabEpisode {
+        seed,
+        target: bench.target(),
+        salt,
+        actions: Vec::new(),
+        rewards: Vec::new(),
+        episodic_return: 0.0,
+        ended: false,
+        images: if full { vec![bench.image()] } else { Vec::new() },
+        vessels: if full { vec![bench.vessel_states()] } else { Vec::new() },
+    };
+    for step in 0.. {
+        let a = match policy {
+            EpisodePolicy::Given(list) => match list.get(step) {
+                Some(a) => *a,
+                None => break,
+            },
+            EpisodePolicy::Heuristic(_) => match heuristic.get(step) {
+                Some(a) => *a,
+                None => break,
+            },
+            EpisodePolicy::Random(rng) => match space.sample(rng.rng()) {
+                Action::Discrete(a) => a,
+                other => return Err(Error::Config(format!("unexpected random action {other:?}"))),
+            },
+        };
+        if a >= n_actions {
+            return Err(Error::Config(format!("action {a} (number {} of the list) is outside Discrete({n_actions}) of {}", step + 1, lab.id())));
+        }
+        let (_, r, done, truncated, _) = bench.env().step(&Action::Discrete(a))?;
+        played.episodic_return += r;
+        played.actions.push(a);
+        played.rewards.push(r);
+        if full {
+            played.images.push(bench.image());
+            played.vessels.push(bench.vessel_states());
+        }
+        if done || truncated {
+            played.ended = true;
             break;
         }
     }
-    Ok((target, total))
+    Ok(played)
+}
+
+/// Vessel 0's layer images over an episode as a heatmap (step across, pixel 0 at the bottom,
+/// colour = the material's colour value: the form of thesis figure 6.3's observations).
+pub fn plot_layers(path: &Path, title: &str, images: &[Vec<f32>]) -> Result<()> {
+    let values: Vec<Vec<f64>> = (0..gomdp_chem::LAYER_PIXELS).map(|p| images.iter().map(|img| img.get(p).map_or(f64::NAN, |x| f64::from(*x))).collect()).collect();
+    let grid = Grid { values, x_range: (0.0, images.len() as f64), y_range: (0.0, gomdp_chem::LAYER_PIXELS as f64), value_range: Some((0.0, 1.0)), annotate: false };
+    heatmap(path, &Axes::new(title, "step (0 = after reset)", "pixel (0 = bottom)"), &grid, &[])
+}
+
+/// Plays one episode of `lab` from `seed` with `policy`.
+fn episode(lab: LabBench, data: DataSet, seed: u64, mut policy: EpisodePolicy<'_>, recording: Recording) -> Result<LabEpisode> {
+    let mut bench = lab.build(data)?;
+    play_episode(&mut bench, lab, seed, &mut policy, recording)
+}
+
+/// One reference case of spec §9: a bench, the seed that draws its target (and salt), and the
+/// original's level-2 and level-3 heuristic returns.
+struct Reference {
+    lab: LabBench,
+    seed: u64,
+    level2: f64,
+    level3: f64,
+}
+
+/// Spec §9's single-episode references (seeds give the targets; DiT seed 3 has no salt, seed 2
+/// has NaCl; the WaterOil level-2 heuristic is the docs' lesson, 0.8213018800367559).
+const REFERENCES: [Reference; 5] = [
+    Reference { lab: LabBench::WurtzExtract, seed: 2, level2: 0.510567, level3: 0.654272 },
+    Reference { lab: LabBench::WurtzExtract, seed: 9, level2: 0.411101, level3: 0.493511 },
+    Reference { lab: LabBench::WaterOilExtract, seed: 0, level2: 0.8213018800367559, level3: 0.968067 },
+    Reference { lab: LabBench::WurtzDistill, seed: 3, level2: 0.8, level3: 0.8 },
+    Reference { lab: LabBench::WurtzDistill, seed: 2, level2: 0.3331, level3: 0.8333 },
+];
+
+/// Spec §9's means over seeds 0-199: (bench, policy, original mean, its standard error if given).
+const MEANS: [(LabBench, Option<u8>, f64, Option<f64>); 7] = [
+    (LabBench::WurtzExtract, Some(2), 0.4957, None),
+    (LabBench::WurtzExtract, Some(3), 0.6302, None),
+    (LabBench::WurtzExtract, None, -0.821, Some(0.043)),
+    (LabBench::WaterOilExtract, None, -3.23, None),
+    (LabBench::WurtzDistill, Some(2), 0.5666, None),
+    (LabBench::WurtzDistill, Some(3), 0.8167, None),
+    (LabBench::WurtzDistill, None, -0.242, Some(0.020)),
+];
+
+/// Episodes per mean, as the original's (seeds 0-199).
+const MEAN_SEEDS: u64 = 200;
+
+/// The returns of `MEAN_SEEDS` episodes (seeds 0..): the heuristic at `level`, or random actions
+/// (episode k's stream from `derive_seed(seed, k)`); with the best episode.
+fn returns(lab: LabBench, level: Option<u8>, seed: u64) -> Result<(Vec<f64>, LabEpisode)> {
+    let mut bench = lab.build(DataSet::ChemGymRL)?;
+    let mut out = Vec::new();
+    let mut best: Option<LabEpisode> = None;
+    for k in 0..MEAN_SEEDS {
+        let mut policy = match level {
+            Some(l) => EpisodePolicy::Heuristic(l),
+            None => EpisodePolicy::Random(Box::new(EnvRng::from_seed(gomdp_core::derive_seed(seed, k)))),
+        };
+        let played = play_episode(&mut bench, lab, k, &mut policy, Recording::Returns)?;
+        out.push(played.episodic_return);
+        if best.as_ref().is_none_or(|b| played.episodic_return > b.episodic_return) {
+            best = Some(played);
+        }
+    }
+    let best = best.ok_or_else(|| Error::Config("no episodes".into()))?;
+    Ok((out, best))
+}
+
+fn mean_and_se(x: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    (mean, (var / n).sqrt())
+}
+
+fn salt_note(e: &LabEpisode) -> &'static str {
+    if e.salt { " + salt" } else { "" }
 }
 
 /// Runs the part-2 chemistry section of the report.
 pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
-    // Spec §9: seeds 2 and 9 of the original draw dodecane and NaCl; its level-2 and level-3
-    // heuristic returns for them.
-    let reference = [(2u64, 0.510567, 0.654272), (9, 0.411101, 0.493511)];
-    let mut ext_rows = Vec::new();
-    for (i, (seed, l2, l3)) in reference.iter().enumerate() {
-        let (target, r2) = extraction_return(DataSet::ChemGymRL, *seed, &wurtz_extract_heuristic(2))?;
-        let (_, r3) = extraction_return(DataSet::ChemGymRL, *seed, &wurtz_extract_heuristic(3))?;
-        let (_, c3) = extraction_return(DataSet::Corrected, *seed, &wurtz_extract_heuristic(3))?;
-        ext_rows.push(vec![
-            target,
-            format!("{r2:.6}"),
-            format!("{l2:.6}"),
-            format!("{r3:.6}"),
-            format!("{l3:.6}"),
-            format!("{c3:.6}"),
+    let dir = ctx.subdir("chem-lab")?;
+    let rel = |p: &Path| p.strip_prefix(&ctx.out_dir).unwrap_or(p).to_path_buf();
+    let total = (REFERENCES.len() + MEANS.len() + 5) as u64;
+    let mut done = 0;
+    let mut tick = |what: &str| {
+        done += 1;
+        (ctx.progress)(what, done, total);
+    };
+
+    let mut ref_rows = Vec::new();
+    let mut shown = Vec::new();
+    for r in &REFERENCES {
+        let l2 = episode(r.lab, DataSet::ChemGymRL, r.seed, EpisodePolicy::Heuristic(2), Recording::Returns)?;
+        let l3 = episode(r.lab, DataSet::ChemGymRL, r.seed, EpisodePolicy::Heuristic(3), Recording::Full)?;
+        let c3 = episode(r.lab, DataSet::Corrected, r.seed, EpisodePolicy::Heuristic(3), Recording::Returns)?;
+        ref_rows.push(vec![
+            r.lab.id().to_owned(),
+            format!("{}{} (seed {})", l3.target, salt_note(&l3), r.seed),
+            format!("{:.6}", l2.episodic_return),
+            format!("{:.6}", r.level2),
+            format!("{:.6}", l3.episodic_return),
+            format!("{:.6}", r.level3),
+            format!("{:.6}", c3.episodic_return),
         ]);
-        (ctx.progress)("extraction heuristics", i as u64 + 1, reference.len() as u64);
+        shown.push((r.lab, l2, l3));
+        tick("extraction and distillation heuristics");
     }
+
+    let mut mean_rows = Vec::new();
+    let mut best_random = Vec::new();
+    for (lab, level, original, original_se) in MEANS {
+        let (x, best) = returns(lab, level, ctx.seed)?;
+        let (mean, se) = mean_and_se(&x);
+        mean_rows.push(vec![
+            lab.id().to_owned(),
+            level.map_or_else(|| "random".to_owned(), |l| format!("heuristic, level {l}")),
+            format!("{mean:.4} ± {se:.4}"),
+            original_se.map_or_else(|| format!("{original:.4}"), |e| format!("{original:.3} ± {e:.3}")),
+        ]);
+        if level.is_none() {
+            best_random.push((lab, best));
+        }
+        tick("heuristic and random means");
+    }
+
+    // Figure 6.3's form: the extraction vessel's and the distillation vessel's layers over the
+    // level-3 heuristic's episode (dodecane; DiT with salt).
+    let mut figures = Vec::new();
+    for (lab, seed, file) in [(LabBench::WurtzExtract, 2, "layers_extraction.png"), (LabBench::WurtzDistill, 2, "layers_distillation.png")] {
+        let played = episode(lab, DataSet::ChemGymRL, seed, EpisodePolicy::Heuristic(3), Recording::Full)?;
+        let path = dir.join(file);
+        let vessel = if lab == LabBench::WurtzDistill { "distillation vessel" } else { "extraction vessel" };
+        plot_layers(&path, &format!("{}: {vessel}, level-3 heuristic, seed {seed}", lab.id()), &played.images)?;
+        figures.push(Figure {
+            path: rel(&path),
+            caption: format!(
+                "Layer image of the {vessel} after reset and after each step of the level-3 heuristic ({}{}, seed {seed}, `chemgymrl` mode): \
+                 the observation of thesis figure 6.3, one column per step, pixel 0 at the bottom, colour = material colour value \
+                 (air 0.65); return {:.6}",
+                played.target,
+                salt_note(&played),
+                played.episodic_return
+            ),
+        });
+        tick("layer images");
+    }
+
+    // Figures 6.11 and 6.13's form: action sequences as runs of repeated actions.
+    for (lab, file, thesis) in [
+        (LabBench::WurtzExtract, "actions_extraction.png", "figure 6.11"),
+        (LabBench::WaterOilExtract, "actions_water_oil.png", "figure 6.11"),
+        (LabBench::WurtzDistill, "actions_distillation.png", "figure 6.13"),
+    ] {
+        let mut colors = Vec::new();
+        let mut strips = Vec::new();
+        for (l, l2, l3) in shown.iter().filter(|(l, _, _)| *l == lab) {
+            for (level, e) in [(2, l2), (3, l3)] {
+                strips.push(l.action_strip(format!("L{level}, {}{}: {:.4}", e.target, salt_note(e), e.episodic_return), &e.actions, &mut colors));
+            }
+        }
+        if let Some((_, best)) = best_random.iter().find(|(l, _)| *l == lab) {
+            strips.push(lab.action_strip(format!("random, best of {MEAN_SEEDS}: {:.4}", best.episodic_return), &best.actions, &mut colors));
+        }
+        let path = dir.join(file);
+        action_strips(&path, &format!("{}: action sequences (× = repeats)", lab.id()), &strips)?;
+        figures.push(Figure {
+            path: rel(&path),
+            caption: format!(
+                "{}: the heuristics' action sequences per reference case and the best of {MEAN_SEEDS} random episodes, each box one run of a \
+                 repeated action (thesis {thesis}'s form; its rows of trained PPO, A2C and DQN agents come with the learning agents)",
+                lab.id()
+            ),
+        });
+        tick("action sequences");
+    }
+
     let mut wf_rows = Vec::new();
     let cases = [
         (DataSet::ChemGymRL, Workflow::Full),
@@ -70,18 +451,28 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
     }
     Ok(Section {
         title: "Chapter 6: extraction, distillation and the lab".into(),
-        body: "The extraction bench (GenWurtzExtract-v2) replays the original's level-2 and level-3 heuristics; in \
-               `chemgymrl` mode (the original's data and quirks, the layer image drawn from MT19937 seeded with the \
-               reset seed) the returns reproduce the original's to 1e-6. The lab hands one vessel from bench to bench \
-               (thesis §6.3.2): each bench is driven by its heuristic and passes on the working vessel holding the most \
-               dodecane. With the original's data the distillation step barely purifies, because of the data set's \
-               diethyl-ether heat capacity; the `corrected` data set fixes it. See docs/chem-lab.md."
-            .into(),
+        body: format!(
+            "The extraction benches (GenWurtzExtract-v2, WaterOilExtract-v0) and the distillation bench (GenWurtzDistill-v2) \
+             replay the original's level-2 and level-3 heuristics; in `chemgymrl` mode (the original's data and quirks, the \
+             layer image drawn from MT19937 seeded with the reset seed) the returns reproduce the original's to 1e-6 (spec §9 \
+             prints 0.3331 and 0.8333 to four places). Means are over seeds 0-{last}, as the original's; the random policy's \
+             actions come from gomdp's own stream, so its mean agrees with the original's within their errors, not digit for \
+             digit. The lab hands one vessel from bench to bench (thesis §6.3.2): each bench is driven by its heuristic and \
+             passes on the working vessel holding the most dodecane. With the original's data the distillation step barely \
+             purifies, because of the data set's diethyl-ether heat capacity; the `corrected` data set fixes it. See \
+             docs/chem-lab.md.",
+            last = MEAN_SEEDS - 1
+        ),
         tables: vec![
             Table {
-                caption: "Extraction-bench heuristic returns against the original ChemGymRL (spec §9), and in corrected mode".into(),
-                header: ["target", "level 2", "original", "level 3", "original", "level 3 corrected"].map(String::from).to_vec(),
-                rows: ext_rows,
+                caption: "Heuristic returns of the extraction and distillation benches against the original ChemGymRL (spec §9), and in corrected mode".into(),
+                header: ["bench", "target (seed)", "level 2", "original", "level 3", "original", "level 3 corrected"].map(String::from).to_vec(),
+                rows: ref_rows,
+            },
+            Table {
+                caption: format!("Mean returns over seeds 0-{} (± standard error) against the original's (spec §9)", MEAN_SEEDS - 1),
+                header: ["bench", "policy", "gomdp", "original"].map(String::from).to_vec(),
+                rows: mean_rows,
             },
             Table {
                 caption: "Lab workflows for dodecane, heuristic bench agents: amount and absolute purity handed on by each bench".into(),
@@ -89,6 +480,6 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
                 rows: wf_rows,
             },
         ],
-        figures: vec![],
+        figures,
     })
 }

@@ -1,8 +1,9 @@
 //! PNG plots with an embedded font (DejaVu Sans via `ab_glyph`), so no system fonts are needed.
 //!
-//! Three shapes cover the thesis's figures: [`line_plot`] (learning curves, efficiency against
-//! cycles, P-V diagrams as coloured segments), [`scatter_plot`] and [`heatmap`] (success rates over
-//! two parameters, value functions over a chart).
+//! Four shapes cover the thesis's figures: [`line_plot`] (learning curves, efficiency against
+//! cycles, P-V diagrams as coloured segments), [`scatter_plot`], [`heatmap`] (success rates over
+//! two parameters, value functions over a chart, layer images over an episode) and
+//! [`action_strips`] (action sequences as runs of repeated actions, figures 6.11 and 6.13).
 
 use std::path::Path;
 use std::sync::Once;
@@ -295,6 +296,102 @@ pub fn heatmap(path: &Path, axes: &Axes, grid: &Grid, overlays: &[Series]) -> Re
     root.present().map_err(|e| plot_err(path, e))
 }
 
+/// A run of one repeated action in an [`ActionStrip`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActionRun {
+    /// What the action does ("pour B1→EV").
+    pub event: String,
+    /// Its amount ("0.6 L"); empty for none.
+    pub amount: String,
+    /// How many times in a row it was taken.
+    pub count: usize,
+    /// Colour index into the palette ([`palette`]).
+    pub color: usize,
+}
+
+/// One policy's action sequence, as runs of repeated actions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActionStrip {
+    /// Row label (the policy and its return).
+    pub name: String,
+    /// The runs in order.
+    pub runs: Vec<ActionRun>,
+}
+
+impl ActionStrip {
+    /// The runs of `actions`, labelled by `label` (event, amount); actions of the same event share
+    /// a colour: an event's index in `colors`, which collects events in order of first appearance
+    /// (share it between strips to colour them alike).
+    pub fn from_actions(name: impl Into<String>, actions: &[usize], label: impl Fn(usize) -> (String, String), colors: &mut Vec<String>) -> ActionStrip {
+        let mut runs: Vec<(usize, usize)> = Vec::new();
+        for &a in actions {
+            match runs.last_mut() {
+                Some((last, count)) if *last == a => *count += 1,
+                _ => runs.push((a, 1)),
+            }
+        }
+        let runs = runs
+            .into_iter()
+            .map(|(a, count)| {
+                let (event, amount) = label(a);
+                let color = colors.iter().position(|e| *e == event).unwrap_or_else(|| {
+                    colors.push(event.clone());
+                    colors.len() - 1
+                });
+                ActionRun { event, amount, count, color }
+            })
+            .collect();
+        ActionStrip { name: name.into(), runs }
+    }
+}
+
+/// Action sequences drawn as strips of boxes, one per run of a repeated action, with the
+/// action's event and amount in the box and the repeat count beneath it (the form of thesis
+/// figures 6.11 and 6.13, with text in place of icons); long sequences wrap onto more lines.
+pub fn action_strips(path: &Path, title: &str, strips: &[ActionStrip]) -> Result<()> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    register_font();
+    const WIDTH: i32 = 1200;
+    const LABEL_W: i32 = 230;
+    const PER_LINE: usize = 9;
+    const BOX_W: i32 = 104;
+    const GAP: i32 = 8;
+    const BOX_H: i32 = 56;
+    const LINE_H: i32 = 96;
+    const TOP: i32 = 60;
+    if strips.is_empty() {
+        return Err(plot_err(path, "no action sequence to draw"));
+    }
+    let lines: Vec<usize> = strips.iter().map(|s| s.runs.len().div_ceil(PER_LINE).max(1)).collect();
+    let height = TOP + LINE_H * lines.iter().sum::<usize>() as i32 + 20;
+    let root = BitMapBackend::new(path, (WIDTH as u32, height as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+    let centred = |size: u32| TextStyle::from(("sans-serif", size).into_font()).pos(Pos::new(HPos::Center, VPos::Center));
+    root.draw(&Text::new(title.to_owned(), (WIDTH / 2, TOP / 2), centred(22))).map_err(|e| plot_err(path, e))?;
+    let mut y = TOP;
+    for (strip, &n_lines) in strips.iter().zip(&lines) {
+        let left = TextStyle::from(("sans-serif", 15).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+        root.draw(&Text::new(strip.name.clone(), (12, y + BOX_H / 2), left)).map_err(|e| plot_err(path, e))?;
+        for (i, run) in strip.runs.iter().enumerate() {
+            let (line, col) = ((i / PER_LINE) as i32, (i % PER_LINE) as i32);
+            let x0 = LABEL_W + col * (BOX_W + GAP);
+            let y0 = y + line * LINE_H;
+            let color = palette(run.color);
+            root.draw(&Rectangle::new([(x0, y0), (x0 + BOX_W, y0 + BOX_H)], color.mix(0.25).filled())).map_err(|e| plot_err(path, e))?;
+            root.draw(&Rectangle::new([(x0, y0), (x0 + BOX_W, y0 + BOX_H)], color.stroke_width(2))).map_err(|e| plot_err(path, e))?;
+            let cx = x0 + BOX_W / 2;
+            let first = if run.amount.is_empty() { y0 + BOX_H / 2 } else { y0 + BOX_H / 3 };
+            root.draw(&Text::new(run.event.clone(), (cx, first), centred(13))).map_err(|e| plot_err(path, e))?;
+            if !run.amount.is_empty() {
+                root.draw(&Text::new(run.amount.clone(), (cx, y0 + 2 * BOX_H / 3), centred(13))).map_err(|e| plot_err(path, e))?;
+            }
+            root.draw(&Text::new(format!("×{}", run.count), (cx, y0 + BOX_H + 14), centred(14))).map_err(|e| plot_err(path, e))?;
+        }
+        y += LINE_H * n_lines as i32;
+    }
+    root.present().map_err(|e| plot_err(path, e))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -320,6 +417,29 @@ mod tests {
             assert_eq!(&bytes[1..4], b"PNG", "{} is not a PNG", p.display());
             assert!(bytes.len() > 2000);
         }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn action_strips_are_runs_of_repeated_actions() {
+        let mut colors = Vec::new();
+        let label = |a: usize| (if a < 5 { "drain" } else { "pour" }.to_owned(), format!("{a}"));
+        let strip = ActionStrip::from_actions("level 2", &[25, 9, 9, 2, 4, 4, 4, 40], label, &mut colors);
+        let runs: Vec<(String, usize, usize)> = strip.runs.iter().map(|r| (r.amount.clone(), r.count, r.color)).collect();
+        assert_eq!(runs, vec![("25".into(), 1, 0), ("9".into(), 2, 0), ("2".into(), 1, 1), ("4".into(), 3, 1), ("40".into(), 1, 0)]);
+        assert_eq!(colors, vec!["pour".to_owned(), "drain".to_owned()]);
+        let dir = std::env::temp_dir().join(format!("gomdp-strip-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("strip.png");
+        // Twenty distinct runs wrap onto three lines.
+        let long = ActionStrip::from_actions("random", &(0..20).collect::<Vec<_>>(), label, &mut colors);
+        action_strips(&path, "actions", &[strip, long]).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG");
+        // Height: title, one line for the first strip, three for the second.
+        let height = u32::from_be_bytes([bytes[20], bytes[21], bytes[22], bytes[23]]);
+        assert_eq!(height, 60 + 96 * 4 + 20);
+        assert!(action_strips(&path, "none", &[]).is_err());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -9,12 +9,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 use clap::{Args, Subcommand, ValueEnum};
-use gomdp_chem::{
-    DataSet, DistillBench, DistillConfig, Driver, ExtractBench, ExtractConfig, ExtractKind, LabConfig, LayeredVessel, VesselState, Workflow, run_workflow, water_oil_heuristic,
-    wurtz_distill_heuristic, wurtz_extract_heuristic,
-};
-use gomdp_core::{Action, Env};
-use gomdp_experiments::plot::{Axes, Grid, Series, heatmap, scatter_plot};
+use gomdp_chem::{DataSet, Driver, LabConfig, VesselState, Workflow, run_workflow};
+pub use gomdp_experiments::chem_lab::{LAB_BENCH_IDS, LabBench};
+use gomdp_experiments::chem_lab::{EpisodePolicy, Recording, play_episode, plot_layers};
+use gomdp_experiments::plot::action_strips;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
@@ -125,61 +123,6 @@ pub struct BenchArgs {
     actions_plot: Option<PathBuf>,
 }
 
-/// The extraction and distillation benches that `gomdp chem run|replay|extract|distill` drive.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LabBench {
-    /// `GenWurtzExtract-v2`.
-    WurtzExtract,
-    /// `WaterOilExtract-v0`.
-    WaterOilExtract,
-    /// `GenWurtzDistill-v2`.
-    WurtzDistill,
-}
-
-/// Ids of the lab benches, without the `gomdp/` namespace.
-pub const LAB_BENCH_IDS: [&str; 3] = ["GenWurtzExtract-v2", "WaterOilExtract-v0", "GenWurtzDistill-v2"];
-
-impl LabBench {
-    /// The bench named `id` (with or without the `gomdp/` prefix), if it is a lab bench.
-    #[must_use]
-    pub fn from_id(id: &str) -> Option<LabBench> {
-        match id.strip_prefix("gomdp/").unwrap_or(id) {
-            "GenWurtzExtract-v2" => Some(LabBench::WurtzExtract),
-            "WaterOilExtract-v0" => Some(LabBench::WaterOilExtract),
-            "GenWurtzDistill-v2" => Some(LabBench::WurtzDistill),
-            _ => None,
-        }
-    }
-
-    /// The original's id, without the namespace.
-    #[must_use]
-    pub fn id(self) -> &'static str {
-        match self {
-            LabBench::WurtzExtract => ExtractKind::WurtzV2.id(),
-            LabBench::WaterOilExtract => ExtractKind::WaterOilV0.id(),
-            LabBench::WurtzDistill => LAB_BENCH_IDS[2],
-        }
-    }
-
-    fn build(self, data_set: DataSet) -> anyhow::Result<AnyBench> {
-        Ok(match self {
-            LabBench::WurtzExtract => AnyBench::Extract(ExtractBench::new(ExtractKind::WurtzV2, &ExtractConfig::new(data_set))?),
-            LabBench::WaterOilExtract => AnyBench::Extract(ExtractBench::new(ExtractKind::WaterOilV0, &ExtractConfig::new(data_set))?),
-            LabBench::WurtzDistill => AnyBench::Distill(DistillBench::new(&DistillConfig::new(data_set))?),
-        })
-    }
-
-    /// The original's heuristic action sequence at `level` (the distillation one depends on
-    /// whether the episode has salt).
-    fn heuristic(self, level: u8, salt: bool) -> Vec<usize> {
-        match self {
-            LabBench::WurtzExtract => wurtz_extract_heuristic(level),
-            LabBench::WaterOilExtract => water_oil_heuristic(level),
-            LabBench::WurtzDistill => wurtz_distill_heuristic(level, salt),
-        }
-    }
-}
-
 /// What a run of lab-bench episodes does: `gomdp chem extract|distill` and `gomdp chem run` on
 /// a lab bench build one of these and call [`run_bench_episodes`].
 #[derive(Debug, Clone)]
@@ -263,135 +206,6 @@ fn workflow(args: &WorkflowArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-enum AnyBench {
-    Extract(ExtractBench),
-    Distill(DistillBench),
-}
-
-impl AnyBench {
-    fn env(&mut self) -> &mut dyn Env {
-        match self {
-            AnyBench::Extract(b) => b,
-            AnyBench::Distill(b) => b,
-        }
-    }
-
-    fn target(&self) -> String {
-        match self {
-            AnyBench::Extract(b) => b.target().to_owned(),
-            AnyBench::Distill(b) => b.target().to_owned(),
-        }
-    }
-
-    fn vessels(&self) -> &[LayeredVessel] {
-        match self {
-            AnyBench::Extract(b) => b.vessels(),
-            AnyBench::Distill(b) => b.vessels(),
-        }
-    }
-
-    fn image(&self) -> Vec<f32> {
-        self.vessels()[0].layers.image().map(<[f32]>::to_vec).unwrap_or_default()
-    }
-
-    fn vessel_states(&self) -> Vec<VesselState> {
-        self.vessels().iter().map(|v| VesselState::of(&v.vessel)).collect()
-    }
-
-    fn n_actions(&mut self) -> anyhow::Result<usize> {
-        match self.env().action_space() {
-            gomdp_core::Space::Discrete { n } => Ok(usize::try_from(*n)?),
-            other => anyhow::bail!("expected a discrete action space, got {other}"),
-        }
-    }
-}
-
-/// Where an episode's actions come from.
-enum Chooser<'a> {
-    /// This list, in order; the episode stops when it runs out.
-    Given(&'a [usize]),
-    /// The bench's heuristic at this level.
-    Heuristic(u8),
-    /// Uniform random actions from this stream.
-    Random(Box<gomdp_core::EnvRng>),
-}
-
-/// How much of an episode to keep.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Recording {
-    /// Actions, rewards and the return.
-    Returns,
-    /// Also vessel 0's layer image and every vessel after reset and after each step.
-    Full,
-}
-
-/// One played episode.
-struct Played {
-    target: String,
-    actions: Vec<usize>,
-    rewards: Vec<f64>,
-    episodic_return: f64,
-    /// Whether the bench ended the episode (terminated or truncated).
-    ended: bool,
-    /// Vessel 0's layer image after reset and after each step (with [`Recording::Full`]).
-    images: Vec<Vec<f32>>,
-    /// Every vessel after reset and after each step (with [`Recording::Full`]).
-    vessels: Vec<Vec<VesselState>>,
-}
-
-/// Resets `bench` with `seed` and steps it with the actions of `chooser` until the episode ends
-/// (or a given list runs out).
-fn play(bench: &mut AnyBench, lab: LabBench, seed: u64, chooser: &mut Chooser<'_>, recording: Recording) -> anyhow::Result<Played> {
-    let n_actions = bench.n_actions()?;
-    let (_, info) = bench.env().reset(Some(seed))?;
-    let salt = matches!(info.get("salt"), Some(gomdp_core::InfoValue::Bool(true)));
-    let heuristic = match chooser {
-        Chooser::Heuristic(level) => lab.heuristic(*level, salt),
-        _ => Vec::new(),
-    };
-    let space = bench.env().action_space().clone();
-    let full = recording == Recording::Full;
-    let mut played = Played {
-        target: bench.target(),
-        actions: Vec::new(),
-        rewards: Vec::new(),
-        episodic_return: 0.0,
-        ended: false,
-        images: if full { vec![bench.image()] } else { Vec::new() },
-        vessels: if full { vec![bench.vessel_states()] } else { Vec::new() },
-    };
-    for step in 0.. {
-        let a = match chooser {
-            Chooser::Given(list) => match list.get(step) {
-                Some(a) => *a,
-                None => break,
-            },
-            Chooser::Heuristic(_) => match heuristic.get(step) {
-                Some(a) => *a,
-                None => break,
-            },
-            Chooser::Random(rng) => match space.sample(rng.rng()) {
-                Action::Discrete(a) => a,
-                other => anyhow::bail!("unexpected random action {other:?}"),
-            },
-        };
-        anyhow::ensure!(a < n_actions, "action {a} (number {} of the list) is outside Discrete({n_actions}) of {}", step + 1, lab.id());
-        let (_, r, done, truncated, _) = bench.env().step(&Action::Discrete(a))?;
-        played.episodic_return += r;
-        played.actions.push(a);
-        played.rewards.push(r);
-        if full {
-            played.images.push(bench.image());
-            played.vessels.push(bench.vessel_states());
-        }
-        if done || truncated {
-            played.ended = true;
-            break;
-        }
-    }
-    Ok(played)
-}
-
 /// Runs `run.episodes` episodes and prints the returns per target (the output of `gomdp chem
 /// extract|distill`, and of `gomdp chem run` on a lab bench).
 pub fn run_bench_episodes(run: &LabRun<'_>) -> anyhow::Result<()> {
@@ -399,30 +213,26 @@ pub fn run_bench_episodes(run: &LabRun<'_>) -> anyhow::Result<()> {
     let data_set = run.data.data_set();
     let mut bench = run.bench.build(data_set)?;
     let name = run.bench.id();
-    let n_actions = bench.n_actions()?;
     let bar = ProgressBar::new(run.episodes);
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} episodes {elapsed}").unwrap_or_else(|_| ProgressStyle::default_bar()));
     let mut per_target: Vec<(String, Vec<f64>)> = Vec::new();
     for k in 0..run.episodes {
         let seed = run.seed + k;
-        let mut chooser = match (&run.actions, run.policy) {
-            (Some(list), _) => Chooser::Given(list),
-            (None, LabPolicy::Heuristic) => Chooser::Heuristic(run.level),
-            (None, LabPolicy::Random) => Chooser::Random(Box::new(gomdp_core::EnvRng::from_seed(gomdp_core::derive_seed(run.seed, k)))),
+        let mut policy = match (&run.actions, run.policy) {
+            (Some(list), _) => EpisodePolicy::Given(list),
+            (None, LabPolicy::Heuristic) => EpisodePolicy::Heuristic(run.level),
+            (None, LabPolicy::Random) => EpisodePolicy::Random(Box::new(gomdp_core::EnvRng::from_seed(gomdp_core::derive_seed(run.seed, k)))),
         };
         let first = k == 0 && (run.layers_plot.is_some() || run.actions_plot.is_some());
-        let played = play(&mut bench, run.bench, seed, &mut chooser, if first { Recording::Full } else { Recording::Returns })?;
+        let played = play_episode(&mut bench, run.bench, seed, &mut policy, if first { Recording::Full } else { Recording::Returns })?;
         let ret = played.episodic_return;
         if k == 0 {
             if let Some(path) = run.layers_plot {
-                let images = &played.images;
-                let values: Vec<Vec<f64>> = (0..100).map(|p| images.iter().map(|img| img.get(p).map_or(f64::NAN, |x| f64::from(*x))).collect()).collect();
-                let grid = Grid { values, x_range: (0.0, images.len() as f64), y_range: (0.0, 100.0), value_range: Some((0.0, 1.0)), annotate: false };
-                heatmap(path, &Axes::new(format!("{name}: layers of vessel 0 (seed {seed})"), "step", "pixel (0 = bottom)"), &grid, &[])?;
+                plot_layers(path, &format!("{name}: layers of vessel 0 (seed {seed})"), &played.images)?;
             }
             if let Some(path) = run.actions_plot {
-                let points: Vec<(f64, f64)> = played.actions.iter().enumerate().map(|(i, a)| (i as f64, *a as f64)).collect();
-                scatter_plot(path, &Axes::new(format!("{name}: actions (seed {seed}), return {ret:.4}"), "step", "action index").with_y_range(-0.5, n_actions as f64 - 0.5), &[Series::new("action", points, 0)])?;
+                let strip = run.bench.action_strip(format!("seed {seed}, {}: {ret:.4}", played.target), &played.actions, &mut Vec::new());
+                action_strips(path, &format!("{name}: actions (× = repeats)"), &[strip])?;
             }
             if run.actions.is_some() || run.episodes == 1 {
                 println!("seed {seed}, target {}: actions {:?}, return {ret:.10}", played.target, played.actions);
@@ -519,7 +329,7 @@ pub fn replay_bench(lab: LabBench, data: LabData, seed: u64, actions: &[usize]) 
     let data_set = data.data_set();
     let mut bench = lab.build(data_set)?;
     let n_actions = bench.n_actions()?;
-    let played = play(&mut bench, lab, seed, &mut Chooser::Given(actions), Recording::Full)?;
+    let played = play_episode(&mut bench, lab, seed, &mut EpisodePolicy::Given(actions), Recording::Full)?;
     anyhow::ensure!(
         played.actions.len() == actions.len(),
         "the episode ended after {} of the {} given actions; drop the rest",

@@ -836,6 +836,24 @@ pub struct DistillBench {
     rate_caches: Vec<RateCache>,
 }
 
+/// What discrete action `a` of GenWurtzDistill-v2 does, as (event, amount) in the terms of
+/// thesis figure 6.4: DV the distillation (boil) vessel, B1 and B2 the beakers; heat contact with a reservoir
+/// below room temperature (297 K) is `cool`, above it `heat`. `None` outside Discrete(31). For
+/// plots and logs.
+#[must_use]
+pub fn distill_action_label(a: usize) -> Option<(String, String)> {
+    Some(match a {
+        0..=9 => {
+            let (tf, _) = DISTILL_HEAT[a];
+            (if tf < 297.0 { "cool DV" } else { "heat DV" }.to_owned(), format!("{tf} K"))
+        }
+        10..=19 => ("pour DV→B1".to_owned(), format!("{:.2} L", (a - 10) as f64 / 9.0)),
+        20..=29 => ("pour B1→B2".to_owned(), format!("{:.2} L", (a - 20) as f64 / 9.0)),
+        30 => ("end".to_owned(), String::new()),
+        _ => return None,
+    })
+}
+
 impl DistillBench {
     /// A new bench (not yet reset).
     pub fn new(config: &DistillConfig) -> Result<DistillBench> {

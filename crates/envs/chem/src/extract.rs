@@ -44,6 +44,33 @@ impl ExtractKind {
             ExtractKind::WaterOilV0 => "WaterOilExtract-v0",
         }
     }
+
+    /// What discrete action `a` does, as (event, amount) in the terms of thesis figure 6.3 (d):
+    /// EV the extraction vessel, B1 and B2 the beakers (B2 is the waste vessel of water/oil), and
+    /// the solvent vessels by their solvent; `None` outside Discrete(41). For plots and logs.
+    #[must_use]
+    pub fn action_label(self, a: usize) -> Option<(String, String)> {
+        let (b2, s2) = match self {
+            ExtractKind::WurtzV2 => ("B2", "ether"),
+            ExtractKind::WaterOilV0 => ("waste", "H2O"),
+        };
+        if a == 40 {
+            return Some(("end".to_owned(), String::new()));
+        }
+        let (block, amount) = (a / 5, *EXTRACT_AMOUNTS.get(a % 5)?);
+        let litres = |v: f64| format!("{v:.1} L");
+        Some(match block {
+            0 => ("drain EV→B1".to_owned(), format!("{} px", 2 * (a % 5 + 1))),
+            1 => ("shake EV".to_owned(), format!("t {amount:.1}")),
+            2 => ("pour B1→EV".to_owned(), litres(amount)),
+            3 => (format!("pour {b2}→EV"), litres(amount)),
+            4 => (format!("pour EV→{b2}"), litres(amount)),
+            5 => ("add C6H14".to_owned(), litres(amount / 2.0)),
+            6 => (format!("add {s2}"), litres(amount / 2.0)),
+            7 => ("settle".to_owned(), format!("t {:.2}", 32f64.powf(amount) / 200.0)),
+            _ => return None,
+        })
+    }
 }
 
 /// Configuration of an extraction bench.

@@ -62,7 +62,7 @@ pub use error::{Error, Result};
 pub use layers::{AIR_COLOR, AIR_DENSITY, Kernels, LAYER_PIXELS, LayerMode, LayerState, LayeredVessel};
 pub use lab::{BenchKind, Driver, LabConfig, PolicyFn, StageReport, VesselSummary, Workflow, WorkflowReport, run_distillation, run_extraction, run_reaction, run_workflow};
 pub use manager::{LAB_ENV_IDS, LabManager, ManagerAction, ManagerConfig, SLOT_FEATURES, register_lab};
-pub use distill::{AdaptiveEuler, DISTILL_HEAT, DistillBench, DistillConfig, wurtz_distill_heuristic};
+pub use distill::{AdaptiveEuler, DISTILL_HEAT, DistillBench, DistillConfig, distill_action_label, wurtz_distill_heuristic};
 pub use extract::{ExtractBench, ExtractConfig, ExtractKind, EXTRACT_AMOUNTS, water_oil_heuristic, wurtz_extract_heuristic};
 pub use heuristics::{ReactionPolicy, fict_heuristic, wurtz_heuristic};
 pub use integrator::{DormandPrince, IntegrationStats, Integrator, IntegratorKind, OdeSystem, Tolerances};
