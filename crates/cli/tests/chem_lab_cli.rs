@@ -184,3 +184,19 @@ fn help_lists_the_lab_benches() {
         assert!(replay.contains(field), "`{field}` missing from chem replay --help:\n{replay}");
     }
 }
+
+#[test]
+fn run_writes_the_layer_and_action_plots() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("chem_lab_cli-plots-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for env in ["GenWurtzExtract-v2", "GenWurtzDistill-v2"] {
+        let (layers, actions) = (dir.join(format!("{env}-layers.png")), dir.join(format!("{env}-actions.png")));
+        let (l, a) = (layers.to_string_lossy().into_owned(), actions.to_string_lossy().into_owned());
+        stdout_of(&["chem", "run", "--env", env, "--level", "3", "--episodes", "2", "--layers-plot", &l, "--actions-plot", &a]);
+        for path in [&layers, &actions] {
+            let bytes = std::fs::read(path).unwrap_or_else(|err| panic!("{}: {err}", path.display()));
+            assert_eq!(&bytes[1..4], b"PNG", "{} is not a PNG", path.display());
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -266,22 +266,25 @@ fn episode(lab: LabBench, data: DataSet, seed: u64, mut policy: EpisodePolicy<'_
 }
 
 /// One reference case of spec §9: a bench, the seed that draws its target (and salt), and the
-/// original's level-2 and level-3 heuristic returns.
+/// original's level-2 and level-3 heuristic returns; level 2 is checked within `tol2` (spec §9
+/// prints DiT's salt case to four places), level 3 within 1e-6.
 struct Reference {
     lab: LabBench,
     seed: u64,
     level2: f64,
+    tol2: f64,
     level3: f64,
 }
 
 /// Spec §9's single-episode references (seeds give the targets; DiT seed 3 has no salt, seed 2
-/// has NaCl; the WaterOil level-2 heuristic is the docs' lesson, 0.8213018800367559).
+/// has NaCl, whose level-3 return, printed 0.8333, is the optimum 5/6; the WaterOil level-2
+/// heuristic is the docs' lesson).
 const REFERENCES: [Reference; 5] = [
-    Reference { lab: LabBench::WurtzExtract, seed: 2, level2: 0.510567, level3: 0.654272 },
-    Reference { lab: LabBench::WurtzExtract, seed: 9, level2: 0.411101, level3: 0.493511 },
-    Reference { lab: LabBench::WaterOilExtract, seed: 0, level2: 0.8213018800367559, level3: 0.968067 },
-    Reference { lab: LabBench::WurtzDistill, seed: 3, level2: 0.8, level3: 0.8 },
-    Reference { lab: LabBench::WurtzDistill, seed: 2, level2: 0.3331, level3: 0.8333 },
+    Reference { lab: LabBench::WurtzExtract, seed: 2, level2: 0.510567, tol2: 1e-6, level3: 0.654272 },
+    Reference { lab: LabBench::WurtzExtract, seed: 9, level2: 0.411101, tol2: 1e-6, level3: 0.493511 },
+    Reference { lab: LabBench::WaterOilExtract, seed: 0, level2: 0.8213018800367559, tol2: 1e-6, level3: 0.968067 },
+    Reference { lab: LabBench::WurtzDistill, seed: 3, level2: 0.8, tol2: 1e-6, level3: 0.8 },
+    Reference { lab: LabBench::WurtzDistill, seed: 2, level2: 0.3331, tol2: 5e-5, level3: 5.0 / 6.0 },
 ];
 
 /// Spec §9's means over seeds 0-199: (bench, policy, original mean, its standard error if given).
@@ -330,52 +333,94 @@ fn salt_note(e: &LabEpisode) -> &'static str {
     if e.salt { " + salt" } else { "" }
 }
 
+/// A [`Reference`] replayed: the level-2 and level-3 episodes (`chemgymrl` data) and the
+/// level-3 return with the `corrected` data.
+struct ReferenceRun {
+    reference: &'static Reference,
+    level2: LabEpisode,
+    level3: LabEpisode,
+    corrected3: f64,
+}
+
+fn reference_runs() -> Result<Vec<ReferenceRun>> {
+    REFERENCES
+        .iter()
+        .map(|r| {
+            Ok(ReferenceRun {
+                reference: r,
+                level2: episode(r.lab, DataSet::ChemGymRL, r.seed, EpisodePolicy::Heuristic(2), Recording::Returns)?,
+                level3: episode(r.lab, DataSet::ChemGymRL, r.seed, EpisodePolicy::Heuristic(3), Recording::Returns)?,
+                corrected3: episode(r.lab, DataSet::Corrected, r.seed, EpisodePolicy::Heuristic(3), Recording::Returns)?.episodic_return,
+            })
+        })
+        .collect()
+}
+
+/// A [`MEANS`] entry measured: mean and standard error over `MEAN_SEEDS` episodes, and the best
+/// episode.
+struct MeanRun {
+    lab: LabBench,
+    level: Option<u8>,
+    mean: f64,
+    se: f64,
+    original: f64,
+    original_se: Option<f64>,
+    best: LabEpisode,
+}
+
+fn mean_runs(seed: u64, mut tick: impl FnMut()) -> Result<Vec<MeanRun>> {
+    MEANS
+        .iter()
+        .map(|&(lab, level, original, original_se)| {
+            let (x, best) = returns(lab, level, seed)?;
+            let (mean, se) = mean_and_se(&x);
+            tick();
+            Ok(MeanRun { lab, level, mean, se, original, original_se, best })
+        })
+        .collect()
+}
+
 /// Runs the part-2 chemistry section of the report.
 pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
     let dir = ctx.subdir("chem-lab")?;
     let rel = |p: &Path| p.strip_prefix(&ctx.out_dir).unwrap_or(p).to_path_buf();
-    let total = (REFERENCES.len() + MEANS.len() + 5) as u64;
-    let mut done = 0;
-    let mut tick = |what: &str| {
-        done += 1;
-        (ctx.progress)(what, done, total);
+    let total = (MEANS.len() + 6) as u64;
+    let done = std::cell::Cell::new(0);
+    let tick = |what: &str| {
+        done.set(done.get() + 1);
+        (ctx.progress)(what, done.get(), total);
     };
 
-    let mut ref_rows = Vec::new();
-    let mut shown = Vec::new();
-    for r in &REFERENCES {
-        let l2 = episode(r.lab, DataSet::ChemGymRL, r.seed, EpisodePolicy::Heuristic(2), Recording::Returns)?;
-        let l3 = episode(r.lab, DataSet::ChemGymRL, r.seed, EpisodePolicy::Heuristic(3), Recording::Full)?;
-        let c3 = episode(r.lab, DataSet::Corrected, r.seed, EpisodePolicy::Heuristic(3), Recording::Returns)?;
-        ref_rows.push(vec![
-            r.lab.id().to_owned(),
-            format!("{}{} (seed {})", l3.target, salt_note(&l3), r.seed),
-            format!("{:.6}", l2.episodic_return),
-            format!("{:.6}", r.level2),
-            format!("{:.6}", l3.episodic_return),
-            format!("{:.6}", r.level3),
-            format!("{:.6}", c3.episodic_return),
-        ]);
-        shown.push((r.lab, l2, l3));
-        tick("extraction and distillation heuristics");
-    }
+    let runs = reference_runs()?;
+    tick("extraction and distillation heuristics");
+    // The originals as spec §9 prints them (`{}`: 0.3331 stays 0.3331).
+    let ref_rows = runs
+        .iter()
+        .map(|r| {
+            vec![
+                r.reference.lab.id().to_owned(),
+                format!("{}{} (seed {})", r.level3.target, salt_note(&r.level3), r.reference.seed),
+                format!("{:.6}", r.level2.episodic_return),
+                format!("{}", r.reference.level2),
+                format!("{:.6}", r.level3.episodic_return),
+                if r.reference.level3 == 5.0 / 6.0 { "0.8333 (5/6)".to_owned() } else { format!("{}", r.reference.level3) },
+                format!("{:.6}", r.corrected3),
+            ]
+        })
+        .collect();
 
-    let mut mean_rows = Vec::new();
-    let mut best_random = Vec::new();
-    for (lab, level, original, original_se) in MEANS {
-        let (x, best) = returns(lab, level, ctx.seed)?;
-        let (mean, se) = mean_and_se(&x);
-        mean_rows.push(vec![
-            lab.id().to_owned(),
-            level.map_or_else(|| "random".to_owned(), |l| format!("heuristic, level {l}")),
-            format!("{mean:.4} ± {se:.4}"),
-            original_se.map_or_else(|| format!("{original:.4}"), |e| format!("{original:.3} ± {e:.3}")),
-        ]);
-        if level.is_none() {
-            best_random.push((lab, best));
-        }
-        tick("heuristic and random means");
-    }
+    let means = mean_runs(ctx.seed, || tick("heuristic and random means"))?;
+    let mean_rows = means
+        .iter()
+        .map(|m| {
+            vec![
+                m.lab.id().to_owned(),
+                m.level.map_or_else(|| "random".to_owned(), |l| format!("heuristic, level {l}")),
+                format!("{:.4} ± {:.4}", m.mean, m.se),
+                m.original_se.map_or_else(|| format!("{}", m.original), |e| format!("{} ± {e}", m.original)),
+            ]
+        })
+        .collect();
 
     // Figure 6.3's form: the extraction vessel's and the distillation vessel's layers over the
     // level-3 heuristic's episode (dodecane; DiT with salt).
@@ -407,13 +452,13 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
     ] {
         let mut colors = Vec::new();
         let mut strips = Vec::new();
-        for (l, l2, l3) in shown.iter().filter(|(l, _, _)| *l == lab) {
-            for (level, e) in [(2, l2), (3, l3)] {
-                strips.push(l.action_strip(format!("L{level}, {}{}: {:.4}", e.target, salt_note(e), e.episodic_return), &e.actions, &mut colors));
+        for r in runs.iter().filter(|r| r.reference.lab == lab) {
+            for (level, e) in [(2, &r.level2), (3, &r.level3)] {
+                strips.push(lab.action_strip(format!("L{level}, {}{}: {:.4}", e.target, salt_note(e), e.episodic_return), &e.actions, &mut colors));
             }
         }
-        if let Some((_, best)) = best_random.iter().find(|(l, _)| *l == lab) {
-            strips.push(lab.action_strip(format!("random, best of {MEAN_SEEDS}: {:.4}", best.episodic_return), &best.actions, &mut colors));
+        if let Some(m) = means.iter().find(|m| m.lab == lab && m.level.is_none()) {
+            strips.push(lab.action_strip(format!("random, best of {MEAN_SEEDS}: {:.4}", m.best.episodic_return), &m.best.actions, &mut colors));
         }
         let path = dir.join(file);
         action_strips(&path, &format!("{}: action sequences (× = repeats)", lab.id()), &strips)?;
@@ -482,4 +527,84 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
         ],
         figures,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::Scale;
+
+    #[test]
+    fn references_reproduce_the_original() {
+        for r in reference_runs().unwrap() {
+            let (lab, seed) = (r.reference.lab, r.reference.seed);
+            for (ours, original, tol) in [(r.level2.episodic_return, r.reference.level2, r.reference.tol2), (r.level3.episodic_return, r.reference.level3, 1e-6)] {
+                assert!((ours - original).abs() < tol, "{} seed {seed}: {ours} against {original}", lab.id());
+            }
+            assert!(r.corrected3.is_finite());
+        }
+    }
+
+    #[test]
+    fn heuristic_means_match_the_original_and_random_ones_agree_within_their_errors() {
+        for m in mean_runs(0, || {}).unwrap() {
+            match (m.level, m.original_se) {
+                // The original's means are printed to four places.
+                (Some(_), _) => assert!((m.mean - m.original).abs() < 1e-4, "{} L{:?}: {} against {}", m.lab.id(), m.level, m.mean, m.original),
+                (None, Some(se)) => {
+                    let z = (m.mean - m.original) / (m.se * m.se + se * se).sqrt();
+                    assert!(z.abs() < 3.0, "{} random: {} ± {} against {} ± {se} (z = {z:.2})", m.lab.id(), m.mean, m.se, m.original);
+                }
+                (None, None) => assert!(m.mean.is_finite() && m.se > 0.0),
+            }
+            assert_eq!(m.best.episodic_return, m.best.rewards.iter().sum::<f64>());
+        }
+    }
+
+    #[test]
+    fn action_labels_name_every_action_of_each_bench_once() {
+        for lab in [LabBench::WurtzExtract, LabBench::WaterOilExtract, LabBench::WurtzDistill] {
+            let n = lab.build(DataSet::ChemGymRL).unwrap().n_actions().unwrap();
+            let labels: Vec<(String, String)> = (0..n).map(|a| lab.action_label(a)).collect();
+            for (a, l) in labels.iter().enumerate() {
+                assert_ne!(l.1, "invalid", "{} action {a}", lab.id());
+                assert_eq!(labels.iter().filter(|m| *m == l).count(), 1, "{} action {a}: {l:?} is not unique", lab.id());
+            }
+            assert_eq!(lab.action_label(n).1, "invalid");
+            assert_eq!(labels[n - 1].0, "end");
+        }
+        assert_eq!(LabBench::WurtzExtract.action_label(25), ("add C6H14".to_owned(), "0.1 L".to_owned()));
+        assert_eq!(LabBench::WaterOilExtract.action_label(34), ("add H2O".to_owned(), "0.5 L".to_owned()));
+        assert_eq!(LabBench::WurtzDistill.action_label(9), ("heat DV".to_owned(), "1000 K".to_owned()));
+        assert_eq!(LabBench::WurtzDistill.action_label(0), ("cool DV".to_owned(), "270 K".to_owned()));
+    }
+
+    #[test]
+    fn an_action_outside_the_space_is_named() {
+        let mut bench = LabBench::WurtzExtract.build(DataSet::ChemGymRL).unwrap();
+        let err = play_episode(&mut bench, LabBench::WurtzExtract, 0, &mut EpisodePolicy::Given(&[25, 41]), Recording::Returns).unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.contains("action 41") && msg.contains("number 2") && msg.contains("Discrete(41)"), "{msg}");
+    }
+
+    #[test]
+    fn the_section_draws_one_layer_column_per_step_and_every_figure() {
+        let dir = std::env::temp_dir().join(format!("gomdp-chem-lab-test-{}", std::process::id()));
+        let ctx = ReproduceContext { out_dir: dir.clone(), scale: Scale::Quick, seed: 0, progress: &|_, _, _| {} };
+        let section = reproduce(&ctx).unwrap();
+        assert_eq!(section.tables.len(), 3);
+        assert_eq!(section.tables[0].rows.len(), REFERENCES.len());
+        assert_eq!(section.tables[1].rows.len(), MEANS.len());
+        assert_eq!(section.figures.len(), 5);
+        for f in &section.figures {
+            let bytes = std::fs::read(dir.join(&f.path)).unwrap();
+            assert_eq!(&bytes[1..4], b"PNG", "{}", f.path.display());
+        }
+        // The recorded episode behind the layer figure: an image after reset and after each step.
+        let played = episode(LabBench::WurtzExtract, DataSet::ChemGymRL, 2, EpisodePolicy::Heuristic(3), Recording::Full).unwrap();
+        assert_eq!(played.images.len(), played.actions.len() + 1);
+        assert!(played.images.iter().all(|img| img.len() == gomdp_chem::LAYER_PIXELS));
+        assert!(played.ended);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
