@@ -360,7 +360,7 @@ fn argmin(values: impl Iterator<Item = f64>) -> usize {
 pub(crate) fn transfer(src: &mut Vessel, name: &str, dst: &mut Vessel, mol: f64) -> Result<()> {
     let Some(p) = src.portion(name) else { return Ok(()) };
     if dst.portion(name).is_none() {
-        let material = if dst.quirks.pour_reverts_to_class { p.class().as_ref().clone() } else { p.material.as_ref().clone() };
+        let material = if dst.quirks.pour_reverts_to_class { p.rationed().as_ref().clone() } else { p.material.as_ref().clone() };
         let class = p.class().clone();
         dst.add_instance(material, class, 0.0)?;
     }

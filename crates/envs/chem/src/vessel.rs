@@ -24,7 +24,8 @@ pub enum EventStatus {
 pub struct VesselQuirks {
     /// When a material is poured into a vessel that lacks it, recreate it from its class
     /// defaults (the original's `ration()`, spec §10.5), dropping per-instance properties such as
-    /// the polarity 2.0 and charge ±1 of dissolved Na⁺/Cl⁻. `false` (corrected) keeps them.
+    /// the polarity 2.0 and charge ±1 of dissolved Na⁺/Cl⁻ but keeping the phase and the
+    /// solute/solvent flags ([`Portion::rationed`]). `false` (corrected) keeps everything.
     pub pour_reverts_to_class: bool,
 }
 
@@ -96,6 +97,24 @@ impl Portion {
     #[must_use]
     pub fn litres(&self) -> f64 {
         self.material.litres(self.mol)
+    }
+
+    /// The material the original's `ration()` creates when this portion enters a vessel that
+    /// lacks it (spec §1 "pour by percent", §10.5): a fresh instance of the class that keeps only
+    /// the instance's phase and solute/solvent flags; polarity, charge, colour and boiling point
+    /// revert to the class's. A dissolved Na⁺ thus stays a liquid solute (0.856 g/cm³, not the
+    /// class's solid 0.968) wherever it is poured, drained or boiled to.
+    #[must_use]
+    pub fn rationed(&self) -> Arc<Material> {
+        let (m, class) = (&self.material, &self.class);
+        if m.phase == class.phase && m.solute == class.solute && m.solvent == class.solvent {
+            return class.clone();
+        }
+        let mut fresh = class.as_ref().clone();
+        fresh.phase = m.phase;
+        fresh.solute = m.solute;
+        fresh.solvent = m.solvent;
+        Arc::new(fresh)
     }
 }
 
@@ -377,7 +396,7 @@ impl Vessel {
         if let Some(portion) = self.contents.iter_mut().find(|p| p.material.same_species(&source.material)) {
             portion.mol += mol;
         } else {
-            let material = if self.quirks.pour_reverts_to_class { source.class.clone() } else { source.material.clone() };
+            let material = if self.quirks.pour_reverts_to_class { source.rationed() } else { source.material.clone() };
             self.contents.push(Portion { material, mol, class: source.class.clone() });
         }
     }
@@ -396,8 +415,12 @@ impl Vessel {
             row.iter_mut().for_each(|v| *v *= 1.0 - fraction);
         }
         for idx in 0..self.contents.len() {
-            let moved = self.contents[idx].mol * fraction;
-            self.contents[idx].mol -= moved;
+            let (mol, moved) = (self.contents[idx].mol, self.contents[idx].mol * fraction);
+            // The original keeps mol·(1 − f) when the target holds the material and mol − f·mol
+            // when `ration()` creates it there: equal up to rounding, which decides whether a
+            // vessel filled to exactly its capacity overflows when the same volume comes back.
+            let held = target.contents.iter().any(|p| p.material.same_species(&self.contents[idx].material));
+            self.contents[idx].mol = if held { mol * (1.0 - fraction) } else { mol - moved };
             target.receive(&self.contents[idx], moved);
         }
         target.validate_solvents();
@@ -536,6 +559,7 @@ impl Vessel {
 mod tests {
     use super::*;
     use crate::catalog::{Catalog, DataSet};
+    use crate::material::Phase;
 
     fn catalog() -> Catalog {
         Catalog::builtin(DataSet::ChemGymRL).unwrap()
@@ -647,6 +671,59 @@ mod tests {
         let reverted = c.portion("Na").unwrap();
         assert_eq!(reverted.material.charge, 0.0);
         assert_eq!(reverted.material.polarity, 0.0);
+    }
+
+    #[test]
+    fn a_rationed_pour_keeps_phase_and_flags_so_volume_is_conserved() {
+        // The original's ration() re-creates the class but copies the instance's phase and
+        // solute/solvent flags (spec §1, §10.5): a dissolved Na⁺ (liquid, 0.856 g/cm³; the class
+        // is a solid of 0.968) keeps its volume when poured into an empty vessel, and a product
+        // made a solute (5-methylundecane's class is not one) stays dissolved there.
+        let cat = catalog();
+        let mut a = Vessel::new("a", 1.0);
+        a.add(cat.material("C6H14").unwrap(), 2.0).unwrap();
+        let na = cat.material("Na").unwrap();
+        let mut ion = na.dissolved();
+        ion.charge = 1.0;
+        ion.polarity = 2.0;
+        a.add_instance(ion, na.clone(), 1.0).unwrap();
+        let mu = cat.material("5-methylundecane").unwrap();
+        assert!(!mu.solute);
+        a.add_instance(mu.dissolved(), mu.clone(), 0.5).unwrap();
+        let before = a.filled_volume();
+        let mut c = Vessel::new("c", 1.0);
+        c.quirks.pour_reverts_to_class = true;
+        assert_eq!(a.pour_by_fraction(&mut c, 0.25).unwrap(), EventStatus::Done);
+        let (b, r) = (c.portion("Na").unwrap(), c.portion("5-methylundecane").unwrap());
+        assert_eq!((b.material.phase, b.material.solute), (Phase::Liquid, true));
+        assert_eq!((b.material.polarity, b.material.charge), (na.polarity, na.charge));
+        assert!(r.material.solute);
+        assert!((c.filled_volume() - 0.25 * before).abs() < 1e-15, "{} of {before}", c.filled_volume());
+        assert!((a.filled_volume() + c.filled_volume() - before).abs() < 1e-15);
+        assert!(c.dissolved("5-methylundecane", "C6H14") > 0.124);
+        // A material whose instance matches its class keeps sharing the class.
+        assert!(Arc::ptr_eq(&c.portion("C6H14").unwrap().material, c.portion("C6H14").unwrap().class()));
+    }
+
+    #[test]
+    fn pour_leaves_the_source_amounts_the_original_computes() {
+        // The original keeps mol·(1 − f) of a material the target already holds and mol − f·mol
+        // of one that ration() creates there; the two differ in the last bit for these values.
+        let cat = catalog();
+        let (m, f) = (7.332516160038044, 0.2);
+        assert_ne!(m * (1.0 - f), m - m * f);
+        for held in [false, true] {
+            let mut a = Vessel::new("a", 10.0);
+            a.add(cat.material("C6H14").unwrap(), m).unwrap();
+            let mut t = Vessel::new("t", 10.0);
+            if held {
+                t.add(cat.material("C6H14").unwrap(), 1.0).unwrap();
+            }
+            a.pour_by_fraction(&mut t, f).unwrap();
+            let expected = if held { m * (1.0 - f) } else { m - m * f };
+            assert_eq!(a.mol("C6H14").to_bits(), expected.to_bits(), "held {held}");
+            assert_eq!(t.mol("C6H14"), if held { 1.0 + m * f } else { m * f });
+        }
     }
 
     #[test]
