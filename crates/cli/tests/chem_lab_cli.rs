@@ -171,6 +171,7 @@ fn bad_replays_and_misplaced_options_are_clear_errors() {
     check_error(&["run", "--env", "FictReact-v2", "--layers-plot", "{}"], "", &["--layers-plot", "FictReact-v2"]);
     check_error(&["run", "--env", "GenWurtzDistill-v2", "--plot", "{}"], "", &["--plot", "GenWurtzDistill-v2"]);
     check_error(&["run", "--env", "WaterOilExtract-v0", "--policy", "random", "--level", "3"], "", &["--level", "random", "WaterOilExtract-v0"]);
+    check_error(&["run", "--env", "GenWurtzReact-v2", "--policy", "original-random"], "", &["original-random", "GenWurtzReact-v2"]);
 }
 
 #[test]
@@ -199,4 +200,15 @@ fn run_writes_the_layer_and_action_plots() {
         }
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn original_random_replays_the_original_random_episodes() {
+    // Spec §9: the original's random policy (gymnasium's action_space.sample() after
+    // reset(seed)) averages -3.23 over water/oil seeds 0-99.
+    let run = stdout_of(&["chem", "run", "--env", "WaterOilExtract-v0", "--policy", "original-random", "--episodes", "100"]);
+    let lab = stdout_of(&["chem", "extract", "--env", "WaterOilExtract-v0", "--policy", "original-random", "--episodes", "100"]);
+    assert_eq!(run, lab);
+    let all: f64 = run.lines().find(|l| l.starts_with("all ")).and_then(|l| l.split_whitespace().last()?.parse().ok()).unwrap_or_else(|| panic!("no `all` row in\n{run}"));
+    assert!((all + 3.23).abs() < 0.01, "{all}\n{run}");
 }

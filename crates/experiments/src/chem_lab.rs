@@ -7,7 +7,7 @@
 use std::path::Path;
 
 use gomdp_chem::{
-    DataSet, DistillBench, DistillConfig, ExtractBench, ExtractConfig, ExtractKind, LabConfig, LayeredVessel, VesselState, Workflow, distill_action_label, run_workflow,
+    DataSet, DistillBench, DistillConfig, ExtractBench, ExtractConfig, ExtractKind, LabConfig, LayeredVessel, NumpyGenerator, VesselState, Workflow, distill_action_label, run_workflow,
     water_oil_heuristic, wurtz_distill_heuristic, wurtz_extract_heuristic,
 };
 use gomdp_core::{Action, Env, EnvRng, InfoValue, Space};
@@ -160,6 +160,10 @@ pub enum EpisodePolicy<'a> {
     Heuristic(u8),
     /// Uniform random actions from this stream.
     Random(Box<EnvRng>),
+    /// The original's random actions: gymnasium's `env.action_space.sample()` after
+    /// `env.reset(seed)`, i.e. numpy's `default_rng(seed).integers(n)` ([`NumpyGenerator`]), so
+    /// an episode plays the original's random episode of the same seed.
+    OriginalRandom,
 }
 
 /// How much of an episode [`play_episode`] keeps.
@@ -205,6 +209,8 @@ pub fn play_episode(bench: &mut LabEnv, lab: LabBench, seed: u64, policy: &mut E
         _ => Vec::new(),
     };
     let space = bench.env().action_space().clone();
+    let mut numpy = NumpyGenerator::new(seed);
+    let n_u32 = u32::try_from(n_actions).map_err(|_| Error::Config(format!("{n_actions} actions are too many for numpy's 32-bit draws")))?;
     let full = recording == Recording::Full;
     let mut played = LabEpisode {
         seed,
@@ -231,6 +237,7 @@ pub fn play_episode(bench: &mut LabEnv, lab: LabBench, seed: u64, policy: &mut E
                 Action::Discrete(a) => a,
                 other => return Err(Error::Config(format!("unexpected random action {other:?}"))),
             },
+            EpisodePolicy::OriginalRandom => numpy.integers(n_u32) as usize,
         };
         if a >= n_actions {
             return Err(Error::Config(format!("action {a} (number {} of the list) is outside Discrete({n_actions}) of {}", step + 1, lab.id())));
@@ -287,32 +294,38 @@ const REFERENCES: [Reference; 5] = [
     Reference { lab: LabBench::WurtzDistill, seed: 2, level2: 0.3331, tol2: 5e-5, level3: 5.0 / 6.0 },
 ];
 
-/// Spec §9's means over seeds 0-199: (bench, policy, original mean, its standard error if given).
-const MEANS: [(LabBench, Option<u8>, f64, Option<f64>); 7] = [
-    (LabBench::WurtzExtract, Some(2), 0.4957, None),
-    (LabBench::WurtzExtract, Some(3), 0.6302, None),
-    (LabBench::WurtzExtract, None, -0.821, Some(0.043)),
-    (LabBench::WaterOilExtract, None, -3.23, None),
-    (LabBench::WurtzDistill, Some(2), 0.5666, None),
-    (LabBench::WurtzDistill, Some(3), 0.8167, None),
-    (LabBench::WurtzDistill, None, -0.242, Some(0.020)),
+/// One mean of spec §9: a bench, the heuristic's level (`None`: the original's random actions,
+/// [`EpisodePolicy::OriginalRandom`]), the seeds 0..`seeds` it averages over, the original's mean
+/// and its standard error where spec §9 gives one.
+struct Mean {
+    lab: LabBench,
+    level: Option<u8>,
+    seeds: u64,
+    original: f64,
+    original_se: Option<f64>,
+}
+
+/// Spec §9's means: the heuristics over seeds 0-199; the random policy's numbers are gymnasium's
+/// seeded `action_space.sample()` streams, over seeds 0-199 (ExT, DiT) and 0-99 (water/oil).
+const MEANS: [Mean; 7] = [
+    Mean { lab: LabBench::WurtzExtract, level: Some(2), seeds: 200, original: 0.4957, original_se: None },
+    Mean { lab: LabBench::WurtzExtract, level: Some(3), seeds: 200, original: 0.6302, original_se: None },
+    Mean { lab: LabBench::WurtzExtract, level: None, seeds: 200, original: -0.821, original_se: Some(0.043) },
+    Mean { lab: LabBench::WaterOilExtract, level: None, seeds: 100, original: -3.23, original_se: None },
+    Mean { lab: LabBench::WurtzDistill, level: Some(2), seeds: 200, original: 0.5666, original_se: None },
+    Mean { lab: LabBench::WurtzDistill, level: Some(3), seeds: 200, original: 0.8167, original_se: None },
+    Mean { lab: LabBench::WurtzDistill, level: None, seeds: 200, original: -0.242, original_se: Some(0.020) },
 ];
 
-/// Episodes per mean, as the original's (seeds 0-199).
-const MEAN_SEEDS: u64 = 200;
-
-/// The returns of `MEAN_SEEDS` episodes (seeds 0..): the heuristic at `level`, or random actions
-/// (episode k's stream from `derive_seed(seed, k)`); with the best episode.
-fn returns(lab: LabBench, level: Option<u8>, seed: u64) -> Result<(Vec<f64>, LabEpisode)> {
-    let mut bench = lab.build(DataSet::ChemGymRL)?;
+/// The returns of episodes 0..`m.seeds`, each reset with its seed, with the heuristic or the
+/// original's random actions; with the best episode.
+fn returns(m: &Mean) -> Result<(Vec<f64>, LabEpisode)> {
+    let mut bench = m.lab.build(DataSet::ChemGymRL)?;
     let mut out = Vec::new();
     let mut best: Option<LabEpisode> = None;
-    for k in 0..MEAN_SEEDS {
-        let mut policy = match level {
-            Some(l) => EpisodePolicy::Heuristic(l),
-            None => EpisodePolicy::Random(Box::new(EnvRng::from_seed(gomdp_core::derive_seed(seed, k)))),
-        };
-        let played = play_episode(&mut bench, lab, k, &mut policy, Recording::Returns)?;
+    for k in 0..m.seeds {
+        let mut policy = m.level.map_or(EpisodePolicy::OriginalRandom, EpisodePolicy::Heuristic);
+        let played = play_episode(&mut bench, m.lab, k, &mut policy, Recording::Returns)?;
         out.push(played.episodic_return);
         if best.as_ref().is_none_or(|b| played.episodic_return > b.episodic_return) {
             best = Some(played);
@@ -342,6 +355,14 @@ struct ReferenceRun {
     corrected3: f64,
 }
 
+impl ReferenceRun {
+    /// Whether both levels are within their tolerance of the original (level 3: 1e-6).
+    fn reproduces(&self) -> bool {
+        let r = self.reference;
+        (self.level2.episodic_return - r.level2).abs() < r.tol2 && (self.level3.episodic_return - r.level3).abs() < 1e-6
+    }
+}
+
 fn reference_runs() -> Result<Vec<ReferenceRun>> {
     REFERENCES
         .iter()
@@ -356,26 +377,22 @@ fn reference_runs() -> Result<Vec<ReferenceRun>> {
         .collect()
 }
 
-/// A [`MEANS`] entry measured: mean and standard error over `MEAN_SEEDS` episodes, and the best
-/// episode.
+/// A [`Mean`] measured: mean and standard error, and the best episode.
 struct MeanRun {
-    lab: LabBench,
-    level: Option<u8>,
-    mean: f64,
+    mean: &'static Mean,
+    value: f64,
     se: f64,
-    original: f64,
-    original_se: Option<f64>,
     best: LabEpisode,
 }
 
-fn mean_runs(seed: u64, mut tick: impl FnMut()) -> Result<Vec<MeanRun>> {
+fn mean_runs(mut tick: impl FnMut()) -> Result<Vec<MeanRun>> {
     MEANS
         .iter()
-        .map(|&(lab, level, original, original_se)| {
-            let (x, best) = returns(lab, level, seed)?;
-            let (mean, se) = mean_and_se(&x);
+        .map(|mean| {
+            let (x, best) = returns(mean)?;
+            let (value, se) = mean_and_se(&x);
             tick();
-            Ok(MeanRun { lab, level, mean, se, original, original_se, best })
+            Ok(MeanRun { mean, value, se, best })
         })
         .collect()
 }
@@ -405,19 +422,22 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
                 format!("{:.6}", r.level3.episodic_return),
                 if r.reference.level3 == 5.0 / 6.0 { "0.8333 (5/6)".to_owned() } else { format!("{}", r.reference.level3) },
                 format!("{:.6}", r.corrected3),
+                if r.reproduces() { format!("yes (within {:.0e})", r.reference.tol2) } else { "NO".to_owned() },
             ]
         })
         .collect();
 
-    let means = mean_runs(ctx.seed, || tick("heuristic and random means"))?;
+    let means = mean_runs(|| tick("heuristic and random means"))?;
     let mean_rows = means
         .iter()
         .map(|m| {
+            let Mean { lab, level, seeds, original, original_se } = m.mean;
             vec![
-                m.lab.id().to_owned(),
-                m.level.map_or_else(|| "random".to_owned(), |l| format!("heuristic, level {l}")),
-                format!("{:.4} ± {:.4}", m.mean, m.se),
-                m.original_se.map_or_else(|| format!("{}", m.original), |e| format!("{} ± {e}", m.original)),
+                lab.id().to_owned(),
+                level.map_or_else(|| "random (the original's action streams)".to_owned(), |l| format!("heuristic, level {l}")),
+                format!("0-{}", seeds - 1),
+                format!("{:.4} ± {:.4}", m.value, m.se),
+                original_se.map_or_else(|| format!("{original}"), |e| format!("{original} ± {e}")),
             ]
         })
         .collect();
@@ -457,15 +477,16 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
                 strips.push(lab.action_strip(format!("L{level}, {}{}: {:.4}", e.target, salt_note(e), e.episodic_return), &e.actions, &mut colors));
             }
         }
-        if let Some(m) = means.iter().find(|m| m.lab == lab && m.level.is_none()) {
-            strips.push(lab.action_strip(format!("random, best of {MEAN_SEEDS}: {:.4}", m.best.episodic_return), &m.best.actions, &mut colors));
+        if let Some(m) = means.iter().find(|m| m.mean.lab == lab && m.mean.level.is_none()) {
+            strips.push(lab.action_strip(format!("random, best of {}: {:.4}", m.mean.seeds, m.best.episodic_return), &m.best.actions, &mut colors));
         }
         let path = dir.join(file);
         action_strips(&path, &format!("{}: action sequences (× = repeats)", lab.id()), &strips)?;
         figures.push(Figure {
             path: rel(&path),
             caption: format!(
-                "{}: the heuristics' action sequences per reference case and the best of {MEAN_SEEDS} random episodes, each box one run of a \
+                "{}: the heuristics' action sequences per reference case and the best of the original's random episodes (seeds of the means \
+                 table), each box one run of a \
                  repeated action (thesis {thesis}'s form; its rows of trained PPO, A2C and DQN agents come with the learning agents)",
                 lab.id()
             ),
@@ -496,27 +517,26 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
     }
     Ok(Section {
         title: "Chapter 6: extraction, distillation and the lab".into(),
-        body: format!(
-            "The extraction benches (GenWurtzExtract-v2, WaterOilExtract-v0) and the distillation bench (GenWurtzDistill-v2) \
-             replay the original's level-2 and level-3 heuristics; in `chemgymrl` mode (the original's data and quirks, the \
-             layer image drawn from MT19937 seeded with the reset seed) the returns reproduce the original's to 1e-6 (spec §9 \
-             prints 0.3331 and 0.8333 to four places). Means are over seeds 0-{last}, as the original's; the random policy's \
-             actions come from gomdp's own stream, so its mean agrees with the original's within their errors, not digit for \
-             digit. The lab hands one vessel from bench to bench (thesis §6.3.2): each bench is driven by its heuristic and \
-             passes on the working vessel holding the most dodecane. With the original's data the distillation step barely \
-             purifies, because of the data set's diethyl-ether heat capacity; the `corrected` data set fixes it. See \
-             docs/chem-lab.md.",
-            last = MEAN_SEEDS - 1
-        ),
+        body: "The extraction benches (GenWurtzExtract-v2, WaterOilExtract-v0) and the distillation bench (GenWurtzDistill-v2) \
+               replay the original's level-2 and level-3 heuristics; in `chemgymrl` mode (the original's data and quirks, the \
+               layer image drawn from MT19937 seeded with the reset seed) the returns reproduce the original's to 1e-6 (spec §9 \
+               prints DiT's salt case to four places). The random rows replay the original's own random actions: its \
+               `env.action_space.sample()` after `env.reset(seed)` is numpy's `default_rng(seed).integers(n)`, one fixed \
+               sequence per seed, which gomdp draws the same way (`EpisodePolicy::OriginalRandom`); their means agree with the \
+               original's within the spread that the original's unseeded layer-image stream adds to episodes that drain. The \
+               lab hands one vessel from bench to bench (thesis §6.3.2): each bench is driven by its heuristic and passes on \
+               the working vessel holding the most dodecane. With the original's data the distillation step barely purifies, \
+               because of the data set's diethyl-ether heat capacity; the `corrected` data set fixes it. See docs/chem-lab.md."
+            .into(),
         tables: vec![
             Table {
                 caption: "Heuristic returns of the extraction and distillation benches against the original ChemGymRL (spec §9), and in corrected mode".into(),
-                header: ["bench", "target (seed)", "level 2", "original", "level 3", "original", "level 3 corrected"].map(String::from).to_vec(),
+                header: ["bench", "target (seed)", "level 2", "original", "level 3", "original", "level 3 corrected", "reproduced"].map(String::from).to_vec(),
                 rows: ref_rows,
             },
             Table {
-                caption: format!("Mean returns over seeds 0-{} (± standard error) against the original's (spec §9)", MEAN_SEEDS - 1),
-                header: ["bench", "policy", "gomdp", "original"].map(String::from).to_vec(),
+                caption: "Mean returns (± standard error) against the original's (spec §9), over the original's seeds".into(),
+                header: ["bench", "policy", "seeds", "gomdp", "original"].map(String::from).to_vec(),
                 rows: mean_rows,
             },
             Table {
@@ -541,21 +561,25 @@ mod tests {
             for (ours, original, tol) in [(r.level2.episodic_return, r.reference.level2, r.reference.tol2), (r.level3.episodic_return, r.reference.level3, 1e-6)] {
                 assert!((ours - original).abs() < tol, "{} seed {seed}: {ours} against {original}", lab.id());
             }
+            assert!(r.reproduces());
             assert!(r.corrected3.is_finite());
         }
     }
 
     #[test]
     fn heuristic_means_match_the_original_and_random_ones_agree_within_their_errors() {
-        for m in mean_runs(0, || {}).unwrap() {
-            match (m.level, m.original_se) {
+        for m in mean_runs(|| {}).unwrap() {
+            let Mean { lab, level, original, original_se, .. } = m.mean;
+            match level {
                 // The original's means are printed to four places.
-                (Some(_), _) => assert!((m.mean - m.original).abs() < 1e-4, "{} L{:?}: {} against {}", m.lab.id(), m.level, m.mean, m.original),
-                (None, Some(se)) => {
-                    let z = (m.mean - m.original) / (m.se * m.se + se * se).sqrt();
-                    assert!(z.abs() < 3.0, "{} random: {} ± {} against {} ± {se} (z = {z:.2})", m.lab.id(), m.mean, m.se, m.original);
+                Some(_) => assert!((m.value - original).abs() < 1e-4, "{} L{level:?}: {} against {original}", lab.id(), m.value),
+                None => {
+                    // The same action sequences as the original's; what differs is the layer
+                    // image's stream (the original's is unseeded), which moves episodes that
+                    // drain: well within one standard error of the mean.
+                    let se = original_se.unwrap_or(m.se);
+                    assert!((m.value - original).abs() < 0.25 * se, "{} random: {} ± {} against {original} ± {se}", lab.id(), m.value, m.se);
                 }
-                (None, None) => assert!(m.mean.is_finite() && m.se > 0.0),
             }
             assert_eq!(m.best.episodic_return, m.best.rewards.iter().sum::<f64>());
         }

@@ -61,6 +61,10 @@ pub enum PolicyName {
     Heuristic,
     /// Uniform random actions.
     Random,
+    /// The original's random actions on the extraction and distillation benches: gymnasium's
+    /// `env.action_space.sample()` after `env.reset(seed)` (numpy's `default_rng(seed)`), so
+    /// episode k plays the original's random episode k.
+    OriginalRandom,
 }
 
 /// Data set choice shared by the subcommands.
@@ -245,6 +249,7 @@ fn run_episodes(args: &RunArgs) -> anyhow::Result<()> {
         let mut policy = match args.policy {
             PolicyName::Heuristic => env.heuristic()?,
             PolicyName::Random => ReactionPolicy::random(dim, derive_seed(args.seed, k)),
+            PolicyName::OriginalRandom => anyhow::bail!("--policy original-random replays gymnasium's discrete action samples; it applies to the extraction and distillation benches, not to the reaction bench {}", args.env),
         };
         let trace = run_episode(&mut env, &args.env, seed, &mut |obs| match policy.act(obs) {
             Action::Continuous(a) => a,
@@ -281,9 +286,9 @@ fn run_lab_episodes(args: &RunArgs, lab: LabBench) -> anyhow::Result<()> {
     anyhow::ensure!(args.plot.is_none(), "--plot draws the reaction benches' amounts; {} takes --layers-plot or --actions-plot", args.env);
     let policy = match args.policy {
         PolicyName::Heuristic => LabPolicy::Heuristic,
-        PolicyName::Random => {
+        PolicyName::Random | PolicyName::OriginalRandom => {
             anyhow::ensure!(args.level.is_none(), "--level sets the heuristic's level; it does nothing with the random policy on {}", args.env);
-            LabPolicy::Random
+            if args.policy == PolicyName::Random { LabPolicy::Random } else { LabPolicy::OriginalRandom }
         }
     };
     run_bench_episodes(&LabRun {

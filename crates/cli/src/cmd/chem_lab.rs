@@ -88,6 +88,10 @@ pub enum LabPolicy {
     Heuristic,
     /// Uniform random actions.
     Random,
+    /// The original's random actions: gymnasium's `env.action_space.sample()` after
+    /// `env.reset(seed)` (numpy's `default_rng(seed)`), so episode k plays the original's random
+    /// episode k.
+    OriginalRandom,
 }
 
 /// Arguments of `gomdp chem extract` and `gomdp chem distill`.
@@ -222,6 +226,7 @@ pub fn run_bench_episodes(run: &LabRun<'_>) -> anyhow::Result<()> {
             (Some(list), _) => EpisodePolicy::Given(list),
             (None, LabPolicy::Heuristic) => EpisodePolicy::Heuristic(run.level),
             (None, LabPolicy::Random) => EpisodePolicy::Random(Box::new(gomdp_core::EnvRng::from_seed(gomdp_core::derive_seed(run.seed, k)))),
+            (None, LabPolicy::OriginalRandom) => EpisodePolicy::OriginalRandom,
         };
         let first = k == 0 && (run.layers_plot.is_some() || run.actions_plot.is_some());
         let played = play_episode(&mut bench, run.bench, seed, &mut policy, if first { Recording::Full } else { Recording::Returns })?;
@@ -249,6 +254,7 @@ pub fn run_bench_episodes(run: &LabRun<'_>) -> anyhow::Result<()> {
         (Some(_), _) => "given actions".to_owned(),
         (None, LabPolicy::Heuristic) => format!("Heuristic (level {})", run.level),
         (None, LabPolicy::Random) => "Random".to_owned(),
+        (None, LabPolicy::OriginalRandom) => "the original's random actions".to_owned(),
     };
     println!("{name} with {policy}, data set {}, seeds {}..{}", data_set.name(), run.seed, run.seed + run.episodes - 1);
     println!("{:<26} {:>8} {:>12} {:>12} {:>12}", "target", "episodes", "mean return", "min", "max");
