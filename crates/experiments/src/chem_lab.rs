@@ -61,7 +61,7 @@ impl LabBench {
         Ok(match self {
             LabBench::WurtzExtract => LabEnv::Extract(ExtractBench::new(ExtractKind::WurtzV2, &ExtractConfig::new(data_set))?),
             LabBench::WaterOilExtract => LabEnv::Extract(ExtractBench::new(ExtractKind::WaterOilV0, &ExtractConfig::new(data_set))?),
-            LabBench::WurtzDistill => LabEnv::Distill(DistillBench::new(&DistillConfig::new(data_set))?),
+            LabBench::WurtzDistill => LabEnv::Distill(Box::new(DistillBench::new(&DistillConfig::new(data_set))?)),
         })
     }
 
@@ -99,8 +99,8 @@ impl LabBench {
 pub enum LabEnv {
     /// GenWurtzExtract-v2 or WaterOilExtract-v0.
     Extract(ExtractBench),
-    /// GenWurtzDistill-v2.
-    Distill(DistillBench),
+    /// GenWurtzDistill-v2 (boxed: it is twice the extraction bench's size).
+    Distill(Box<DistillBench>),
 }
 
 impl LabEnv {
@@ -108,7 +108,7 @@ impl LabEnv {
     pub fn env(&mut self) -> &mut dyn Env {
         match self {
             LabEnv::Extract(b) => b,
-            LabEnv::Distill(b) => b,
+            LabEnv::Distill(b) => b.as_mut(),
         }
     }
 
