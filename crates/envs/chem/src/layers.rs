@@ -9,8 +9,9 @@
 //! `_lvar`, `_layers`, `_hashed_layers`); [`LayeredVessel`] bundles the two so that a vessel
 //! travels between benches with its layers unchanged.
 //!
-//! Arrays the original keeps in `float32` are rounded to `f32` where it stores them, so that the
-//! reference trajectories of spec §9 are reproduced.
+//! Arrays the original keeps in `float32` are rounded to `f32` where it stores them, and `mix`
+//! computes in the precisions numba gives the original's code, so that the reference
+//! trajectories of spec §9 are reproduced.
 
 use crate::error::Result;
 use crate::legacy_rng::LegacyRng;
@@ -485,7 +486,9 @@ impl LayeredVessel {
         };
         let solvents: Vec<String> = self.vessel.solvents().to_vec();
         for (i, key) in solvents.iter().enumerate() {
-            let volume = drained.iter().filter(|&&k| k == i).count() as f64 * pixel_litres;
+            let count = drained.iter().filter(|&&k| k == i).count() as f64;
+            // The original's count/100 (count·0.01 can differ in the last bit).
+            let volume = if mode == LayerMode::ChemGymRL { count / LAYER_PIXELS as f64 } else { count * pixel_litres };
             if volume <= 1e-12 {
                 continue;
             }
@@ -505,7 +508,15 @@ impl LayeredVessel {
                 if removed <= 1e-12 {
                     continue;
                 }
-                transfer(&mut self.vessel, &name, target, removed)?;
+                // A solute new to the target arrives through the original's `ration(removed/mol)`,
+                // which moves (removed/mol)·mol.
+                let moved = if mode == LayerMode::ChemGymRL && target.portion(&name).is_none() {
+                    let mol = self.vessel.mol(&name);
+                    if mol > 0.0 { removed / mol * mol } else { removed }
+                } else {
+                    removed
+                };
+                transfer(&mut self.vessel, &name, target, moved)?;
             }
         }
         if mode == LayerMode::Corrected {

@@ -42,14 +42,18 @@ fn wurtz_extract_heuristics_match_the_original() {
 
 #[test]
 fn water_oil_lesson_and_heuristics_match_the_original() {
+    // Bit for bit: `LayerState::mix` follows the original's float32/float64 arithmetic (numba's
+    // types), so the docs lesson's spec value and the transcription's L3 value are exact. With
+    // the arithmetic in f64 they differ by 1.2e-8.
     let lesson = [33, 39, 39, 9, 39, 39, 4, 4, 4, 4, 24, 40];
     for seq in [lesson.to_vec(), water_oil_heuristic(2)] {
         let (t, r, _) = episode(ExtractKind::WaterOilV0, DataSet::ChemGymRL, 0, &seq);
         assert_eq!(t, "NaCl");
-        assert!((r - 0.8213018800367559).abs() < 1e-6, "{seq:?}: {r}");
+        assert_eq!(r.to_bits(), 0.8213018800367559f64.to_bits(), "{seq:?}: {r}");
     }
     let (_, r3, _) = episode(ExtractKind::WaterOilV0, DataSet::ChemGymRL, 0, &water_oil_heuristic(3));
     assert!((r3 - 0.968067).abs() < 1.5e-6, "{r3}");
+    assert_eq!(r3.to_bits(), 0.9680668679727984f64.to_bits(), "{r3}");
 }
 
 #[test]

@@ -158,3 +158,44 @@ fn corrected_drain_counts_pixels_in_the_vessel_capacity() {
     assert!((corrected / original - 2.0).abs() < 0.05, "{original} {corrected}");
     assert!((corrected - 0.2).abs() < 0.03, "{corrected}");
 }
+
+
+/// One `mix` event and the original's results after it: t, the Na⁺ row, the layer variances,
+/// layer volumes and centres (float32).
+type MixRecord = (f64, [f32; 2], [f32; 3], [f32; 3], [f32; 3]);
+
+#[test]
+fn shaking_and_settling_give_the_original_float32_values_bit_for_bit() {
+    // The water/oil extraction vessel after reset (seed 0), 0.3 L of water poured in, then the
+    // original's `mix` events. Expected: a transcription of the original (`separate.mix` under
+    // numba 0.68.1, float32 arrays) run on the same vessel. gomdp's `mix` in f64 (rounding only
+    // inputs and outputs) missed the first settled Na⁺ row by one float32 ulp.
+    use gomdp_chem::{ExtractBench, ExtractConfig, ExtractKind, Kernels};
+    use gomdp_core::Env;
+    let expected: [MixRecord; 8] = [
+        (0.0, [1.0, 0.0], [0.33333334, 0.33333334, 0.28901735], [0.18117782, 0.3, 0.5188222], [0.5, 0.5, 0.56237847]),
+        (-0.6, [1.0, 0.0], [0.33333334, 0.33333334, 0.33333334], [0.18117782, 0.3, 0.5188222], [0.5, 0.5, 0.5]),
+        (-0.2, [1.0, 0.0], [0.33333334, 0.33333334, 0.33333334], [0.18117782, 0.3, 0.5188222], [0.5, 0.5, 0.5]),
+        (0.01, [0.26194635, 0.7380536], [0.33232424, 0.29903927, 0.19801134], [0.14456081, 0.33661702, 0.51882225], [0.49968922, 0.45406234, 0.69047713]),
+        (0.01, [0.2285288, 0.7714712], [0.3293175, 0.22211441, 0.16273174], [0.14290288, 0.33827496, 0.5188222], [0.4987742, 0.35139197, 0.7401361]),
+        (0.16, [0.113026716, 0.88697326], [0.13530761, 0.08571429, 0.16241004], [0.13717246, 0.34400535, 0.51882213], [0.4414725, 0.17200267, 0.7405889]),
+        (0.01, [0.11255004, 0.88745], [0.123699374, 0.08571429, 0.16241004], [0.13714881, 0.344029, 0.5188222], [0.43805003, 0.1720145, 0.7405889]),
+        (5.0, [0.110871755, 0.88912827], [0.037589967, 0.08571429, 0.16241004], [0.13706554, 0.34411228, 0.5188222], [0.41264504, 0.17205614, 0.7405889]),
+    ];
+    let mut env = ExtractBench::new(ExtractKind::WaterOilV0, &ExtractConfig::new(DataSet::ChemGymRL)).unwrap();
+    env.reset(Some(0)).unwrap();
+    for kernels in [Kernels::Fast, Kernels::Reference] {
+        let mut ev = env.vessels()[0].clone();
+        let mut water = env.vessels()[4].vessel.clone();
+        water.pour_by_volume(&mut ev.vessel, 0.3).unwrap();
+        for (k, (t, na, var, vol, pos)) in expected.iter().enumerate() {
+            ev.mix_with(*t, kernels).unwrap();
+            let f = |x: &[f64]| x.iter().map(|v| *v as f32).collect::<Vec<f32>>();
+            let row = f(&ev.vessel.solute_table().iter().find(|(n, _)| n == "Na").unwrap().1);
+            assert_eq!(row, na.to_vec(), "{kernels:?} event {k} (t {t}): Na row");
+            assert_eq!(f(ev.layers.variances()), var.to_vec(), "{kernels:?} event {k}: variances");
+            assert_eq!(f(ev.layers.layer_volumes()), vol.to_vec(), "{kernels:?} event {k}: layer volumes");
+            assert_eq!(f(ev.layers.positions()), pos.to_vec(), "{kernels:?} event {k}: centres");
+        }
+    }
+}

@@ -20,6 +20,12 @@ impl LayerState {
     /// Deviation: a solute whose polarity equals every solvent's (the original divides 0 by 0 and
     /// gets NaN) keeps an even partition.
     ///
+    /// Precision: each operation has the type numba gives the original's (float32 arrays and
+    /// constants, float32 `mixing`): f32 where both operands are f32 (sums, contrasts, variances,
+    /// layer volumes, the solute cells' sums and norms), f64 where a float64 or integer operand
+    /// enters (`/ 2`, `1 − x`, `−2·x`, the 1e-6 tests, α, β, the partition targets and the cosine),
+    /// inside fused array expressions too; `ln` of a float32 is `logf`. Both data sets use it.
+    ///
     /// Same bits as [`LayerState::mix_reference`] in every output (tested on random vessels and
     /// along episodes): the same floating-point operations in the same order, with the
     /// per-call bookkeeping taken out. The work arrays are fixed-size and allocated once per
@@ -48,12 +54,10 @@ impl LayerState {
         if !fits {
             return self.mix_reference(vessel, t);
         }
-        let mut mixing = f32r(t);
-        let tmix = f32r(-1.612_085_713_764_617_8);
-        let tseparate = f32r(-1.47);
-        let tol = f32r(1e-12);
-        let e3 = f32r(1e-3);
-        let scaling = f32r(1e-2);
+        // The reference's precisions (the original's numba types; see `mix_reference`).
+        let mixing = t as f32;
+        let (tmix, tseparate, tol, e3, scaling) = (-1.612_085_713_764_617_8f64 as f32, -1.47f64 as f32, 1e-12f64 as f32, 1e-3f64 as f32, 1e-2f64 as f32);
+        let (minvar, maxvar) = (MINVAR as f32, MAXVAR as f32);
         let t_scale = 25.0;
         if self.scratch.mix.fast.is_none() {
             self.scratch.mix.fast = Some(Box::default());
@@ -91,18 +95,19 @@ impl LayerState {
         let idx = &idx[..n];
         let n_layers = n + 1;
         let last = n;
+        let mut filled = 0.0f64;
         for j in 0..n {
             // `Portion::litres` (1e-3·n·M/ρ) with ρ looked up once.
             let (mol, m) = (portions[idx[j]].mol, &portions[idx[j]].material);
             let rho = m.current_density();
-            v[j] = 1e-3 * mol * m.molar_mass / rho;
-            dens[j] = f32r(rho * 1000.0);
+            let litres = 1e-3 * mol * m.molar_mass / rho;
+            filled += litres;
+            v[j] = litres as f32;
+            dens[j] = (rho * 1000.0) as f32;
         }
-        let filled: f64 = v[..n].iter().sum();
-        v[last] = vessel.volume - filled;
-        let v = &mut v[..n_layers];
-        v.iter_mut().for_each(|x| *x = f32r(*x));
-        dens[last] = f32r(AIR_DENSITY);
+        v[last] = (vessel.volume - filled) as f32;
+        let v = &v[..n_layers];
+        dens[last] = AIR_DENSITY as f32;
         let dens = &dens[..n_layers];
         self.colors.clear();
         self.colors.extend(idx.iter().map(|&i| portions[i].material.color as f32));
@@ -113,7 +118,7 @@ impl LayerState {
         }
         let n_solv = solvents.len().min(n);
         for (l, &i) in lpol.iter_mut().zip(&idx[..n_solv]) {
-            *l = f32r(portions[i].material.polarity);
+            *l = portions[i].material.polarity as f32;
         }
         let lpol = &lpol[..n_solv];
         // Solutes, in the solute table's order; their partition is `s_amt` (row-major, n_solv).
@@ -121,10 +126,10 @@ impl LayerState {
         for (r, (name, cells)) in vessel.solute_table().iter().enumerate() {
             if let Some(i) = find(name) {
                 let m = &portions[i].material;
-                rows[n_rows] = (r, f32r(m.polarity), f32r(m.litres(1.0)));
+                rows[n_rows] = (r, m.polarity as f32, m.litres(1.0) as f32);
                 let (row, kept) = (&mut s_amt[n_rows * n_solv..(n_rows + 1) * n_solv], cells.len().min(n_solv));
                 for j in 0..kept {
-                    row[j] = f32r(cells[j]);
+                    row[j] = cells[j] as f32;
                 }
                 row[kept..].iter_mut().for_each(|x| *x = 0.0);
                 n_rows += 1;
@@ -135,136 +140,142 @@ impl LayerState {
 
         // The previous variances, as long as they were (the solvent loop may lengthen them).
         let mut s_len = self.variances.len();
-        s[..s_len].copy_from_slice(&self.variances);
+        for (sv, x) in s.iter_mut().zip(&self.variances) {
+            *sv = *x as f32;
+        }
         let x = &self.positions;
-        let vtot = f32r(v.iter().sum());
+        let vtot: f32 = v.iter().fold(0.0, |acc, x| acc + x);
         let (order, diff) = density.order_and_contrast(dens, e3);
-        let max_var = vtot / MAXVAR;
+        let max_var = vtot / maxvar;
         let mut solute_mixing: f64 = 0.0;
         for i in 0..n_solv {
             let vi = v[i];
-            let dv = vi - self.prev_volumes.get(i).copied().unwrap_or(0.0);
+            let dv = vi - self.prev_volumes.get(i).map_or(0.0, |p| *p as f32);
             if s_len <= i {
                 s[s_len..=i].iter_mut().for_each(|sv| *sv = 0.0);
                 s_len = i + 1;
             }
-            let cur = s[i].max(vi / MINVAR);
-            if dv > 1e-6 {
-                let xi = x.get(i).copied().unwrap_or(0.0);
-                let mut new_var = (dv / ((vi - dv).abs() + tol)) * ((vtot - xi) / MAXVAR);
+            let cur = s[i].max(vi / minvar);
+            if f64::from(dv) > 1e-6 {
+                let xi = x.get(i).map_or(0.0, |p| *p as f32);
+                let mut new_var = (dv / ((vi - dv).abs() + tol)) * ((vtot - xi) / maxvar);
                 new_var = max_var.min(cur.max(new_var));
                 if i < n_layers - 1 {
                     let end = (n_layers - 1).min(s_len);
-                    s[..end].iter_mut().for_each(|sv| *sv += dv / MAXVAR + (new_var - cur) / 2.0);
+                    let add = f64::from(dv / maxvar) + f64::from(new_var - cur) / 2.0;
+                    s[..end].iter_mut().for_each(|sv| *sv = (f64::from(*sv) + add) as f32);
                 }
                 s[i] = new_var;
                 let ratio = (new_var - cur) / ((max_var - cur).abs() + tol);
-                solute_mixing = solute_mixing.min((tmix - tseparate) * ratio);
+                solute_mixing = solute_mixing.min(f64::from((tmix - tseparate) * ratio));
             } else {
-                s[i] = max_var.min(s[i] + dv / MINVAR);
+                s[i] = max_var.min(s[i] + dv / minvar);
             }
         }
         if s_len != n_layers {
             // Rebuild: settled variances, the solvent entries kept (n_solv < n_layers <= s's
             // capacity, and the loop above made s at least n_solv long).
             for j in n_solv..n_layers {
-                s[j] = v[j] / MINVAR;
+                s[j] = v[j] / minvar;
             }
         }
         let s = &s[..n_layers];
         for (f, vj) in sf.iter_mut().zip(v.iter()) {
-            *f = vj / MINVAR;
+            *f = vj / minvar;
         }
         let sf = &sf[..n_layers];
-        let si = vtot / MAXVAR;
+        let si = vtot / maxvar;
         // T of the solvents and the air; misc layers take the air's, scaled by their contrast.
         let time_of = |j: usize| {
             let sj = s[j].max(sf[j] + tol).min(si - tol);
             let ratio = ((si - sf[j]) / (sj - sf[j])).max(1.0);
-            (ratio.ln() / 2.0).sqrt() * vtot
+            ((f64::from(ratio.ln()) / 2.0).sqrt() * f64::from(vtot)) as f32
         };
         for (j, tj) in time[..n_solv].iter_mut().enumerate() {
             *tj = time_of(j);
         }
-        let t_air = time_of(last);
-        let diff_air = diff[last];
+        let air = time_of(last) / diff[last];
         for j in n_solv..n_layers {
-            time[j] = t_air / diff_air * diff[j];
+            time[j] = air * diff[j];
         }
+        let top = (1.0 - f64::from(e3)) as f32;
         for j in 0..n_layers {
-            let ratio = (v[j] / vtot).clamp(0.0, 1.0 - e3);
-            dt[j] = mixing * diff[j] / (1.0 - ratio).powi(2) * scaling;
+            let ratio = (v[j] / vtot).clamp(0.0, top);
+            dt[j] = (f64::from(mixing * diff[j]) / (1.0 - f64::from(ratio)).powi(2) * f64::from(scaling)) as f32;
         }
-        if mixing < -1e-4 {
-            let dt_min = dt[..n_layers].iter().copied().fold(f64::INFINITY, f64::min);
+        if f64::from(mixing) < -1e-4 {
+            let dt_min = dt[..n_layers].iter().copied().fold(f32::INFINITY, f32::min);
             for j in 0..n_layers {
                 time[j] = time[j].clamp(0.0, 3.278);
-                let t_max = 3.278 * dt[j] / dt_min;
+                let t_max = 3.278f32 * dt[j] / dt_min;
                 if time[j] > t_max {
                     time[j] = t_max;
                 }
             }
         }
         for j in 0..n_layers {
-            let tj = (time[j] + dt[j]).max(0.0);
-            g[j] = exp_or_zero(-2.0 * (tj / vtot).powi(2));
+            let q = (time[j] + dt[j]).max(0.0) / vtot;
+            g[j] = exp_or_zero(-2.0 * f64::from(q.powi(2))) as f32;
         }
         let g = &g[..n_layers];
 
         // Solutes (eq. 8.12).
         let a = &v[..n_solv];
-        let mut tau = f32r(-(self.solute_variance * (2.0 * std::f64::consts::PI).sqrt()).ln());
+        let mut tau = (-(self.solute_variance * (2.0 * std::f64::consts::PI).sqrt()).ln()) as f32;
         if mixing < 0.0 || solute_mixing < 0.0 {
             tau = tau.min(tseparate);
         }
-        mixing += solute_mixing;
-        if tau + mixing < tmix {
-            mixing = tmix - tau;
+        let mut mixing = f64::from(mixing) + solute_mixing;
+        if f64::from(tau) + mixing < f64::from(tmix) {
+            mixing = f64::from(tmix - tau);
         }
-        tau += mixing;
-        let a_sum: f64 = a.iter().sum();
-        let a_max = a.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        if !(a.len() < 2 || a_sum - a_max < 1e-12 || mixing.abs() < 1e-12) {
+        let tau = f64::from(tau) + mixing;
+        let a_sum: f32 = a.iter().fold(0.0, |acc, x| acc + x);
+        let a_max = a.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        if !(a.len() < 2 || f64::from(a_sum - a_max) < 1e-12 || mixing.abs() < 1e-12) {
+            let tmix = f64::from(tmix);
             let alpha = exp_or_zero(t_scale * (tmix - tau));
             let beta = exp_or_zero(t_scale * (tmix - (tau - mixing)));
             // The reference's per-row (25·5·t)^1.5, once.
             let settle_factor = if mixing < 0.0 { 0.0 } else { (mixing * t_scale * 5.0).powf(1.5) };
             for (k, &(_, spol, _)) in rows.iter().enumerate() {
                 let row = &mut s_amt[k * n_solv..(k + 1) * n_solv];
-                let ssum: f64 = row.iter().sum();
-                if ssum < 1e-6 {
+                let ssum: f32 = row.iter().fold(0.0, |acc, x| acc + x);
+                if f64::from(ssum) < 1e-6 {
                     continue;
                 }
-                let ldif: f64 = lpol.iter().map(|l| (spol - l).abs()).sum();
-                let ldif0: f64 = lpol.iter().zip(a).map(|(l, aj)| aj * (spol - l).abs()).sum();
+                let ldif: f32 = lpol.iter().fold(0.0, |acc, l| acc + (spol - l).abs());
+                let ldif0: f32 = lpol.iter().zip(a).fold(0.0, |acc, (l, aj)| acc + aj * (spol - l).abs());
                 if ldif > 0.0 {
+                    let den = 1.0 - f64::from(ldif0 / (a_sum * ldif));
                     for (w, l) in weights.iter_mut().zip(lpol) {
-                        *w = (1.0 - (spol - l).abs() / ldif) / (1.0 - ldif0 / (a_sum * ldif));
+                        *w = (1.0 - f64::from((spol - l).abs() / ldif)) / den;
                     }
                 } else {
                     weights[..n_solv].iter_mut().for_each(|w| *w = 1.0);
                 }
                 for j in 0..n_solv {
-                    st[j] = ssum * a[j] / a_sum * (alpha + (1.0 - alpha) * weights[j]);
-                    st0[j] = ssum * a[j] / a_sum * (beta + (1.0 - beta) * weights[j]);
+                    let share = f64::from(ssum * a[j] / a_sum);
+                    st[j] = share * (alpha + (1.0 - alpha) * weights[j]);
+                    st0[j] = share * (beta + (1.0 - beta) * weights[j]);
                 }
                 let (st, st0) = (&st[..n_solv], &st0[..n_solv]);
                 if (tau - mixing - tmix).abs() > 1e-9 {
-                    let dot: f64 = st0.iter().zip(row.iter()).map(|(p, q)| p * q).sum();
-                    let n1: f64 = row.iter().map(|q| q * q).sum();
+                    let dot: f64 = st0.iter().zip(row.iter()).map(|(p, q)| p * f64::from(*q)).sum();
+                    let n1: f32 = row.iter().fold(0.0, |acc, q| acc + q * q);
                     let n2: f64 = st.iter().map(|q| q * q).sum();
-                    let mut cosine = dot / (n1 * n2).sqrt();
+                    let mut cosine = dot / (f64::from(n1) * n2).sqrt();
                     if mixing < 0.0 {
                         cosine = cosine.max(1.0 - cosine);
                     } else {
                         cosine = (cosine.powf(1.5) * settle_factor).clamp(1e-2, 1.0);
                     }
                     for j in 0..n_solv {
-                        row[j] = f32r(row[j] * (1.0 - cosine) + st[j] * cosine);
+                        row[j] = (f64::from(row[j]) * (1.0 - cosine) + st[j] * cosine) as f32;
                     }
                 } else {
                     for j in 0..n_solv {
-                        row[j] = f32r(st[j]);
+                        row[j] = st[j] as f32;
                     }
                 }
             }
@@ -280,38 +291,39 @@ impl LayerState {
                 v_layer[last] -= vol;
             }
         }
-        let v_layer = &mut v_layer[..n_layers];
-        v_layer.iter_mut().for_each(|x| *x = f32r(*x));
+        let v_layer = &v_layer[..n_layers];
         // The settled centres ("means") first, then moved towards the middle.
-        let mut cum = 0.0f64;
+        let mut cum = 0.0f32;
         for &i in order {
-            positions[i] = f32r(cum + v_layer[i] / 2.0);
-            cum = f32r(cum + v_layer[i]);
+            positions[i] = f32r(f64::from(cum) + f64::from(v_layer[i]) / 2.0);
+            cum += v_layer[i];
         }
         let positions = &mut positions[..n_layers];
         for (pos, gj) in positions.iter_mut().zip(g) {
-            *pos = f32r(*pos + (cum / 2.0 - *pos) * gj);
+            *pos = f32r(*pos + (f64::from(cum) / 2.0 - *pos) * f64::from(*gj));
         }
         self.positions.clear();
         self.positions.extend_from_slice(positions);
         self.draw_variances.clear();
         self.draw_variances.extend((0..n_layers).map(|j| {
-            let sf2 = v_layer[j] / MINVAR;
-            f32r(sf2 + (si - sf2) * g[j])
+            let sf2 = v_layer[j] / minvar;
+            f64::from(sf2 + (si - sf2) * g[j])
         }));
         self.variances.clear();
-        self.variances.extend((0..n_layers).map(|j| f32r(sf[j] + (si - sf[j]) * g[j])));
+        self.variances.extend((0..n_layers).map(|j| f64::from(sf[j] + (si - sf[j]) * g[j])));
         self.layer_volumes.clear();
-        self.layer_volumes.extend_from_slice(v_layer);
+        self.layer_volumes.extend(v_layer.iter().map(|x| f64::from(*x)));
         self.prev_volumes.clear();
-        self.prev_volumes.extend_from_slice(v);
+        self.prev_volumes.extend(v.iter().map(|x| f64::from(*x)));
         self.n_solvents = n_solv;
         // Write the new partition back.
         let table = vessel.solute_table_mut();
         for (k, &(r, _, _)) in rows.iter().enumerate() {
             let cells = &mut table[r].1;
             let kept = cells.len().min(n_solv);
-            cells[..kept].copy_from_slice(&s_amt[k * n_solv..k * n_solv + kept]);
+            for (dst, src) in cells[..kept].iter_mut().zip(&s_amt[k * n_solv..k * n_solv + kept]) {
+                *dst = f64::from(*src);
+            }
         }
         Ok(())
     }
@@ -356,8 +368,9 @@ impl LayerState {
         }
     }
 
-    /// The plain `separate.mix` as first written (spec §5a): the reference [`LayerState::mix`] is
-    /// tested against, every output bit for bit.
+    /// The plain `separate.mix` as first written (spec §5a), in the original's precisions (see
+    /// [`LayerState::mix`]): the reference [`LayerState::mix`] is tested against, every output bit
+    /// for bit.
     pub fn mix_reference(&mut self, vessel: &mut Vessel, t: f64) -> Result<()> {
         if vessel.ignore_layout {
             return Ok(());
@@ -367,12 +380,12 @@ impl LayerState {
             return Err(Error::InvalidArgument { what: "mixing time", value: t.to_string() });
         }
         self.sync_solvents(vessel);
-        let mut mixing = f32r(t);
-        let tmix = f32r(-1.612_085_713_764_617_8);
-        let tseparate = f32r(-1.47);
-        let tol = f32r(1e-12);
-        let e3 = f32r(1e-3);
-        let scaling = f32r(1e-2);
+        // The original's precisions (numba): its arrays and named constants are float32, and an
+        // operation is float32 when both operands are; a float64 or integer operand (1e-6, `/2`,
+        // `1 - x`, `-2 * x`, `t_scale`) makes it float64.
+        let mixing = t as f32;
+        let (tmix, tseparate, tol, e3, scaling) = (-1.612_085_713_764_617_8f64 as f32, -1.47f64 as f32, 1e-12f64 as f32, 1e-3f64 as f32, 1e-2f64 as f32);
+        let (minvar, maxvar) = (MINVAR as f32, MAXVAR as f32);
         let t_scale = 25.0;
         let MixScratch { layer_idx, v, dens, lpol, rows, s_amt, s, order, diff, sf, time, dt, g, weights, st, st0, v_layer, .. } = &mut self.scratch.mix;
 
@@ -388,14 +401,13 @@ impl LayerState {
                 layer_idx.push(i);
             }
         }
+        let filled: f64 = layer_idx.iter().map(|&i| portions[i].litres()).sum();
         v.clear();
-        v.extend(layer_idx.iter().map(|&i| portions[i].litres()));
-        let filled: f64 = v.iter().sum();
-        v.push(vessel.volume - filled);
-        v.iter_mut().for_each(|x| *x = f32r(*x));
+        v.extend(layer_idx.iter().map(|&i| portions[i].litres() as f32));
+        v.push((vessel.volume - filled) as f32);
         dens.clear();
-        dens.extend(layer_idx.iter().map(|&i| f32r(portions[i].material.current_density() * 1000.0)));
-        dens.push(f32r(AIR_DENSITY));
+        dens.extend(layer_idx.iter().map(|&i| (portions[i].material.current_density() * 1000.0) as f32));
+        dens.push(AIR_DENSITY as f32);
         self.colors.clear();
         self.colors.extend(layer_idx.iter().map(|&i| portions[i].material.color as f32));
         self.colors.push(AIR_COLOR);
@@ -404,87 +416,90 @@ impl LayerState {
             self.materials.extend(layer_idx.iter().map(|&i| portions[i].material.name.clone()));
         }
         lpol.clear();
-        lpol.extend(layer_idx[..n_solv.min(layer_idx.len())].iter().map(|&i| f32r(portions[i].material.polarity)));
+        lpol.extend(layer_idx[..n_solv.min(layer_idx.len())].iter().map(|&i| portions[i].material.polarity as f32));
         let n_solv = lpol.len();
         // Solutes, in the solute table's order; their partition is `s_amt` (row-major, n_solv).
         rows.clear();
         s_amt.clear();
         for (r, (name, cells)) in vessel.solute_table().iter().enumerate() {
             if let Some(p) = vessel.portion(name) {
-                rows.push((r, f32r(p.material.polarity), f32r(p.material.litres(1.0))));
-                s_amt.extend(cells.iter().take(n_solv).map(|x| f32r(*x)));
+                rows.push((r, p.material.polarity as f32, p.material.litres(1.0) as f32));
+                s_amt.extend(cells.iter().take(n_solv).map(|x| *x as f32));
                 s_amt.resize(rows.len() * n_solv, 0.0);
             }
         }
         let n_layers = v.len();
 
         s.clear();
-        s.extend_from_slice(&self.variances);
+        s.extend(self.variances.iter().map(|x| *x as f32));
         let x = &self.positions;
-        let vtot = f32r(v.iter().sum());
+        let vtot: f32 = v.iter().fold(0.0, |acc, x| acc + x);
         // Densest first (a stable ascending sort, reversed, as the original's argsort()[::-1]).
         order.clear();
         order.extend(0..n_layers);
         order.sort_by(|a, b| dens[*a].total_cmp(&dens[*b]));
         order.reverse();
         diff.clear();
-        diff.extend((0..n_layers).map(|j| f32r((0..n_layers).map(|i| dens[i] - dens[j]).sum::<f64>().abs().max(e3))));
-        let max_var = vtot / MAXVAR;
+        diff.resize(n_layers, 0.0);
+        contrasts(dens, diff, e3);
+        let max_var = vtot / maxvar;
         let mut solute_mixing: f64 = 0.0;
         for i in 0..n_solv {
             let vi = v[i];
-            let dv = vi - self.prev_volumes.get(i).copied().unwrap_or(0.0);
+            let dv = vi - self.prev_volumes.get(i).map_or(0.0, |p| *p as f32);
             if s.len() <= i {
                 s.resize(i + 1, 0.0);
             }
-            let cur = s[i].max(vi / MINVAR);
-            if dv > 1e-6 {
-                let xi = x.get(i).copied().unwrap_or(0.0);
-                let mut new_var = (dv / ((vi - dv).abs() + tol)) * ((vtot - xi) / MAXVAR);
+            let cur = s[i].max(vi / minvar);
+            if f64::from(dv) > 1e-6 {
+                let xi = x.get(i).map_or(0.0, |p| *p as f32);
+                let mut new_var = (dv / ((vi - dv).abs() + tol)) * ((vtot - xi) / maxvar);
                 new_var = max_var.min(cur.max(new_var));
                 if i < n_layers - 1 {
                     let end = (n_layers - 1).min(s.len());
-                    s[..end].iter_mut().for_each(|sv| *sv += dv / MAXVAR + (new_var - cur) / 2.0);
+                    let add = f64::from(dv / maxvar) + f64::from(new_var - cur) / 2.0;
+                    s[..end].iter_mut().for_each(|sv| *sv = (f64::from(*sv) + add) as f32);
                 }
                 s[i] = new_var;
                 let ratio = (new_var - cur) / ((max_var - cur).abs() + tol);
-                solute_mixing = solute_mixing.min((tmix - tseparate) * ratio);
+                solute_mixing = solute_mixing.min(f64::from((tmix - tseparate) * ratio));
             } else {
-                s[i] = max_var.min(s[i] + dv / MINVAR);
+                s[i] = max_var.min(s[i] + dv / minvar);
             }
         }
         if s.len() != n_layers {
             // Rebuild: settled variances, the solvent entries kept.
             s.resize(n_layers.max(n_solv), 0.0);
             for j in n_solv..n_layers {
-                s[j] = v[j] / MINVAR;
+                s[j] = v[j] / minvar;
             }
             s.truncate(n_layers);
         }
         sf.clear();
-        sf.extend(v.iter().map(|vi| vi / MINVAR));
-        let si = vtot / MAXVAR;
+        sf.extend(v.iter().map(|vi| vi / minvar));
+        let si = vtot / maxvar;
         time.clear();
         time.extend((0..n_layers).map(|j| {
             let sj = s[j].max(sf[j] + tol).min(si - tol);
             let ratio = ((si - sf[j]) / (sj - sf[j])).max(1.0);
-            (ratio.ln() / 2.0).sqrt() * vtot
+            ((f64::from(ratio.ln()) / 2.0).sqrt() * f64::from(vtot)) as f32
         }));
         let last = n_layers - 1;
-        let (t_air, diff_air) = (time[last], diff[last]);
+        let air = time[last] / diff[last];
         for j in n_solv..n_layers {
-            time[j] = t_air / diff_air * diff[j];
+            time[j] = air * diff[j];
         }
+        let top = (1.0 - f64::from(e3)) as f32;
         dt.clear();
         dt.extend((0..n_layers).map(|j| {
-            let ratio = (v[j] / vtot).clamp(0.0, 1.0 - e3);
-            mixing * diff[j] / (1.0 - ratio).powi(2) * scaling
+            let ratio = (v[j] / vtot).clamp(0.0, top);
+            (f64::from(mixing * diff[j]) / (1.0 - f64::from(ratio)).powi(2) * f64::from(scaling)) as f32
         }));
-        if mixing < -1e-4 {
-            let dt_min = dt.iter().copied().fold(f64::INFINITY, f64::min);
+        if f64::from(mixing) < -1e-4 {
+            let dt_min = dt.iter().copied().fold(f32::INFINITY, f32::min);
             for j in 0..n_layers {
                 time[j] = time[j].clamp(0.0, 3.278);
-                let t_max = 3.278 * dt[j] / dt_min;
+                let t_max = 3.278f32 * dt[j] / dt_min;
                 if time[j] > t_max {
                     time[j] = t_max;
                 }
@@ -492,60 +507,62 @@ impl LayerState {
         }
         g.clear();
         g.extend((0..n_layers).map(|j| {
-            let tj = (time[j] + dt[j]).max(0.0);
-            (-2.0 * (tj / vtot).powi(2)).exp()
+            let q = (time[j] + dt[j]).max(0.0) / vtot;
+            (-2.0 * f64::from(q.powi(2))).exp() as f32
         }));
 
         // Solutes (eq. 8.12).
         let a = &v[..n_solv];
-        let mut tau = f32r(-(self.solute_variance * (2.0 * std::f64::consts::PI).sqrt()).ln());
+        let mut tau = (-(self.solute_variance * (2.0 * std::f64::consts::PI).sqrt()).ln()) as f32;
         if mixing < 0.0 || solute_mixing < 0.0 {
             tau = tau.min(tseparate);
         }
-        mixing += solute_mixing;
-        if tau + mixing < tmix {
-            mixing = tmix - tau;
+        let mut mixing = f64::from(mixing) + solute_mixing;
+        if f64::from(tau) + mixing < f64::from(tmix) {
+            mixing = f64::from(tmix - tau);
         }
-        tau += mixing;
-        let a_sum: f64 = a.iter().sum();
-        let a_max = a.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        if !(a.len() < 2 || a_sum - a_max < 1e-12 || mixing.abs() < 1e-12) {
+        let tau = f64::from(tau) + mixing;
+        let a_sum: f32 = a.iter().fold(0.0, |acc, x| acc + x);
+        let a_max = a.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        if !(a.len() < 2 || f64::from(a_sum - a_max) < 1e-12 || mixing.abs() < 1e-12) {
+            let tmix = f64::from(tmix);
             let alpha = (t_scale * (tmix - tau)).exp();
             let beta = (t_scale * (tmix - (tau - mixing))).exp();
             for (k, &(_, spol, _)) in rows.iter().enumerate() {
                 let row = &mut s_amt[k * n_solv..(k + 1) * n_solv];
-                let ssum: f64 = row.iter().sum();
-                if ssum < 1e-6 {
+                let ssum: f32 = row.iter().fold(0.0, |acc, x| acc + x);
+                if f64::from(ssum) < 1e-6 {
                     continue;
                 }
-                let ldif: f64 = lpol.iter().map(|l| (spol - l).abs()).sum();
-                let ldif0: f64 = lpol.iter().zip(a).map(|(l, aj)| aj * (spol - l).abs()).sum();
+                let ldif: f32 = lpol.iter().fold(0.0, |acc, l| acc + (spol - l).abs());
+                let ldif0: f32 = lpol.iter().zip(a).fold(0.0, |acc, (l, aj)| acc + aj * (spol - l).abs());
                 weights.clear();
                 if ldif > 0.0 {
-                    weights.extend(lpol.iter().map(|l| (1.0 - (spol - l).abs() / ldif) / (1.0 - ldif0 / (a_sum * ldif))));
+                    let den = 1.0 - f64::from(ldif0 / (a_sum * ldif));
+                    weights.extend(lpol.iter().map(|l| (1.0 - f64::from((spol - l).abs() / ldif)) / den));
                 } else {
                     weights.resize(n_solv, 1.0);
                 }
                 st.clear();
-                st.extend((0..n_solv).map(|j| ssum * a[j] / a_sum * (alpha + (1.0 - alpha) * weights[j])));
+                st.extend((0..n_solv).map(|j| f64::from(ssum * a[j] / a_sum) * (alpha + (1.0 - alpha) * weights[j])));
                 st0.clear();
-                st0.extend((0..n_solv).map(|j| ssum * a[j] / a_sum * (beta + (1.0 - beta) * weights[j])));
+                st0.extend((0..n_solv).map(|j| f64::from(ssum * a[j] / a_sum) * (beta + (1.0 - beta) * weights[j])));
                 if (tau - mixing - tmix).abs() > 1e-9 {
-                    let dot: f64 = st0.iter().zip(row.iter()).map(|(p, q)| p * q).sum();
-                    let n1: f64 = row.iter().map(|q| q * q).sum();
+                    let dot: f64 = st0.iter().zip(row.iter()).map(|(p, q)| p * f64::from(*q)).sum();
+                    let n1: f32 = row.iter().fold(0.0, |acc, q| acc + q * q);
                     let n2: f64 = st.iter().map(|q| q * q).sum();
-                    let mut cosine = dot / (n1 * n2).sqrt();
+                    let mut cosine = dot / (f64::from(n1) * n2).sqrt();
                     if mixing < 0.0 {
                         cosine = cosine.max(1.0 - cosine);
                     } else {
                         cosine = (cosine.powf(1.5) * (mixing * t_scale * 5.0).powf(1.5)).clamp(1e-2, 1.0);
                     }
                     for j in 0..n_solv {
-                        row[j] = f32r(row[j] * (1.0 - cosine) + st[j] * cosine);
+                        row[j] = (f64::from(row[j]) * (1.0 - cosine) + st[j] * cosine) as f32;
                     }
                 } else {
                     for j in 0..n_solv {
-                        row[j] = f32r(st[j]);
+                        row[j] = st[j] as f32;
                     }
                 }
             }
@@ -562,35 +579,34 @@ impl LayerState {
                 v_layer[last] -= vol;
             }
         }
-        v_layer.iter_mut().for_each(|x| *x = f32r(*x));
         // The settled centres ("means") go into `positions` first, then move towards the middle.
         self.positions.clear();
         self.positions.resize(n_layers, 0.0);
-        let mut cum = 0.0f64;
+        let mut cum = 0.0f32;
         for &i in order.iter() {
-            self.positions[i] = f32r(cum + v_layer[i] / 2.0);
-            cum = f32r(cum + v_layer[i]);
+            self.positions[i] = f32r(f64::from(cum) + f64::from(v_layer[i]) / 2.0);
+            cum += v_layer[i];
         }
         for (pos, gj) in self.positions.iter_mut().zip(g.iter()) {
-            *pos = f32r(*pos + (cum / 2.0 - *pos) * gj);
+            *pos = f32r(*pos + (f64::from(cum) / 2.0 - *pos) * f64::from(*gj));
         }
         self.draw_variances.clear();
         self.draw_variances.extend((0..n_layers).map(|j| {
-            let sf2 = v_layer[j] / MINVAR;
-            f32r(sf2 + (si - sf2) * g[j])
+            let sf2 = v_layer[j] / minvar;
+            f64::from(sf2 + (si - sf2) * g[j])
         }));
         self.variances.clear();
-        self.variances.extend((0..n_layers).map(|j| f32r(sf[j] + (si - sf[j]) * g[j])));
+        self.variances.extend((0..n_layers).map(|j| f64::from(sf[j] + (si - sf[j]) * g[j])));
         self.layer_volumes.clear();
-        self.layer_volumes.extend_from_slice(v_layer);
+        self.layer_volumes.extend(v_layer.iter().map(|x| f64::from(*x)));
         self.prev_volumes.clear();
-        self.prev_volumes.extend_from_slice(v);
+        self.prev_volumes.extend(v.iter().map(|x| f64::from(*x)));
         self.n_solvents = n_solv;
         // Write the new partition back.
         let table = vessel.solute_table_mut();
         for (k, &(r, _, _)) in rows.iter().enumerate() {
             for (dst, src) in table[r].1.iter_mut().zip(&s_amt[k * n_solv..(k + 1) * n_solv]) {
-                *dst = *src;
+                *dst = f64::from(*src);
             }
         }
         Ok(())
@@ -635,21 +651,34 @@ fn same_names(a: &[String], b: &[String]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| same_name(x, y))
 }
 
+/// Each layer's density contrast |Σ_i (D_j − D_i)| clipped at `e3`, in the original's float32
+/// order: `diff[j] -= D[j] - D[i]` for i = 0, 1, … (i ≠ j) from 0.
+fn contrasts(dens: &[f32], diff: &mut [f32], e3: f32) {
+    let n = dens.len();
+    diff.iter_mut().for_each(|d| *d = 0.0);
+    for i in 0..n {
+        for j in (0..n).filter(|&j| j != i) {
+            diff[j] -= dens[j] - dens[i];
+        }
+    }
+    diff.iter_mut().for_each(|d| *d = d.abs().max(e3));
+}
+
 /// The density order and contrasts of the last densities seen.
 #[derive(Debug, Clone)]
 struct DensityMemo {
     /// Densities the order and contrasts belong to (bits; `n_dens` of them).
-    dens: [u64; MAX_LAYERS],
+    dens: [u32; MAX_LAYERS],
     n_dens: usize,
     order: [usize; MAX_LAYERS],
-    diff: [f64; MAX_LAYERS],
+    diff: [f32; MAX_LAYERS],
 }
 
 impl DensityMemo {
     /// The layers densest first (a stable ascending sort, reversed, as the original's
-    /// `argsort()[::-1]`) and each layer's contrast |Σ_i (D_i − D_j)| clipped at `e3`, rounded
-    /// to f32, recomputed only when the densities changed.
-    fn order_and_contrast(&mut self, dens: &[f64], e3: f64) -> (&[usize], &[f64]) {
+    /// `argsort()[::-1]`) and each layer's contrast ([`contrasts`]), recomputed only when the
+    /// densities changed.
+    fn order_and_contrast(&mut self, dens: &[f32], e3: f32) -> (&[usize], &[f32]) {
         let n = dens.len();
         let same = self.n_dens == n && self.dens[..n].iter().zip(dens).all(|(a, b)| *a == b.to_bits());
         if !same {
@@ -672,9 +701,7 @@ impl DensityMemo {
                 order[pos] = key;
             }
             order.reverse();
-            for j in 0..n {
-                self.diff[j] = f32r((0..n).map(|i| dens[i] - dens[j]).sum::<f64>().abs().max(e3));
-            }
+            contrasts(dens, &mut self.diff[..n], e3);
         }
         (&self.order[..n], &self.diff[..n])
     }
@@ -686,31 +713,31 @@ pub(super) struct FastArrays {
     idx: [usize; MAX_LAYERS],
     name_lens: [usize; MAX_LAYERS],
     solvent_mols: [f64; MAX_SOLVENTS],
-    v: [f64; MAX_LAYERS],
-    dens: [f64; MAX_LAYERS],
-    lpol: [f64; MAX_SOLVENTS],
-    rows: [(usize, f64, f64); MAX_ROWS],
-    s_amt: [f64; MAX_ROWS * MAX_SOLVENTS],
-    s: [f64; MAX_LAYERS],
-    sf: [f64; MAX_LAYERS],
-    time: [f64; MAX_LAYERS],
-    dt: [f64; MAX_LAYERS],
-    g: [f64; MAX_LAYERS],
+    v: [f32; MAX_LAYERS],
+    dens: [f32; MAX_LAYERS],
+    lpol: [f32; MAX_SOLVENTS],
+    rows: [(usize, f32, f32); MAX_ROWS],
+    s_amt: [f32; MAX_ROWS * MAX_SOLVENTS],
+    s: [f32; MAX_LAYERS],
+    sf: [f32; MAX_LAYERS],
+    time: [f32; MAX_LAYERS],
+    dt: [f32; MAX_LAYERS],
+    g: [f32; MAX_LAYERS],
     weights: [f64; MAX_SOLVENTS],
     st: [f64; MAX_SOLVENTS],
     st0: [f64; MAX_SOLVENTS],
-    v_layer: [f64; MAX_LAYERS],
+    v_layer: [f32; MAX_LAYERS],
     positions: [f64; MAX_LAYERS],
     density: DensityMemo,
 }
 
 impl Default for FastArrays {
     fn default() -> FastArrays {
-        let (layers, solvents) = ([0.0; MAX_LAYERS], [0.0; MAX_SOLVENTS]);
+        let (layers, layers64, solvents, solvents64) = ([0.0f32; MAX_LAYERS], [0.0f64; MAX_LAYERS], [0.0f32; MAX_SOLVENTS], [0.0f64; MAX_SOLVENTS]);
         FastArrays {
             idx: [0; MAX_LAYERS],
             name_lens: [0; MAX_LAYERS],
-            solvent_mols: solvents,
+            solvent_mols: solvents64,
             v: layers,
             dens: layers,
             lpol: solvents,
@@ -721,11 +748,11 @@ impl Default for FastArrays {
             time: layers,
             dt: layers,
             g: layers,
-            weights: solvents,
-            st: solvents,
-            st0: solvents,
+            weights: solvents64,
+            st: solvents64,
+            st0: solvents64,
             v_layer: layers,
-            positions: layers,
+            positions: layers64,
             density: DensityMemo { dens: [0; MAX_LAYERS], n_dens: usize::MAX, order: [0; MAX_LAYERS], diff: [0.0; MAX_LAYERS] },
         }
     }
@@ -737,22 +764,22 @@ impl Default for FastArrays {
 pub(super) struct MixScratch {
     fast: Option<Box<FastArrays>>,
     layer_idx: Vec<usize>,
-    v: Vec<f64>,
-    dens: Vec<f64>,
-    lpol: Vec<f64>,
-    rows: Vec<(usize, f64, f64)>,
-    s_amt: Vec<f64>,
-    s: Vec<f64>,
+    v: Vec<f32>,
+    dens: Vec<f32>,
+    lpol: Vec<f32>,
+    rows: Vec<(usize, f32, f32)>,
+    s_amt: Vec<f32>,
+    s: Vec<f32>,
     order: Vec<usize>,
-    diff: Vec<f64>,
-    sf: Vec<f64>,
-    time: Vec<f64>,
-    dt: Vec<f64>,
-    g: Vec<f64>,
+    diff: Vec<f32>,
+    sf: Vec<f32>,
+    time: Vec<f32>,
+    dt: Vec<f32>,
+    g: Vec<f32>,
     weights: Vec<f64>,
     st: Vec<f64>,
     st0: Vec<f64>,
-    v_layer: Vec<f64>,
+    v_layer: Vec<f32>,
 }
 
 #[cfg(test)]
