@@ -782,9 +782,9 @@ mod tests {
     }
 
     #[test]
-    fn fast_and_reference_kernels_give_the_same_vessels_and_images_including_stock_vessels() {
-        // The fast kernel leaves the stock vessels' images pending; compared through the
-        // accessors they are the reference's, after every step.
+    fn fast_and_reference_kernels_give_the_same_vessels_and_stock_vessels_draw_no_image() {
+        // Pours from the stock vessels are frequent here; their images are never drawn (the
+        // original's are air only and take no draws), in either kernel.
         for kind in [ExtractKind::WurtzV2, ExtractKind::WaterOilV0] {
             let mut fast = ExtractBench::new(kind, &ExtractConfig::new(DataSet::ChemGymRL)).unwrap();
             let mut reference = fast.clone();
@@ -792,27 +792,26 @@ mod tests {
             let dim = fast.observation_space().flat_dim();
             let (mut o1, mut o2) = (vec![0.0f32; dim], vec![0.0f32; dim]);
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
-            let mut stock_images = 0;
+            let mut stock_pours = 0;
             for ep in 0..6 {
                 fast.reset_into(Some(ep), &mut o1).unwrap();
                 reference.reset_into(Some(ep), &mut o2).unwrap();
                 for _ in 0..50 {
-                    let a = Action::Discrete(if rng.random_bool(0.4) { rng.random_range(25..35) } else { rng.random_range(0..40) });
+                    let a = if rng.random_bool(0.4) { rng.random_range(25..35) } else { rng.random_range(0..40) };
+                    stock_pours += usize::from((25..35).contains(&a));
+                    let a = Action::Discrete(a);
                     let (r1, r2) = (fast.step_into(&a, &mut o1).unwrap(), reference.step_into(&a, &mut o2).unwrap());
                     assert_eq!(o1, o2);
                     assert!(fast.vessels() == reference.vessels(), "{kind:?} episode {ep}");
-                    // A pending image read after the vessel was mixed again is still the one
-                    // drawn before the mix.
-                    let mut stock = fast.vessels()[3].clone();
-                    stock.mix(0.01).unwrap();
-                    assert_eq!(stock.layers.pixel_layers(), reference.vessels()[3].layers.pixel_layers());
-                    stock_images += usize::from(fast.vessels()[3].layers.image().is_some());
+                    for v in 3..5 {
+                        assert!(fast.vessels()[v].layers.image().is_none() && reference.vessels()[v].layers.image().is_none(), "{kind:?} stock vessel {v}");
+                    }
                     if r1.terminated || r2.terminated {
                         break;
                     }
                 }
             }
-            assert!(stock_images > 20, "{stock_images}");
+            assert!(stock_pours > 20, "{stock_pours}");
         }
     }
 

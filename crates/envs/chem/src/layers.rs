@@ -376,8 +376,18 @@ pub(crate) fn transfer(src: &mut Vessel, name: &str, dst: &mut Vessel, mol: f64)
 
 /// The original's end of a bench step: the event's source vessel `src` settles for `dt` and
 /// redraws its image first, then every other working vessel (`vessels[..n_working]`) in order.
+///
+/// A solvent stock vessel (`src` ≥ `n_working`) settles but draws no image: the original builds
+/// it with `make_solvent`, which never registers its solvent (`validate_solvents`), so its image
+/// has the air layer alone, which `map_to_state` fills at pixel 0 before any draw. Drawing it
+/// here would take 100 draws of the layer stream the original does not take (and no one reads
+/// a stock vessel's image).
 pub(crate) fn settle_working(vessels: &mut [LayeredVessel], src: usize, n_working: usize, dt: f64, rng: &mut LegacyRng, kernels: Kernels) -> Result<()> {
-    vessels[src].settle_and_draw_with(dt, rng, kernels)?;
+    if src < n_working {
+        vessels[src].settle_and_draw_with(dt, rng, kernels)?;
+    } else {
+        vessels[src].mix_with(dt, kernels)?;
+    }
     for (v, vessel) in vessels[..n_working].iter_mut().enumerate() {
         if v != src {
             vessel.settle_and_draw_with(dt, rng, kernels)?;

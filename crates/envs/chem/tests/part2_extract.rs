@@ -191,3 +191,17 @@ fn a_full_vessel_takes_back_what_it_poured_out() {
     assert_eq!(penalties, vec![6, 7, 11, 14], "{rewards:?}");
     assert!((ret + 4.699377508010289).abs() < 1e-9, "{ret}");
 }
+
+#[test]
+fn pouring_from_a_stock_vessel_takes_no_layer_draws() {
+    // Seed 5's `action_space.sample()` actions pour hexane (27) and water (33) from the stock
+    // vessels, then drain 2 pixels (0). The original's stock vessels have an air-only image, which
+    // takes no draws, so the drain reads an image drawn from the same stream position as the
+    // original's: the transcription of the original's code (numba's stream seeded as here) returns
+    // -1.9448974981644167. Drawing the stock vessels' images (100 draws each) gave -1.96974.
+    let actions = [27, 33, 0, 33, 19, 21, 25, 11, 40];
+    let mut rng = NumpyGenerator::new(5);
+    assert_eq!(actions.to_vec(), (0..actions.len()).map(|_| rng.integers(41) as usize).collect::<Vec<_>>());
+    let (_, ret, _) = episode(ExtractKind::WaterOilV0, DataSet::ChemGymRL, 5, &actions);
+    assert!((ret + 1.9448974981644167).abs() < 1e-12, "{ret}");
+}
