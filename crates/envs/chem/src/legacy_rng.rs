@@ -68,7 +68,7 @@ impl LegacyRng {
 
     /// Re-seeds `self` and `other` with the same seed (a bench's target and layer-image
     /// streams), computing the initial generation's serial chain once for both and twisting
-    /// the first [`SEEDED_WORDS`] words on the way (see [`LegacyRng::seed_and_twist`]).
+    /// the first `SEEDED_WORDS` (200) words on the way (see `LegacyRng::seed_and_twist`).
     pub fn reseed_pair(&mut self, other: &mut LegacyRng, seed: u64) {
         self.seed_and_twist(seed);
         other.state[..M + SEEDED_WORDS].copy_from_slice(&self.state[..M + SEEDED_WORDS]);
@@ -80,7 +80,7 @@ impl LegacyRng {
         other.first_block = true;
     }
 
-    /// Re-seeds with `init_genrand(seed)` and twists words 0..[`SEEDED_WORDS`] of the first
+    /// Re-seeds with `init_genrand(seed)` and twists words 0..`SEEDED_WORDS` of the first
     /// block while the initialisation chain runs; the rest of the block follows on demand.
     ///
     /// The chain x_i = 1812433253·(x_{i−1} ⊕ (x_{i−1} ≫ 30)) + i is serial. Here each step

@@ -159,7 +159,6 @@ fn corrected_drain_counts_pixels_in_the_vessel_capacity() {
     assert!((corrected - 0.2).abs() < 0.03, "{corrected}");
 }
 
-
 /// One `mix` event and the original's results after it: t, the Na⁺ row, the layer variances,
 /// layer volumes and centres (float32).
 type MixRecord = (f64, [f32; 2], [f32; 3], [f32; 3], [f32; 3]);

@@ -35,10 +35,10 @@ impl LayerState {
     /// and colours), so the outputs are the reference's exactly.
     ///
     /// An image no budget of which can run out within the 100 pixels (every budget negative
-    /// or at least 100: the stock solvent vessels, whose solvent overfills them) takes exactly one
-    /// draw per pixel, so its draws are stored and its picks computed only when the image is
-    /// read (most such images never are: they are drawn to advance the stream, as the
-    /// original draws them).
+    /// or at least 100, as in a vessel whose solvent overfills it) takes exactly one draw per
+    /// pixel, so its draws are stored and its picks computed only when the image is read. (The
+    /// benches' solvent stock vessels were such images until they stopped drawing any, as the
+    /// original's take none: see `settle_working`.)
     pub fn refresh_image(&mut self, rng: &mut LegacyRng) {
         if let Some(old) = self.pending.take() {
             self.scratch.image.draws = old;
