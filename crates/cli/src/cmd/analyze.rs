@@ -87,7 +87,7 @@ pub struct TopologyArgs {
     #[arg(long, value_name = "N", default_value_t = 2_000_000)]
     state_limit: usize,
     /// PNG to write.
-    #[arg(long, value_name = "PATH", default_value = "topology.png")]
+    #[arg(long, value_name = "PATH", default_value = "out/topology.png")]
     png: PathBuf,
 }
 
@@ -478,6 +478,9 @@ fn run_topology(args: TopologyArgs) -> anyhow::Result<()> {
         println!("path classes with shortest length <= {}: {}", args.max_len.unwrap_or_else(|| default_len(d)), bounded.len());
         print_classes(&bounded, 20);
         classes = bounded;
+    }
+    if let Some(dir) = args.png.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     gomdp_experiments::analysis::draw_topology(&args.png, &complex, &classes, "grid, holes and one path per class")?;
     println!("wrote {}", args.png.display());

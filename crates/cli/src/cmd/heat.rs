@@ -49,7 +49,7 @@ pub struct CycleArgs {
     #[arg(long, value_name = "N", default_value_t = 5)]
     cycles: usize,
     /// Directory for the plots.
-    #[arg(long, value_name = "DIR", default_value = "heat-out")]
+    #[arg(long, value_name = "DIR", default_value = "out/heat")]
     out: PathBuf,
 }
 
@@ -72,7 +72,7 @@ pub struct EvolveArgs {
     #[arg(long, value_name = "DV", default_value_t = 2e-5)]
     dv: f64,
     /// Directory for the learning curve (CSV, PNG) and the plots.
-    #[arg(long, value_name = "DIR", default_value = "heat-out")]
+    #[arg(long, value_name = "DIR", default_value = "out/heat")]
     out: PathBuf,
 }
 

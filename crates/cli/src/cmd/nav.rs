@@ -59,7 +59,7 @@ pub struct ChartArgs {
     #[arg(long, value_enum, value_name = "PRESET", default_value_t = Preset::Thesis)]
     preset: Preset,
     /// Directory for the PNGs.
-    #[arg(long, value_name = "DIR", default_value = "nav-out")]
+    #[arg(long, value_name = "DIR", default_value = "out/nav")]
     out: PathBuf,
 }
 
@@ -85,7 +85,7 @@ pub struct RunArgs {
     #[arg(long, value_enum, value_name = "PRESET", default_value_t = Preset::Thesis)]
     preset: Preset,
     /// Directory for the trajectory PNG.
-    #[arg(long, value_name = "DIR", default_value = "nav-out")]
+    #[arg(long, value_name = "DIR", default_value = "out/nav")]
     out: PathBuf,
 }
 
@@ -119,7 +119,7 @@ pub struct SweepArgs {
     #[arg(long, value_name = "SEED", default_value_t = 0)]
     seed: u64,
     /// Output directory: config.json, shards/ (one record file per chart), summary.csv, heatmaps.
-    #[arg(long, value_name = "DIR", default_value = "nav-sweep")]
+    #[arg(long, value_name = "DIR", default_value = "out/nav-sweep")]
     out: PathBuf,
     /// Keep the chart record files already in DIR/shards and run only the missing ones.
     ///

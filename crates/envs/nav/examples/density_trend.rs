@@ -1,6 +1,6 @@
 //! Density trend of §5.5 with chart-level confidence intervals, read from a finished (or
 //! partly finished) sweep directory:
-//! `cargo run --release -p gomdp-nav --example density_trend -- nav-sweep`.
+//! `cargo run --release -p gomdp-nav --example density_trend -- out/nav-sweep`.
 //!
 //! For each pre-specified slice of the (w_max, growth) grid it prints each class's mean
 //! per-chart rate, the difference low - high with its 95 % interval and Welch z, and the charts
@@ -16,7 +16,7 @@ fn variance(v: &[f64]) -> f64 {
 }
 
 fn main() {
-    let dir = std::path::PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "nav-sweep".into()));
+    let dir = std::path::PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "out/nav-sweep".into()));
     let text = match std::fs::read_to_string(dir.join("config.json")) {
         Ok(t) => t,
         Err(e) => {
