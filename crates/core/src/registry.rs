@@ -98,6 +98,9 @@ impl EnvOptions {
     }
 }
 
+/// The namespace of gomdp's own ids, which lookups may leave out.
+const NAMESPACE: &str = "gomdp/";
+
 /// Constructor of a registered environment.
 pub type EnvConstructor = fn(&EnvOptions) -> Result<Box<dyn Env>>;
 
@@ -139,9 +142,14 @@ impl Registry {
         &self.specs
     }
 
-    /// The spec of `id`.
+    /// The spec of `id`, written with or without the `gomdp/` namespace (`GenWurtzReact-v2` names
+    /// `gomdp/GenWurtzReact-v2`), so every command and binding accepts ids the same way.
+    ///
+    /// An exact match wins over a match through the namespace.
     pub fn spec(&self, id: &str) -> Result<&EnvSpec> {
-        self.specs.iter().find(|s| s.id == id).ok_or_else(|| Error::UnknownEnv {
+        let exact = self.specs.iter().find(|s| s.id == id);
+        let namespaced = || self.specs.iter().find(|s| s.id.strip_prefix(NAMESPACE).is_some_and(|bare| bare == id));
+        exact.or_else(namespaced).ok_or_else(|| Error::UnknownEnv {
             id: id.to_owned(),
             known: self.specs.iter().map(|s| s.id).collect::<Vec<_>>().join(", "),
         })

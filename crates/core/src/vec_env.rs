@@ -127,14 +127,27 @@ impl VecEnv {
 
     /// Resets every sub-environment; environment `i` gets seed `derive_seed(seed, i)`.
     pub fn reset(&mut self, seed: Option<u64>) -> Result<&[f32]> {
+        let seeds: Vec<Option<u64>> = (0..self.envs.len()).map(|i| seed.map(|s| derive_seed(s, i as u64))).collect();
+        self.reset_with_seeds(&seeds)
+    }
+
+    /// Resets every sub-environment, environment `i` with `seeds[i]` (`None` continues its stream).
+    ///
+    /// For callers with their own seeding scheme, such as Gymnasium's `SyncVectorEnv`, which
+    /// seeds environment `i` with `seed + i`.
+    pub fn reset_with_seeds(&mut self, seeds: &[Option<u64>]) -> Result<&[f32]> {
+        let n = self.envs.len();
+        if seeds.len() != n {
+            return Err(Error::BatchLength { expected: n, got: seeds.len() });
+        }
         let dim = self.obs_dim;
         let results: Vec<Result<Info>> = self
             .envs
             .par_iter_mut()
             .zip(self.observations.par_chunks_mut(dim.max(1)))
-            .enumerate()
+            .zip(seeds.par_iter())
             .with_min_len(self.min_envs_per_task)
-            .map(|(i, (env, obs))| env.reset_into(seed.map(|s| derive_seed(s, i as u64)), &mut obs[..dim]))
+            .map(|((env, obs), seed)| env.reset_into(*seed, &mut obs[..dim]))
             .collect();
         for (i, r) in results.into_iter().enumerate() {
             self.infos[i] = r?;

@@ -113,6 +113,39 @@ fn unknown_id_names_the_known_ones() {
     assert_eq!(err, "unknown environment id `test/Nope-v0`; registered: test/Walk-v0");
 }
 
+#[test]
+fn ids_resolve_with_or_without_the_gomdp_namespace() {
+    let mut reg = registry();
+    reg.register(EnvSpec { id: "gomdp/Walk-v1", description: "walk", max_episode_steps: Some(5), constructor: make_walk });
+    reg.register(EnvSpec { id: "Walk-v2", description: "bare walk", max_episode_steps: Some(7), constructor: make_walk });
+    reg.register(EnvSpec { id: "gomdp/Walk-v2", description: "namespaced walk", max_episode_steps: Some(9), constructor: make_walk });
+    assert_eq!(reg.spec("gomdp/Walk-v1").unwrap().id, "gomdp/Walk-v1");
+    assert_eq!(reg.spec("Walk-v1").unwrap().id, "gomdp/Walk-v1");
+    // An exact id wins over the namespaced one.
+    assert_eq!(reg.spec("Walk-v2").unwrap().max_episode_steps, Some(7));
+    assert_eq!(reg.spec("gomdp/Walk-v2").unwrap().max_episode_steps, Some(9));
+    // Only the gomdp namespace may be left out, and only whole.
+    assert!(matches!(reg.spec("Walk-v0"), Err(Error::UnknownEnv { .. })));
+    assert!(matches!(reg.spec("mdp/Walk-v1"), Err(Error::UnknownEnv { .. })));
+    assert!(matches!(reg.spec("gomdp/test/Walk-v0"), Err(Error::UnknownEnv { .. })));
+    // `make` resolves the same way and keeps the registered time limit: every episode ends within
+    // 5 steps, and some by truncation.
+    let mut n_truncated = 0;
+    for seed in 0..20 {
+        let mut env = reg.make("Walk-v1", &EnvOptions::new()).unwrap();
+        env.reset(Some(seed)).unwrap();
+        for step in 1..=5 {
+            let (_, _, term, trunc, _) = env.step(&Action::Discrete(0)).unwrap();
+            assert_eq!(term || trunc, term || step == 5, "seed {seed}: step {step} of a 5-step limit");
+            if term || trunc {
+                n_truncated += usize::from(trunc);
+                break;
+            }
+        }
+    }
+    assert!(n_truncated > 0, "no episode of 20 reached the 5-step limit");
+}
+
 fn vec_env(n: usize, mode: AutoresetMode) -> VecEnv {
     let reg = registry();
     VecEnv::new((0..n).map(|_| reg.make("test/Walk-v0", &EnvOptions::new()).unwrap()).collect(), mode).unwrap()
@@ -175,6 +208,41 @@ fn vec_env_rows_match_single_envs() {
             }
         }
     }
+}
+
+#[test]
+fn reset_with_seeds_seeds_each_row_as_given() {
+    // Gymnasium's SyncVectorEnv seeds environment i with seed + i; `reset_with_seeds` lets a
+    // caller reproduce that, row by row, for 30 steps of next-step autoreset.
+    let n = 3;
+    let mut venv = vec_env(n, AutoresetMode::NextStep);
+    let seeds: Vec<Option<u64>> = (0..n as u64).map(|i| Some(40 + i)).collect();
+    venv.reset_with_seeds(&seeds).unwrap();
+    let reg = registry();
+    let mut singles: Vec<_> = (0..n).map(|_| reg.make("test/Walk-v0", &EnvOptions::new()).unwrap()).collect();
+    let mut needs_reset = vec![true; n];
+    let mut episodes_ended = 0;
+    for step in 0..30 {
+        if step > 0 {
+            venv.step(&vec![Action::Discrete(1); n]).unwrap();
+        }
+        for (i, e) in singles.iter_mut().enumerate() {
+            let (obs, reward, ended) = if needs_reset[i] {
+                let seed = if step == 0 { Some(40 + i as u64) } else { None };
+                (e.reset(seed).unwrap().0, 0.0, false)
+            } else {
+                let (obs, r, term, trunc, _) = e.step(&Action::Discrete(1)).unwrap();
+                (obs, r, term || trunc)
+            };
+            needs_reset[i] = ended;
+            episodes_ended += usize::from(ended);
+            assert_eq!(obs, venv.observations()[2 * i..2 * i + 2], "step {step}, row {i}");
+            assert_eq!(reward, venv.rewards()[i], "step {step}, row {i}");
+            assert_eq!(ended, venv.terminated()[i] || venv.truncated()[i], "step {step}, row {i}");
+        }
+    }
+    assert!(episodes_ended > 0, "no episode ended in 30 steps: the autoreset path was not compared");
+    assert!(matches!(venv.reset_with_seeds(&[Some(1)]), Err(Error::BatchLength { expected: 3, got: 1 })));
 }
 
 #[test]

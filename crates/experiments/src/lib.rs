@@ -12,11 +12,10 @@ mod error;
 pub mod heat;
 pub mod nav;
 pub mod plot;
-mod registry;
 mod report;
 pub mod reproduce;
 pub mod solve;
 
 pub use error::{Error, Result};
-pub use registry::registry;
+pub use gomdp_registry::registry;
 pub use report::{Figure, ReproduceContext, Scale, Section, Table, write_atomic, write_report};
