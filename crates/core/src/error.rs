@@ -69,6 +69,10 @@ pub enum Error {
         /// "observation" or "action".
         what: &'static str,
     },
+    /// A random distribution was asked for with invalid parameters (for example a uniform range
+    /// that is negative or not finite).
+    #[error("invalid distribution: {0}")]
+    InvalidDistribution(String),
     /// An environment-specific failure (physics, data, configuration).
     #[error("{0}")]
     Env(String),

@@ -49,7 +49,6 @@ mod lab;
 mod manager;
 mod legacy_rng;
 mod material;
-mod numpy_rng;
 mod reaction;
 mod reaction_bench;
 mod register;
@@ -69,7 +68,9 @@ pub use heuristics::{ReactionPolicy, fict_heuristic, wurtz_heuristic};
 pub use integrator::{DormandPrince, IntegrationStats, Integrator, IntegratorKind, OdeSystem, Tolerances};
 pub use rk45::Rk45;
 pub use legacy_rng::LegacyRng;
-pub use numpy_rng::NumpyGenerator;
+/// numpy's `default_rng(seed)`, which replays the original's random actions (its `integers(n)` is
+/// Gymnasium's `Discrete.sample()`); it lives in gomdp-core and is re-exported here.
+pub use gomdp_core::NumpyGenerator;
 pub use material::{Densities, Formula, Material, Peak, Phase, SPECTRUM_MAX_NM, SPECTRUM_MIN_NM, SPECTRUM_POINTS};
 pub use reaction::{GAS_CONSTANT, Imbalance, Kinetics, Reaction, ReactionSet, Reactor};
 pub use reaction_bench::{ReactionBandit, ReactionBench, ReactionBenchConfig, ReactionBenchKind, ReactionBenchLayout, shared_catalog};
