@@ -1,5 +1,5 @@
 //! Benchmarks of Algorithm 8.5: the bitset search against the plain reference search on the same
-//! small torus (their ratio), and the bitset search on the 5 x 5 torus of theory.md §6 and on the
+//! small torus (their ratio), and the bitset search on the 5 x 5 torus of docs/theory-notes.md §6 and on the
 //! odd torus at the printed variant's size limit.
 
 use criterion::{Criterion, criterion_group, criterion_main};

@@ -1,5 +1,5 @@
 //! Sample-complexity lower bounds of single-choice separated-path MDPs and POMDPs (thesis §3.4,
-//! eqs. (3.5)–(3.45), appendix 8.2), as restated and corrected in theory.md §2.
+//! eqs. (3.5)–(3.45), appendix 8.2), as restated and corrected in docs/theory-notes.md §2.
 //!
 //! Notation: `p[s][a]` = p_sa ∈ (½, 1), the self-transition probability of y₁(s, a); K = number of
 //! decision states (rows), L = number of actions (columns), γ = `gamma`, ε = `eps`, δ = `delta`,
@@ -12,7 +12,7 @@ use crate::error::{Result, domain};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Constants {
-    /// c₁ = 1, c₂ = 6: what (3.7) gives, consistent with (3.9) and with Azar's 8100 (theory.md §0 item 1).
+    /// c₁ = 1, c₂ = 6: what (3.7) gives, consistent with (3.9) and with Azar's 8100 (docs/theory-notes.md §0 item 1).
     #[default]
     Corrected,
     /// c₁ = 256/9, c₂ = 6: eqs. (3.8)/(3.10) verbatim (coefficient 9/1024).
@@ -40,7 +40,7 @@ impl Constants {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PolicyRule {
-    /// ε_pol,s = min_{a ≠ a_s} ε_sa: every term stays inside the thesis's own domain (theory.md §0 item 10).
+    /// ε_pol,s = min_{a ≠ a_s} ε_sa: every term stays inside the thesis's own domain (docs/theory-notes.md §0 item 10).
     #[default]
     Min,
     /// ε_pol,s = ε_{s ā_s} with ā_s = argmax_{a ≠ a_s} p_sa, the thesis's literal reading of (3.33).
@@ -92,7 +92,7 @@ pub fn azar_lower_bound(n: u64, gamma: f64, eps: f64, delta: f64) -> Result<Samp
 }
 
 /// Q*(s, a) = γ / (1 − γ p), thesis eq. (3.6), for the state reward r(y₁) = 1 collected on every
-/// transition out of a Y¹ state (theory.md §0 item 2). Domain p ∈ [0, 1], γ ∈ (0, 1).
+/// transition out of a Y¹ state (docs/theory-notes.md §0 item 2). Domain p ∈ [0, 1], γ ∈ (0, 1).
 pub fn q_star(p: f64, gamma: f64) -> Result<f64> {
     check_gamma(gamma)?;
     if !(0.0..=1.0).contains(&p) {
@@ -122,7 +122,7 @@ pub fn azar_hard_p(gamma: f64) -> Result<f64> {
 }
 
 /// ε_max(p, γ) = γ²(1 − p) / (2(1 − γp)²): the largest ε for which the alternative p + α of Lemma 8
-/// is still a probability (theory.md §2, (3.7)).
+/// is still a probability (docs/theory-notes.md §2, (3.7)).
 pub fn eps_max_alternative(p: f64, gamma: f64) -> Result<f64> {
     check_gamma(gamma)?;
     check_p(p)?;
@@ -165,7 +165,7 @@ pub struct QFunctionBound {
 /// N = 3KL (`n_override` replaces N, for example by KL).
 ///
 /// Deviation (documented, not applied): the derivable Lemma-11 form is (N/6) ξ_M(ε, 12δ/N)
-/// (theory.md §0 item 4); the literal form is kept because it is what the thesis states.
+/// (docs/theory-notes.md §0 item 4); the literal form is kept because it is what the thesis states.
 pub fn q_function_bound(p: &[Vec<f64>], gamma: f64, eps: f64, delta: f64, consts: Constants, n_override: Option<u64>) -> Result<QFunctionBound> {
     let (k, l) = check_matrix(p)?;
     check_gamma(gamma)?;
@@ -189,7 +189,7 @@ pub fn xi_s(row: &[f64], gamma: f64, eps: f64, delta: f64, consts: Constants) ->
 /// t₊ = [4P_sX + Λ + √(Λ² + 8P_sXΛ)] / (4P_s²), Λ = log(1/δ′).
 ///
 /// Meaning: the Hoeffding-*sufficient* number of i.i.d. initial-state draws for Pr(n_s ≤ X) ≤ δ′
-/// (eq. (3.15)); the thesis's converse reading "t ≤ t₊ ⇒ Pr > δ′" does not follow (theory.md §0 item 6).
+/// (eq. (3.15)); the thesis's converse reading "t ≤ t₊ ⇒ Pr > δ′" does not follow (docs/theory-notes.md §0 item 6).
 /// X < 0 gives 0 (the event n_s ≤ X is impossible). Domain: P_s ∈ (0, 1], δ′ ∈ (0, 1).
 pub fn visit_threshold(p_s: f64, x: f64, delta_prime: f64) -> Result<f64> {
     if !(p_s > 0.0 && p_s <= 1.0) {
@@ -291,7 +291,7 @@ pub fn eps_gaps(p: &[Vec<f64>], gamma: f64) -> Vec<Vec<Option<f64>>> {
 /// ξ′_s(ε, δ) = ξ_{sa_s}(ε, δ) + Σ_{a ≠ a_s} ξ_sa(max(ε, ε_sa), δ), thesis eq. (3.25).
 ///
 /// Deviation: the thesis writes ξ_sa(ε_sa, δ), assuming ε ≤ ε_sa; max(ε, ε_sa) extends it
-/// continuously where that fails (theory.md §2, (3.25)).
+/// continuously where that fails (docs/theory-notes.md §2, (3.25)).
 pub fn xi_prime_s(row: &[f64], gamma: f64, eps: f64, delta: f64, consts: Constants) -> Result<f64> {
     if row.is_empty() {
         return Err(domain("a state needs at least one action"));
@@ -327,7 +327,7 @@ pub struct ValueFunctionBound {
 
 /// Value-function bound, thesis eqs. (3.25)–(3.27), read as T = ⌈K ξ′_M(ε, δ/(4K))⌉.
 ///
-/// Deviation: (3.26) prints ξ_M where ξ′_M (3.27) is meant (theory.md §0 item 8); the literal δ/(4K)
+/// Deviation: (3.26) prints ξ_M where ξ′_M (3.27) is meant (docs/theory-notes.md §0 item 8); the literal δ/(4K)
 /// is kept.
 pub fn value_function_bound(p: &[Vec<f64>], gamma: f64, eps: f64, delta: f64, consts: Constants) -> Result<ValueFunctionBound> {
     let (k, _) = check_matrix(p)?;
@@ -403,7 +403,7 @@ fn xi_pp(row: &[f64], gamma: f64, delta: f64, rule: PolicyRule, consts: Constant
 /// ξ″_M(δ) = min_s ξ′_s(ε_pol,s, δ).
 ///
 /// Deviation: (3.33) must read Pr(π*(s) ≠ π_T(s)) > δ; with rule [`PolicyRule::Min`] (default)
-/// ε_pol,s = min_{a ≠ a_s} ε_sa because ε_sa is not monotone in p_sa (theory.md §0 items 9–10).
+/// ε_pol,s = min_{a ≠ a_s} ε_sa because ε_sa is not monotone in p_sa (docs/theory-notes.md §0 items 9–10).
 pub fn policy_bound(p: &[Vec<f64>], gamma: f64, delta: f64, rule: PolicyRule, consts: Constants) -> Result<PolicyBound> {
     let (k, _) = check_matrix(p)?;
     check_gamma(gamma)?;
@@ -482,7 +482,7 @@ pub struct PomdpBound {
     pub m_star: f64,
     /// Q*(ρ, a) = Σ_s ρ_s γ/(1 − γp_sa), eq. (3.37).
     pub q_star_belief: f64,
-    /// Q*(s′, a) = γ/(1 − γp_ρa) ≤ Q*(ρ, a) (Jensen; theory.md §0 item 13).
+    /// Q*(s′, a) = γ/(1 − γp_ρa) ≤ Q*(ρ, a) (Jensen; docs/theory-notes.md §0 item 13).
     pub q_star_effective: f64,
 }
 

@@ -1,4 +1,4 @@
-//! Empirical checks of the sample-complexity lower bounds (theory.md §4): the failure probability
+//! Empirical checks of the sample-complexity lower bounds (docs/theory-notes.md §4): the failure probability
 //! Pr(|Q* − Q_T| > ε) of the maximum-likelihood (certainty-equivalence) estimate after T samples,
 //! exactly from binomial tails and by seeded Monte Carlo with explicit transitions.
 //!
@@ -304,7 +304,7 @@ mod tests {
 
     #[test]
     fn monte_carlo_agrees_with_exact() {
-        // theory.md §4: MC with explicit transitions agrees with the exact F(T) to ±0.002 at 1e5
+        // docs/theory-notes.md §4: MC with explicit transitions agrees with the exact F(T) to ±0.002 at 1e5
         // trials; here 20 000 trials, 4 sigma.
         let (p, gamma, eps, t) = (0.75, 0.9, 0.3, 100);
         let exact = mdp_failure_probability(&[vec![p]], gamma, eps, t).unwrap();
@@ -315,7 +315,7 @@ mod tests {
 
     #[test]
     fn lower_bound_holds_in_domain_with_spec_slack() {
-        // theory.md §4: no violation for in-domain configurations; slack T_emp/ξ ≈ 9.4–10.4 at δ = 0.01.
+        // docs/theory-notes.md §4: no violation for in-domain configurations; slack T_emp/ξ ≈ 9.4–10.4 at δ = 0.01.
         for (p, gamma, f) in [(0.55, 0.9, 0.1), (0.75, 0.5, 0.05), (0.75, 0.9, 0.1), (0.95, 0.99, 0.05)] {
             let eps = f * q_star(p, gamma).unwrap();
             assert!(eps <= eps_max_alternative(p, gamma).unwrap());
@@ -331,7 +331,7 @@ mod tests {
     #[test]
     fn the_out_of_domain_violation_of_the_spec() {
         // p = 0.95, γ = 0.5, ε = 0.0476 > ε_max = 0.0227, δ = 0.1: ξ = 2.2 but F(T) <= δ below it
-        // (theory.md §4 quotes 0.0975 = Pr(k <= 1 | T = 2); at T = 1, k = 1 sits exactly on the
+        // (docs/theory-notes.md §4 quotes 0.0975 = Pr(k <= 1 | T = 2); at T = 1, k = 1 sits exactly on the
         // boundary |Q_T − Q*| = ε, so F(1) is 0.05 and the violation already happens at T = 1).
         let (p, gamma, delta) = (0.95, 0.5, 0.1);
         // ε = 0.0477, just above 0.05 Q* = 0.047619 (= Q_T(p̂ = 1) − Q*), so that p̂ = 1 does not fail.

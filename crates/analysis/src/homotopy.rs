@@ -1,4 +1,4 @@
-//! Homotopy classes of paths rel endpoints: reduced crossing words (theory.md §8), the edge labelling
+//! Homotopy classes of paths rel endpoints: reduced crossing words (docs/theory-notes.md §8), the edge labelling
 //! from a collapse of the complex onto a graph, face flips (thesis Algorithm 8.3 with the face-flip
 //! reading of a "local modification"), geodesic classes and length-bounded classes.
 
@@ -20,7 +20,7 @@ pub type ClassWord = Vec<i32>;
 pub enum WordConvention {
     /// Planar grids: hole `i` (numbered by its first missing dual square in row-major order) casts
     /// a vertical ray upwards from the leftmost of its topmost squares; crossing a cut edge in +x
-    /// reads `+i`, in −x `−i` (theory.md §8).
+    /// reads `+i`, in −x `−i` (docs/theory-notes.md §8).
     Crossing,
     /// Any complex except the full torus: collapse all faces through free edges onto a graph, take a
     /// spanning forest, number the remaining edges as free generators and label each collapsed edge
@@ -285,7 +285,7 @@ pub struct PathClass {
     pub representative: Vec<(usize, usize)>,
 }
 
-/// Geodesic classes N₀(s, t) (theory.md §8): the distinct words of the shortest paths, found by
+/// Geodesic classes N₀(s, t) (docs/theory-notes.md §8): the distinct words of the shortest paths, found by
 /// dynamic programming on the Algorithm-8.2 DAG without enumerating paths; each with its number of
 /// shortest paths and one representative. Errors if more than `word_limit` (vertex, word) states arise.
 pub fn geodesic_classes(
@@ -363,7 +363,7 @@ pub fn geodesic_classes(
     Ok(out)
 }
 
-/// Length-bounded classes N_ℓ(s, t) (theory.md §8): every homotopy class whose shortest
+/// Length-bounded classes N_ℓ(s, t) (docs/theory-notes.md §8): every homotopy class whose shortest
 /// representative has at most `max_len` edges, by breadth-first search over (cell, reduced word)
 /// states pruned by `depth + d(cell, t) <= max_len`; one shortest representative per class, sorted by
 /// length. Errors with [`Error::TooLarge`] beyond `state_limit` states.
@@ -501,7 +501,7 @@ pub fn are_homotopic_by_flips(complex: &CubicalComplex, a: &[usize], b: &[usize]
 /// (cost O(|Π| d) with hashing instead of O(|Π|³ d)).
 ///
 /// Deviation: the printed loop never marks paths as assigned (correct only with set semantics);
-/// "local modification" is read as a face flip (theory.md §6).
+/// "local modification" is read as a face flip (docs/theory-notes.md §6).
 #[must_use]
 pub fn flip_classes(complex: &CubicalComplex, paths: &[GridPath]) -> Vec<Vec<usize>> {
     let index: HashMap<&[usize], usize> = paths.iter().enumerate().map(|(i, p)| (p.as_slice(), i)).collect();

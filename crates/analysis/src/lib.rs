@@ -1,7 +1,7 @@
 //! Brief overview
 //!
 //! The difficulty analysis of thesis chapter 3 and appendix 8.1–8.2, implemented from
-//! `theory.md` (the thesis's formulas restated with its typos corrected):
+//! `docs/theory-notes.md` (the thesis's formulas restated with its typos corrected):
 //!
 //! - [`OccupancyGrid`] and [`CubicalComplex`] (Algorithm 8.1) discretise a navigation space;
 //!   [`betti_numbers`], [`Holes`] and [`estimate_tc`] give its Betti numbers, holes and

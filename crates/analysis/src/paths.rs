@@ -191,7 +191,7 @@ mod tests {
 
     #[test]
     fn corner_to_corner_counts_are_binomials() {
-        // theory.md §6: 70 for 5x5, 48 620 for 10x10, 3.5e10 for 20x20.
+        // docs/theory-notes.md §6: 70 for 5x5, 48 620 for 10x10, 3.5e10 for 20x20.
         for (n, expect) in [(5usize, 70u128), (10, 48_620), (20, 35_345_263_800)] {
             let k = open(n, n);
             let dag = ShortestPathDag::new(&k, 0).unwrap();
@@ -203,7 +203,7 @@ mod tests {
 
     #[test]
     fn all_pairs_sums_match_spec() {
-        // Sum over all ordered pairs (s, t), s != t: 2.8e6 for 10x10 (theory.md §6).
+        // Sum over all ordered pairs (s, t), s != t: 2.8e6 for 10x10 (docs/theory-notes.md §6).
         let k = open(10, 10);
         let mut total: u128 = 0;
         for s in 0..100 {

@@ -18,7 +18,7 @@ use crate::homotopy::PathClass;
 #[serde(rename_all = "snake_case")]
 pub enum RewardForm {
     /// r = +1 on every transition out of a Y¹ state (self-loop and exit), 0 elsewhere, so that
-    /// Q*(s, a) = γ/(1 − γp), thesis eq. (3.6) (theory.md §0 item 2). The bounds are stated for
+    /// Q*(s, a) = γ/(1 − γp), thesis eq. (3.6) (docs/theory-notes.md §0 item 2). The bounds are stated for
     /// this form. It pays +1 outside goal states, so it is not a generalized GOMDP (condition 3).
     StateReward,
     /// The sign flip of the thesis's wording: r = −1 for arriving in a Y¹ state (from S or from
@@ -27,7 +27,7 @@ pub enum RewardForm {
     /// argmin p. Since Q_cost = −Q_state/γ, an accuracy ε in this form is an accuracy γε in the
     /// state-reward form: the bounds apply with ε replaced by γε.
     ///
-    /// Deviation: theory.md §1 proposes −1 on every transition out of Y¹; that pays −1 on entering
+    /// Deviation: docs/theory-notes.md §1 proposes −1 on every transition out of Y¹; that pays −1 on entering
     /// the goal and so breaks condition 4 (r(s, a, g) ≥ 0), hence the arrival form here.
     Cost,
 }
@@ -200,7 +200,7 @@ impl SeparatedPathModel {
 }
 
 /// What `gomdp check` should add for a model with the separated-path layout: which reward form it
-/// has and whether that form is a generalized GOMDP (theory.md §0 item 3); `None` for other models.
+/// has and whether that form is a generalized GOMDP (docs/theory-notes.md §0 item 3); `None` for other models.
 #[must_use]
 pub fn gomdp_form_note(mdp: &DiscountedMdp) -> Option<String> {
     let (model, form) = SeparatedPathModel::recognize(mdp)?;

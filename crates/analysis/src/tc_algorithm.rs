@@ -1,7 +1,7 @@
 //! Thesis Algorithms 8.3–8.5 (appendix 8.1): the per-pair homotopy and neighbour-similarity checks
 //! and the partition search, both as printed and as corrected to their stated intent.
 //!
-//! What Algorithm 8.5 computes (theory.md §6): it partitions the vertex set V, not V × V, so it is
+//! What Algorithm 8.5 computes (docs/theory-notes.md §6): it partitions the vertex set V, not V × V, so it is
 //! not TC. As printed (Algorithm 8.4 requires DROPHEAD(σ) ∈ Π(s, t)), a connected part passes iff
 //! it induces a tree (Prop. A), so it answers 2 on an open grid; corrected ("each part has TC 1"),
 //! a part passes iff its sub-complex is simply connected (Prop. B), so it returns the minimum number
@@ -200,7 +200,7 @@ pub struct PartitionResult {
 ///
 /// It returns the same k as the plain search [`algorithm_8_5_reference`] (tested on every small
 /// instance that one can do) but evaluates a part's checks in closed form: as printed, a connected
-/// part passes iff it induces a tree (theory.md §6 Prop. A), corrected iff its sub-complex is simply
+/// part passes iff it induces a tree (docs/theory-notes.md §6 Prop. A), corrected iff its sub-complex is simply
 /// connected, b1 = 0 by the Euler characteristic (Prop. B). Its pruning keeps the answer:
 ///
 /// 1. Components of G are solved one by one (parts are connected).
@@ -235,7 +235,7 @@ pub fn algorithm_8_5_reference(complex: &CubicalComplex, variant: CheckVariant, 
 }
 
 /// Number of connected vertex subsets containing vertex `root` (the size of the search space of
-/// Algorithm 8.5; theory.md §6: 7, 101, 5 293 for open 2 x 2, 3 x 3, 4 x 4 grids and a corner).
+/// Algorithm 8.5; docs/theory-notes.md §6: 7, 101, 5 293 for open 2 x 2, 3 x 3, 4 x 4 grids and a corner).
 pub fn count_connected_subsets(complex: &CubicalComplex, root: usize) -> Result<u64> {
     let bits = VertexBits::new(complex)?;
     let Some(r) = bits.bit_of(root) else {

@@ -1,5 +1,5 @@
 //! Betti numbers, holes and the topological-complexity estimate of a navigation space
-//! (thesis §3.3 and appendix 8.1; theory.md sections 5 and 7).
+//! (thesis §3.3 and appendix 8.1; docs/theory-notes.md §5 and §7).
 
 use crate::complex::CubicalComplex;
 use crate::error::{Error, Result};
@@ -18,7 +18,7 @@ pub struct BettiNumbers {
     pub euler: i64,
 }
 
-/// Exact Betti numbers by union-find and the Euler characteristic (theory.md §7 step 2): b0 from
+/// Exact Betti numbers by union-find and the Euler characteristic (docs/theory-notes.md §7 step 2): b0 from
 /// union-find over the edges, b2 = 1 iff the grid is periodic and every cell is free, and
 /// b1 = b0 + b2 − χ. Cost O(W H α(W H)).
 #[must_use]
@@ -49,7 +49,7 @@ pub fn betti_numbers(complex: &CubicalComplex) -> BettiNumbers {
 }
 
 /// The holes of a planar complex: bounded components of ℝ² ∖ |K| on the dual lattice
-/// (theory.md §7 step 3, §8 numbering).
+/// (docs/theory-notes.md §7 step 3, §8 numbering).
 ///
 /// Dual squares `(sx, sy)` for `sx ∈ [−1, W−1]`, `sy ∈ [−1, H−1]` have corners at the cell centres
 /// `(sx, sy) .. (sx+1, sy+1)`; a square is missing when it is not a face of `K`, and two missing
@@ -211,7 +211,7 @@ pub fn betti_numbers_mod2(complex: &CubicalComplex, max_faces: usize) -> Result<
     Ok(BettiNumbers { b0, b1, b2, euler })
 }
 
-/// The homotopy type of a connected cubical complex on a grid (theory.md §7 step 4).
+/// The homotopy type of a connected cubical complex on a grid (docs/theory-notes.md §7 step 4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case", tag = "kind", content = "circles")]
 pub enum HomotopyType {
@@ -226,7 +226,7 @@ pub enum HomotopyType {
     Torus,
 }
 
-/// The topological-complexity estimate of a navigation space (theory.md §7), non-reduced convention
+/// The topological-complexity estimate of a navigation space (docs/theory-notes.md §7), non-reduced convention
 /// as in the thesis (TC(disk) = 1, TC(S¹) = 2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub struct TcEstimate {
@@ -240,11 +240,11 @@ pub struct TcEstimate {
     pub cat: Option<u32>,
 }
 
-/// Estimates TC from the homotopy type (theory.md §7 steps 1–5), the scalable replacement of
+/// Estimates TC from the homotopy type (docs/theory-notes.md §7 steps 1–5), the scalable replacement of
 /// thesis Algorithm 8.5.
 ///
 /// Deviation: the thesis estimates TC by Algorithm 8.5, which partitions `V` rather than `V × V`
-/// and does not compute TC (theory.md §6); this reads TC off the homotopy type instead, which is exact
+/// and does not compute TC (docs/theory-notes.md §6); this reads TC off the homotopy type instead, which is exact
 /// for grids (TC is a homotopy invariant; TC(∨_k S¹) = 1, 2, 3 for k = 0, 1, ≥ 2; TC(T²) = 3).
 #[must_use]
 pub fn estimate_tc(complex: &CubicalComplex) -> TcEstimate {

@@ -1,5 +1,5 @@
-//! Every worked case of `sample_complexity_cases.json` (theory.md §3): reals to relative 1e-12
-//! (read from the exact C99 hex literals), integers T exactly, errors with the spec's message.
+//! Every worked case of `sample_complexity_cases.json` (docs/theory-notes.md §3): reals to relative 1e-12
+//! (read from the exact C99 hex literals), integers T exactly, errors with the recorded message.
 
 use gomdp_analysis::{
     Constants, DominantTerm, PolicyRule, alpha, azar_hard_p, azar_lower_bound, c_of_gamma, eps_gap, eps_max_alternative,

@@ -1,6 +1,6 @@
-//! `gomdp chem run` and `gomdp chem replay` on the extraction and distillation benches (issue
-//! #7, item 8), run as the built binary: `run` prints what `chem extract` / `chem distill` print,
-//! `replay` reproduces the spec §9 reference returns and conserves every material, and bad input
+//! `gomdp chem run` and `gomdp chem replay` on the extraction and distillation benches, run as
+//! the built binary: `run` prints what `chem extract` / `chem distill` print,
+//! `replay` reproduces the docs/chemgymrl-reference.md §9 reference returns and conserves every material, and bad input
 //! is a clear error, never a panic.
 
 use std::path::PathBuf;
@@ -60,22 +60,22 @@ fn check_run(run_args: &[&str], lab_args: &[&str], expect: &[(&str, f64)]) {
 
 #[test]
 fn run_on_a_lab_bench_is_extract_or_distill() {
-    // Spec §9: ExT level 2 gives 0.510567 for 4-E-5-MN (seed 0) and dodecane (seed 2), 0.510723
+    // docs/chemgymrl-reference.md §9: ExT level 2 gives 0.510567 for 4-E-5-MN (seed 0) and dodecane (seed 2), 0.510723
     // for 4,5-DEO (seed 1).
     check_run(
         &["--env", "GenWurtzExtract-v2", "--episodes", "3"],
         &["extract", "--episodes", "3"],
         &[("4-ethyl-5-methylnonane", 0.510567), ("4,5-diethyloctane", 0.510723), ("dodecane", 0.510567)],
     );
-    // Spec §9: ExT level 3 gives 0.493511 for NaCl (seed 9).
+    // docs/chemgymrl-reference.md §9: ExT level 3 gives 0.493511 for NaCl (seed 9).
     check_run(
         &["--env", "gomdp/GenWurtzExtract-v2", "--level", "3", "--seed", "9", "--episodes", "1"],
         &["extract", "--level", "3", "--seed", "9", "--episodes", "1"],
         &[("NaCl", 0.493511)],
     );
-    // Spec §9: the WaterOil level-2 heuristic gives 0.8213018800367559.
+    // docs/chemgymrl-reference.md §9: the WaterOil level-2 heuristic gives 0.8213018800367559.
     check_run(&["--env", "WaterOilExtract-v0", "--episodes", "1"], &["extract", "--env", "WaterOilExtract-v0", "--episodes", "1"], &[("NaCl", 0.8213018800367559)]);
-    // Spec §9: DiT level 3 gives 0.8333 with salt, 0.8 without (seeds 0-3 draw both).
+    // docs/chemgymrl-reference.md §9: DiT level 3 gives 0.8333 with salt, 0.8 without (seeds 0-3 draw both).
     check_run(
         &["--env", "GenWurtzDistill-v2", "--level", "3", "--episodes", "4"],
         &["distill", "--level", "3", "--episodes", "4"],
@@ -129,12 +129,12 @@ fn check_replay(env: &str, seed: u64, actions: &[usize], target: &str, reference
 #[test]
 fn replay_of_the_heuristics_reproduces_the_reference_returns() {
     let l2 = [25, 9, 39, 2, 4, 4, 4, 4, 40];
-    // Spec §9, ExT level-2 heuristic: 0.510567 for dodecane (drawn by seed 2) and for
+    // docs/chemgymrl-reference.md §9, ExT level-2 heuristic: 0.510567 for dodecane (drawn by seed 2) and for
     // 4-ethyl-5-methylnonane (seed 0); printed to 6 decimals, so 1.5e-6. No pour of this
     // sequence overflows, so every material is conserved (the pure solvent stocks included).
     check_replay("GenWurtzExtract-v2", 2, &l2, "dodecane", 0.510567, 1.5e-6, &["dodecane", "Na", "Cl", "diethyl ether", "C6H14"]);
     check_replay("gomdp/GenWurtzExtract-v2", 0, &l2, "4-ethyl-5-methylnonane", 0.510567, 1.5e-6, &["4-ethyl-5-methylnonane", "Na", "Cl"]);
-    // Spec §9, the WaterOil docs lesson: 0.8213018800367559 (within 1e-6, issue #7).
+    // docs/chemgymrl-reference.md §9, the WaterOil docs lesson: 0.8213018800367559 (within 1e-6).
     check_replay("WaterOilExtract-v0", 0, &[33, 39, 39, 9, 39, 39, 4, 4, 4, 4, 24, 40], "NaCl", 0.8213018800367559, 1e-6, &["Na", "Cl"]);
 }
 
@@ -204,7 +204,7 @@ fn run_writes_the_layer_and_action_plots() {
 
 #[test]
 fn original_random_replays_the_original_random_episodes() {
-    // Spec §9: the original's random policy (gymnasium's action_space.sample() after
+    // docs/chemgymrl-reference.md §9: the original's random policy (gymnasium's action_space.sample() after
     // reset(seed)) averages -3.23 over water/oil seeds 0-99.
     let run = stdout_of(&["chem", "run", "--env", "WaterOilExtract-v0", "--policy", "original-random", "--episodes", "100"]);
     let lab = stdout_of(&["chem", "extract", "--env", "WaterOilExtract-v0", "--policy", "original-random", "--episodes", "100"]);

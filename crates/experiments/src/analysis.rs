@@ -1,5 +1,5 @@
 //! Difficulty analysis of thesis chapter 3 and appendix 8.1–8.2: Betti numbers and TC estimates of
-//! reference domains, path-class counts, the sample-complexity bounds of the spec's cases, the
+//! reference domains, path-class counts, the sample-complexity bounds of the worked cases, the
 //! empirical check of the bounds (separated-path MDPs and POMDPs), and the link to the nautical
 //! charts of chapter 5.
 
@@ -45,8 +45,8 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
     section.figures.push(c_fig);
     (ctx.progress)("analysis", 6, total);
     section.body = format!(
-        "Everything here is computed from `gomdp-analysis` (theory.md restates the thesis's formulas with its typos corrected). \
-         TC is the non-reduced estimate read off the homotopy type (theory.md §7); Algorithm 8.5 is shown beside it as printed and corrected, \
+        "Everything here is computed from `gomdp-analysis` (docs/theory-notes.md restates the thesis's formulas with its typos corrected). \
+         TC is the non-reduced estimate read off the homotopy type (docs/theory-notes.md §7); Algorithm 8.5 is shown beside it as printed and corrected, \
          and does not compute TC (it partitions V, not V x V). Bounds use the corrected Lemma-8 constants (c1 = 1, c2 = 6) unless marked printed.\n\n\
          {q_text}\n\n{p_text}\n\n{c_text}\n"
     );
@@ -119,7 +119,7 @@ fn topology_table() -> Result<Table> {
         ]);
     }
     Ok(Table {
-        caption: "Betti numbers (union-find + Euler characteristic), dual-lattice holes, TC estimate (theory.md §7) and Algorithm 8.5 as printed / corrected (theory.md §6)".into(),
+        caption: "Betti numbers (union-find + Euler characteristic), dual-lattice holes, TC estimate (docs/theory-notes.md §7) and Algorithm 8.5 as printed / corrected (docs/theory-notes.md §6)".into(),
         header: ["domain", "boundary", "b0", "b1", "b2", "χ", "holes (dual)", "TC", "cat", "Alg 8.5 printed", "Alg 8.5 corrected"].map(String::from).to_vec(),
         rows,
     })
@@ -153,7 +153,7 @@ fn path_class_table() -> Result<Table> {
         ]);
     }
     Ok(Table {
-        caption: "Homotopy classes of paths (theory.md §8): geodesic classes N0 by dynamic programming on the Algorithm-8.2 DAG, and length-bounded classes N_ℓ by BFS over (cell, reduced crossing word)".into(),
+        caption: "Homotopy classes of paths (docs/theory-notes.md §8): geodesic classes N0 by dynamic programming on the Algorithm-8.2 DAG, and length-bounded classes N_ℓ by BFS over (cell, reduced crossing word)".into(),
         header: ["grid", "start → goal", "d", "shortest paths", "N0", "N_ℓ"].map(String::from).to_vec(),
         rows,
     })
@@ -214,8 +214,8 @@ fn bounds_table() -> Result<Table> {
         ]);
     }
     Ok(Table {
-        caption: "Sample-complexity bounds of thesis §3.4 for worked cases of sample_complexity_cases.json (T; corrected and thesis-printed constants; the spec's values in the last column)".into(),
-        header: ["equation", "inputs", "corrected", "thesis printed", "spec (corrected / printed)"].map(String::from).to_vec(),
+        caption: "Sample-complexity bounds of thesis §3.4 for worked cases of sample_complexity_cases.json (T; corrected and thesis-printed constants; the recorded values of the case file in the last column)".into(),
+        header: ["equation", "inputs", "corrected", "thesis printed", "recorded (corrected / printed)"].map(String::from).to_vec(),
         rows,
     })
 }
@@ -293,7 +293,7 @@ fn q_function_check(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Figure
         header: ["model", "p_sa range", "bound T (3.13)", "T_emp", "slack T_emp / T", "min failure below bound", "failure > δ below bound", "max |MC − exact|"].map(String::from).to_vec(),
         rows,
     };
-    // Per-pair slack over the grid of theory.md §4 (in-domain configurations).
+    // Per-pair slack over the grid of docs/theory-notes.md §4 (in-domain configurations).
     let mut text = String::from("**Q-function check.** ");
     let mut slacks = Vec::new();
     let mut violations = 0;
@@ -324,7 +324,7 @@ fn q_function_check(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Figure
     }
     let _ = write!(
         text,
-        "Per pair (ξ_sa, eq. 3.10) over the in-domain grid γ ∈ {{0.5, 0.9, 0.99}}, p ∈ {{0.55, 0.75, 0.95}}, ε = f·Q*, f ∈ {{0.05, 0.1}}, the slack T_emp/ξ is {} (theory.md §4: 21.5–23.3 at 0.1, 9.55–10.4 at 0.01). ",
+        "Per pair (ξ_sa, eq. 3.10) over the in-domain grid γ ∈ {{0.5, 0.9, 0.99}}, p ∈ {{0.55, 0.75, 0.95}}, ε = f·Q*, f ∈ {{0.05, 0.1}}, the slack T_emp/ξ is {} (docs/theory-notes.md §4: 21.5–23.3 at 0.1, 9.55–10.4 at 0.01). ",
         ranges.join(" and ")
     );
     let _ = write!(
@@ -408,7 +408,7 @@ fn pomdp_check(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Vec<Figure>
         rows,
     };
     let text = "**POMDP check.** The belief term ζ_ρa of (3.40) grows with the belief's spread (it is 0 for a one-hot belief) and the model term is that of the effective state p_ρa; \
-                the table shows where each dominates (the exact switch is m ≤ m*, eq. 3.45) and how the Monte Carlo sample size compares. (3.39)-(3.41) are a variance heuristic, not Hoeffding (theory.md §0 item 12), so this bound is not guaranteed; the table reports whether the failure probability stays above δ below it."
+                the table shows where each dominates (the exact switch is m ≤ m*, eq. 3.45) and how the Monte Carlo sample size compares. (3.39)-(3.41) are a variance heuristic, not Hoeffding (docs/theory-notes.md §0 item 12), so this bound is not guaranteed; the table reports whether the failure probability stays above δ below it."
         .to_string();
     Ok((
         table,
@@ -494,7 +494,7 @@ fn chart_table(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Figure, Str
         header: ["density", "chart", "islands", "b0", "b1", "holes", "TC", "N0", "N_ℓ", "success rate"].map(String::from).to_vec(),
         rows,
     };
-    let text = "**Charts.** The charts are periodic (a torus): every connected chart with at least one island is a torus minus disks, homotopy equivalent to a wedge of (holes + 1) circles, so TC = 3 whatever the island count (theory.md §0 item 19); the thesis's \"topological complexity increases with island density\" (§5.2) is false, and the comparison with the success rates is carried by the number of holes and of path classes. Merged islands count as one hole; a chart whose water splits (b0 > 1) has TC undefined.".to_string();
+    let text = "**Charts.** The charts are periodic (a torus): every connected chart with at least one island is a torus minus disks, homotopy equivalent to a wedge of (holes + 1) circles, so TC = 3 whatever the island count (docs/theory-notes.md §0 item 19); the thesis's \"topological complexity increases with island density\" (§5.2) is false, and the comparison with the success rates is carried by the number of holes and of path classes. Merged islands count as one hole; a chart whose water splits (b0 > 1) has TC undefined.".to_string();
     Ok((table, Figure { path: "analysis/chart_classes.png".into(), caption: "A high-density chart with one shortest representative per path class between start and target".into() }, text))
 }
 

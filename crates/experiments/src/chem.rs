@@ -1,6 +1,6 @@
 //! Chapter 6 reaction-bench results that need no deep RL (thesis §6.1.2, §6.6.1): the original's
 //! heuristics and random baselines against the reference returns of the original ChemGymRL
-//! (spec §9), a bandit search on FictReactBandit-v1, amounts through an episode, UV-Vis spectra.
+//! (docs/chemgymrl-reference.md §9), a bandit search on FictReactBandit-v1, amounts through an episode, UV-Vis spectra.
 
 use std::path::{Path, PathBuf};
 
@@ -16,7 +16,7 @@ use crate::error::Result;
 use crate::plot::{Axes, Series, line_plot};
 use crate::report::{Figure, ReproduceContext, Scale, Section, Table};
 
-/// The original's heuristic returns per target (spec §9, chemgymrl/chemgymrl@ab8227b).
+/// The original's heuristic returns per target (docs/chemgymrl-reference.md §9, chemgymrl/chemgymrl@ab8227b).
 pub const WURTZ_REFERENCE: [(u64, &str, f64); 7] = [
     (2, "dodecane", 0.449358),
     (10, "5-methylundecane", 0.270060),
@@ -27,7 +27,7 @@ pub const WURTZ_REFERENCE: [(u64, &str, f64); 7] = [
     (9, "NaCl", 2.079276),
 ];
 
-/// The original's FictReact-v2 heuristic returns per target (spec §9), with a seed drawing it.
+/// The original's FictReact-v2 heuristic returns per target (docs/chemgymrl-reference.md §9), with a seed drawing it.
 pub const FICT_REFERENCE: [(u64, &str, f64); 5] =
     [(2, "fict_E", 0.855762), (10, "fict_F", 0.996951), (3, "fict_G", 0.997040), (1, "fict_H", 0.997040), (0, "fict_I", 0.286320)];
 
@@ -216,7 +216,7 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
     }
     tick();
     let per_target = Table {
-        caption: "Heuristic returns per target: the original ChemGymRL (spec §9) against gomdp with the `chemgymrl` data set, and with the `corrected` data set (thesis §6.6.1 baselines)".into(),
+        caption: "Heuristic returns per target: the original ChemGymRL (docs/chemgymrl-reference.md §9) against gomdp with the `chemgymrl` data set, and with the `corrected` data set (thesis §6.6.1 baselines)".into(),
         header: ["env", "target", "seed", "original", "gomdp (chemgymrl)", "|difference|", "gomdp (corrected)"].map(String::from).to_vec(),
         rows,
     };
@@ -260,7 +260,7 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
     ]);
     tick();
     let means = Table {
-        caption: "Mean returns (± standard error) over reset seeds; the original's values from spec §9 (paper: ≈0.62 Wurtz, ≈0.83 fictitious)".into(),
+        caption: "Mean returns (± standard error) over reset seeds; the original's values from docs/chemgymrl-reference.md §9 (paper: ≈0.62 Wurtz, ≈0.83 fictitious)".into(),
         header: ["env", "policy", "seeds", "original", "gomdp (chemgymrl)", "gomdp (corrected)"].map(String::from).to_vec(),
         rows,
     };
@@ -288,7 +288,7 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
 
     let body = format!(
         "The reaction bench (RxN, thesis §6.1.2) is reproduced without deep RL: the original's hand-written heuristics \
-         (spec §6) and a uniform random policy run on gomdp's port with the `chemgymrl` data set, whose values are the \
+         (docs/chemgymrl-reference.md §6) and a uniform random policy run on gomdp's port with the `chemgymrl` data set, whose values are the \
          original's, and with the `corrected` data set (physical values; the cross couplings get their statistical factor 2, \
          which raises the cross products' yields). Targets are drawn from the reset seed exactly as the original does \
          (MT19937, `np.random.choice`), so each row compares the same episode. Reaction kinetics (eqs. 8.6-8.8) are \
@@ -325,7 +325,7 @@ mod tests {
 
     #[test]
     fn random_fict_mean_agrees_with_the_original_within_its_error() {
-        // Spec §9: random 0.110 ± 0.009 (its standard error); ours over 400 seeds.
+        // docs/chemgymrl-reference.md §9: random 0.110 ± 0.009 (its standard error); ours over 400 seeds.
         let (mean, se) = mean_return("FictReact-v2", DataSet::ChemGymRL, 0..400, Some(5)).unwrap();
         assert!((mean - 0.110).abs() < 3.0 * (se * se + 0.009f64 * 0.009).sqrt(), "{mean} ± {se}");
     }

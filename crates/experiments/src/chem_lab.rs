@@ -1,6 +1,6 @@
 //! Chapter 6, part 2: the extraction and distillation benches' episodes, their layer images
 //! and action sequences as plots, and their part of the report (the benches' heuristics against
-//! the original ChemGymRL's returns, spec §9, and the lab workflows RxN -> ExT -> DiT and
+//! the original ChemGymRL's returns, docs/chemgymrl-reference.md §9, and the lab workflows RxN -> ExT -> DiT and
 //! RxN -> DiT, thesis §6.3.2). `gomdp chem run|replay|extract|distill` play their episodes with
 //! [`play_episode`] too.
 
@@ -272,8 +272,8 @@ fn episode(lab: LabBench, data: DataSet, seed: u64, mut policy: EpisodePolicy<'_
     play_episode(&mut bench, lab, seed, &mut policy, recording)
 }
 
-/// One reference case of spec §9: a bench, the seed that draws its target (and salt), and the
-/// original's level-2 and level-3 heuristic returns; level 2 is checked within `tol2` (spec §9
+/// One reference case of docs/chemgymrl-reference.md §9: a bench, the seed that draws its target (and salt), and the
+/// original's level-2 and level-3 heuristic returns; level 2 is checked within `tol2` (docs/chemgymrl-reference.md §9
 /// prints DiT's salt case to four places), level 3 within 1e-6.
 struct Reference {
     lab: LabBench,
@@ -283,7 +283,7 @@ struct Reference {
     level3: f64,
 }
 
-/// Spec §9's single-episode references (seeds give the targets; DiT seed 3 has no salt, seed 2
+/// docs/chemgymrl-reference.md §9's single-episode references (seeds give the targets; DiT seed 3 has no salt, seed 2
 /// has NaCl, whose level-3 return, printed 0.8333, is the optimum 5/6; the WaterOil level-2
 /// heuristic is the docs' lesson).
 const REFERENCES: [Reference; 5] = [
@@ -294,9 +294,9 @@ const REFERENCES: [Reference; 5] = [
     Reference { lab: LabBench::WurtzDistill, seed: 2, level2: 0.3331, tol2: 5e-5, level3: 5.0 / 6.0 },
 ];
 
-/// One mean of spec §9: a bench, the heuristic's level (`None`: the original's random actions,
+/// One mean of docs/chemgymrl-reference.md §9: a bench, the heuristic's level (`None`: the original's random actions,
 /// [`EpisodePolicy::OriginalRandom`]), the seeds 0..`seeds` it averages over, the original's mean
-/// and its standard error where spec §9 gives one.
+/// and its standard error where docs/chemgymrl-reference.md §9 gives one.
 struct Mean {
     lab: LabBench,
     level: Option<u8>,
@@ -305,7 +305,7 @@ struct Mean {
     original_se: Option<f64>,
 }
 
-/// Spec §9's means: the heuristics over seeds 0-199; the random policy's numbers are gymnasium's
+/// docs/chemgymrl-reference.md §9's means: the heuristics over seeds 0-199; the random policy's numbers are gymnasium's
 /// seeded `action_space.sample()` streams, over seeds 0-199 (ExT, DiT) and 0-99 (water/oil).
 const MEANS: [Mean; 7] = [
     Mean { lab: LabBench::WurtzExtract, level: Some(2), seeds: 200, original: 0.4957, original_se: None },
@@ -410,7 +410,7 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
 
     let runs = reference_runs()?;
     tick("extraction and distillation heuristics");
-    // The originals as spec §9 prints them (`{}`: 0.3331 stays 0.3331).
+    // The originals as docs/chemgymrl-reference.md §9 prints them (`{}`: 0.3331 stays 0.3331).
     let ref_rows = runs
         .iter()
         .map(|r| {
@@ -519,7 +519,7 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
         title: "Chapter 6: extraction, distillation and the lab".into(),
         body: "The extraction benches (GenWurtzExtract-v2, WaterOilExtract-v0) and the distillation bench (GenWurtzDistill-v2) \
                replay the original's level-2 and level-3 heuristics; in `chemgymrl` mode (the original's data and quirks, the \
-               layer image drawn from MT19937 seeded with the reset seed) the returns reproduce the original's to 1e-6 (spec §9 \
+               layer image drawn from MT19937 seeded with the reset seed) the returns reproduce the original's to 1e-6 (docs/chemgymrl-reference.md §9 \
                prints DiT's salt case to four places). The random rows replay the original's own random actions: its \
                `env.action_space.sample()` after `env.reset(seed)` is numpy's `default_rng(seed).integers(n)`, one fixed \
                sequence per seed, which gomdp draws the same way (`EpisodePolicy::OriginalRandom`); their means agree with the \
@@ -530,12 +530,12 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
             .into(),
         tables: vec![
             Table {
-                caption: "Heuristic returns of the extraction and distillation benches against the original ChemGymRL (spec §9), and in corrected mode".into(),
+                caption: "Heuristic returns of the extraction and distillation benches against the original ChemGymRL (docs/chemgymrl-reference.md §9), and in corrected mode".into(),
                 header: ["bench", "target (seed)", "level 2", "original", "level 3", "original", "level 3 corrected", "reproduced"].map(String::from).to_vec(),
                 rows: ref_rows,
             },
             Table {
-                caption: "Mean returns (± standard error) against the original's (spec §9), over the original's seeds".into(),
+                caption: "Mean returns (± standard error) against the original's (docs/chemgymrl-reference.md §9), over the original's seeds".into(),
                 header: ["bench", "policy", "seeds", "gomdp", "original"].map(String::from).to_vec(),
                 rows: mean_rows,
             },

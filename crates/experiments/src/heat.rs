@@ -56,7 +56,7 @@ pub struct HeatEvolutionRun {
     pub net_work: f64,
     /// Heat drawn from the hot bath ΔQ of the best trajectory in kJ (at its end).
     pub heat_in: f64,
-    /// The most efficient four-stroke cycle the dV grid allows (the target, issue 3).
+    /// The most efficient four-stroke cycle the dV grid allows (the target of the evolutionary search).
     pub grid_optimum: f64,
     /// First generation (from 1) whose best fitness came within 0.001 of `grid_optimum`
     /// (POMDP engine only).
@@ -84,7 +84,7 @@ pub struct CycleRun {
     pub engine: Engine,
 }
 
-/// How close to the grid optimum counts as rediscovering it (issue 3: 0.001).
+/// How close to the grid optimum counts as rediscovering it (within 0.001 in efficiency).
 pub const GRID_OPTIMUM_TOLERANCE: f64 = 1e-3;
 
 impl EngineKind {
@@ -540,7 +540,7 @@ pub fn reference_table() -> Result<Table> {
             format!("{dv:e}"),
             fmt(discretised.efficiency),
             fmt(if dv == 2e-4 { 0.347827 } else { 0.398519 }),
-            "spec §3".into(),
+            "authors' code (docs/heat.md)".into(),
             diff(
                 discretised.efficiency,
                 if dv == 2e-4 { 0.347827 } else { 0.398519 },
@@ -553,7 +553,7 @@ pub fn reference_table() -> Result<Table> {
             format!("{dv:e}"),
             fmt(best),
             fmt(expect),
-            "issue 3".into(),
+            "exhaustive search (docs/heat.md)".into(),
             diff(best, expect),
         ]);
     }
@@ -582,7 +582,7 @@ pub fn reference_table() -> Result<Table> {
         "-".into(),
         "-".into(),
         fmt(mdp_stirling_work(&engine, THESIS_HEAT_BUDGET)),
-        "issue 3: 0.227985".into(),
+        "η_S Q_0* (docs/heat.md)".into(),
         "-".into(),
     ]);
     Ok(Table {
@@ -787,8 +787,8 @@ mod tests {
         assert!(run.heat_in <= THESIS_HEAT_BUDGET + 1e-12);
     }
 
-    /// Issue 3: within 0.001 of the grid optimum within 300 generations for at least 8 of 10
-    /// seeds at dV = 2e-5 m^3. Slow (10 full runs): set GOMDP_SLOW_TESTS=1.
+    /// gomdp's target for the evolutionary search of thesis §4.2: within 0.001 of the grid optimum
+    /// within 300 generations for at least 8 of 10 seeds at dV = 2e-5 m^3. Slow (10 full runs): set GOMDP_SLOW_TESTS=1.
     #[test]
     fn evolution_rediscovers_the_grid_optimum_for_most_seeds() {
         if std::env::var("GOMDP_SLOW_TESTS").as_deref() != Ok("1") {

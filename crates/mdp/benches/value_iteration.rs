@@ -1,4 +1,4 @@
-//! Speed of one value-iteration sweep on random sparse MDPs (issue 2, item 6), beside the
+//! Speed of one value-iteration sweep on random sparse MDPs (docs/benchmarks.md), beside the
 //! machine's streaming-read bandwidth measured in the same run.
 //!
 //! `cargo bench -p gomdp-mdp --bench value_iteration`. Sweeps run in each row layout (masked,

@@ -1,4 +1,4 @@
-//! Value-iteration benchmark runner on random sparse MDPs (issue 2, item 6).
+//! Value-iteration benchmark runner on random sparse MDPs (docs/benchmarks.md).
 //!
 //! Two subcommands share one model file, an uncompressed `.npz` that numpy, pymdptoolbox and
 //! mdptoolbox-hiive read directly (`bench/compare_vi.py` drives all of them):

@@ -240,7 +240,7 @@ fn continuity_conditions(origin: Option<&ContinuousOrigin>) -> (ConditionReport,
     (compact, continuity)
 }
 
-/// Goals absorbing with zero reward, as in the GOMDPs the thesis generalises (theory.md §1, item 4).
+/// Goals absorbing with zero reward, as in the GOMDPs the thesis generalises (docs/theory-notes.md §1, item 4).
 fn absorption_notes(layers: &[(&[SparseMatrix], &RewardModel)], goal_states: &[usize], notes: &mut Vec<String>) {
     let mut not_absorbing = Vec::new();
     let mut paying = Vec::new();

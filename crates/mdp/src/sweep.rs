@@ -9,7 +9,7 @@
 //! in parallel over blocks of states (rayon); each state is computed by one thread with a fixed
 //! summation order, so results do not depend on the number of threads.
 //!
-//! [`PackedMdp::random`] builds the random sparse models of the speed benchmark (issue 2, item 6),
+//! [`PackedMdp::random`] builds the random sparse models of the speed benchmark (docs/benchmarks.md),
 //! and [`PackedMdp::value_iteration`] runs value iteration with either the thesis's sup-norm
 //! stopping rule (eq. (2.20)) or pymdptoolbox's span rule, so that the benchmark can compare both
 //! toolboxes at the same tolerance.
@@ -158,7 +158,7 @@ struct FixedWidthRows<P: Probability> {
     probabilities: Vec<P>,
 }
 
-/// Parameters of a random sparse MDP (the models of the speed benchmark, issue 2 item 6).
+/// Parameters of a random sparse MDP (the models of the speed benchmark, docs/benchmarks.md).
 ///
 /// Each pair `(s, a)` gets `k` distinct successors, `k` uniform in
 /// `min_successors..=max_successors`, chosen uniformly; their probabilities are independent

@@ -1,4 +1,4 @@
-//! Expected values of theory.md §6 (per-pair cases) and §8 (length-bounded classes), and the
+//! Expected values of docs/theory-notes.md §6 (per-pair cases) and §8 (length-bounded classes), and the
 //! agreement of face flips (Algorithm 8.3), crossing words and collapse words (Prop. C).
 
 use super::*;
@@ -59,13 +59,13 @@ fn three_holes_geodesic_and_bounded_classes() {
     assert_eq!(geo.len(), 5);
 }
 
-/// Three single-cell holes in a 7 x 5 grid: 5 geodesic classes corner to corner (theory.md §8).
+/// Three single-cell holes in a 7 x 5 grid: 5 geodesic classes corner to corner (docs/theory-notes.md §8).
 const THREE_HOLES: [(usize, usize); 3] = [(1, 1), (3, 3), (5, 1)];
 
-/// Two single-cell holes in a 9 x 4 grid, in the start-goal row (theory.md §8: d = 10).
+/// Two single-cell holes in a 9 x 4 grid, in the start-goal row (docs/theory-notes.md §8: d = 10).
 const TWO_HOLES: [(usize, usize); 2] = [(2, 1), (6, 1)];
 
-/// Prop. C of theory.md §6: flip classes of Π(s, t) = distinct crossing words of the geodesics =
+/// Prop. C of docs/theory-notes.md §6: flip classes of Π(s, t) = distinct crossing words of the geodesics =
 /// distinct collapse words, for every pair of several grids; and the DAG dynamic programme finds the
 /// same classes with the same sizes without enumerating.
 #[test]

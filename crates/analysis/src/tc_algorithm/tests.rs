@@ -1,4 +1,4 @@
-//! The table of theory.md §6 (what Algorithm 8.5 returns), Props. A and B, and the size of the
+//! The table of docs/theory-notes.md §6 (what Algorithm 8.5 returns), Props. A and B, and the size of the
 //! search space.
 
 use super::*;
@@ -12,7 +12,7 @@ fn grid(w: usize, h: usize, blocked: &[(usize, usize)], boundary: Boundary) -> C
     CubicalComplex::new(g, boundary).unwrap()
 }
 
-/// Checks k of the bitset search against theory.md §6 and, where the plain search is quick, against
+/// Checks k of the bitset search against docs/theory-notes.md §6 and, where the plain search is quick, against
 /// [`algorithm_8_5_reference`]; validates every returned partition with the literal checks.
 fn check_k(k: &CubicalComplex, printed: usize, corrected: usize) {
     for (variant, expect) in [(CheckVariant::Printed, printed), (CheckVariant::Corrected, corrected)] {
@@ -72,7 +72,7 @@ fn table_of_section_6_ring_and_two_holes_5x5_7x5() {
     check_k(&grid(7, 5, &[(2, 2), (4, 2)], Planar), 2, 2);
 }
 
-/// theory.md §6: on the 5 x 5 torus the printed search needs three parts (no connected bipartition
+/// docs/theory-notes.md §6: on the 5 x 5 torus the printed search needs three parts (no connected bipartition
 /// into two induced trees exists), the corrected one two.
 #[test]
 fn table_of_section_6_torus_5x5() {

@@ -119,7 +119,7 @@ impl VertexBits {
         bits_iter(mask).map(|i| (self.adjacency[i] & mask).count_ones()).sum::<u32>() / 2
     }
 
-    /// Whether G[mask] is a tree (connected, |E| = |V| − 1): by theory.md §6 Prop. A, exactly the
+    /// Whether G[mask] is a tree (connected, |E| = |V| − 1): by docs/theory-notes.md §6 Prop. A, exactly the
     /// parts that pass Algorithms 8.3 + 8.4 as printed.
     pub(crate) fn is_induced_tree(&self, mask: u64) -> bool {
         self.n_edges(mask) + 1 == mask.count_ones() && self.is_connected(mask)
@@ -141,8 +141,8 @@ impl VertexBits {
     }
 
     /// Whether the induced sub-complex K[mask] is connected and simply connected: b0 = 1 and
-    /// b1 = b0 + b2 − χ = 0 with χ = |V| − |E| + |F| (theory.md §7), b2 = 1 only for the full torus.
-    /// By theory.md §6 Prop. B, exactly the parts that pass Algorithms 8.3 + 8.4 as corrected.
+    /// b1 = b0 + b2 − χ = 0 with χ = |V| − |E| + |F| (docs/theory-notes.md §7), b2 = 1 only for the full torus.
+    /// By docs/theory-notes.md §6 Prop. B, exactly the parts that pass Algorithms 8.3 + 8.4 as corrected.
     pub(crate) fn is_simply_connected(&self, mask: u64) -> bool {
         if !self.is_connected(mask) || (self.full_torus && mask == self.all()) {
             return false;

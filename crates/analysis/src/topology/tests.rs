@@ -1,4 +1,4 @@
-//! Expected values of theory.md §7, each checked by three independent methods: union-find + Euler
+//! Expected values of docs/theory-notes.md §7, each checked by three independent methods: union-find + Euler
 //! characteristic, Z/2 rank of the boundary matrices, and (planar) holes on the dual lattice.
 
 use super::*;

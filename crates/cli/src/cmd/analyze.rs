@@ -21,7 +21,7 @@ pub enum AnalyzeCommand {
     /// Betti numbers, TC estimate and path classes of a grid or chart.
     ///
     /// Prints `b0 = .., b1 = .., b2 = ..` (union-find + Euler characteristic), the number of holes
-    /// (dual lattice, planar grids), `TC = ..` (non-reduced, from the homotopy type, theory.md §7)
+    /// (dual lattice, planar grids), `TC = ..` (non-reduced, from the homotopy type, docs/theory-notes.md §7)
     /// and, with --start and --goal, the homotopy classes of paths up to a length bound with one
     /// representative each; writes a PNG of the grid, its holes and the representatives.
     Topology(TopologyArgs),
@@ -45,7 +45,7 @@ pub enum AnalyzeCommand {
     /// Exact failure probability of the ML estimate of one pair and the empirical sample size.
     ///
     /// Prints F(T) = Pr(|Q* - Q_T| > eps) on a grid of T, the smallest T after which it stays
-    /// below delta, and the bound xi_sa (eq. 3.10) beside it (theory.md §4).
+    /// below delta, and the bound xi_sa (eq. 3.10) beside it (docs/theory-notes.md §4).
     Empirical(EmpiricalArgs),
 }
 
@@ -533,7 +533,7 @@ fn write_model(path: &Path, model: &SeparatedPathModel, form: Form) -> anyhow::R
 fn run_partition(args: PartitionArgs) -> anyhow::Result<()> {
     let complex = load_complex(&args.source)?;
     let est = estimate_tc(&complex);
-    println!("TC estimate (theory.md §7) = {}", est.tc.map_or("undefined".into(), |t| t.to_string()));
+    println!("TC estimate (docs/theory-notes.md §7) = {}", est.tc.map_or("undefined".into(), |t| t.to_string()));
     for variant in [CheckVariant::Printed, CheckVariant::Corrected] {
         let bar = spinner(&format!("Algorithm 8.5 ({variant:?})"));
         let res = if args.reference { algorithm_8_5_reference(&complex, variant, args.limit) } else { algorithm_8_5(&complex, variant) };

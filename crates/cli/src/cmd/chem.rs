@@ -49,7 +49,7 @@ pub enum ChemCommand {
     ///
     /// Prints one `wavelength_nm absorbance` line per point of the 200-point axis, or plots it.
     Spectrum(SpectrumArgs),
-    /// Extraction and distillation benches and the lab workflows (issue 7).
+    /// Extraction and distillation benches and the lab workflows.
     #[command(flatten)]
     Lab(super::chem_lab::LabCommand),
 }

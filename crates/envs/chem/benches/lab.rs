@@ -1,4 +1,4 @@
-//! Speed of the extraction and distillation benches against the original (spec §9, 2-core Xeon:
+//! Speed of the extraction and distillation benches against the original (docs/chemgymrl-reference.md §9, 2-core Xeon:
 //! GenWurtzExtract-v2 240-260 µs per step and 440-470 µs per reset, WaterOilExtract-v0 175-220 /
 //! 340-375 µs, GenWurtzDistill-v2 365-370 / 420-425 µs; random actions):
 //! `cargo bench -p gomdp-chem --bench lab`. Step timings exclude the resets between episodes.

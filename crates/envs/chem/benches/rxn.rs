@@ -1,4 +1,4 @@
-//! Speed of the reaction bench against the original (spec §9: 400-460 µs per GenWurtzReact-v2
+//! Speed of the reaction bench against the original (docs/chemgymrl-reference.md §9: 400-460 µs per GenWurtzReact-v2
 //! step, 390-450 µs per FictReact-v2 step and 320-370 µs per reset on a 2-core machine):
 //! `cargo bench -p gomdp-chem --bench rxn`.
 //!
@@ -13,7 +13,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use gomdp_chem::{DataSet, IntegratorKind, ReactionBench, ReactionBenchConfig, ReactionBenchKind, ReactionPolicy};
 use gomdp_core::{Action, AutoresetMode, Env, EnvOptions, Registry, VecEnv};
 
-/// A bench with the original's µs per step and per reset (fast end, slow end; spec §9).
+/// A bench with the original's µs per step and per reset (fast end, slow end; docs/chemgymrl-reference.md §9).
 struct Case {
     name: &'static str,
     kind: ReactionBenchKind,
@@ -147,7 +147,7 @@ fn interleaved_times(workloads: &mut [Workload]) -> Vec<(f64, f64)> {
 }
 
 /// Prints both integrators' per-step times from this run, their ratio and the speed-up over
-/// the original's range (spec §9), and the seeded reset's.
+/// the original's range (docs/chemgymrl-reference.md §9), and the seeded reset's.
 fn summary(_: &mut Criterion) {
     println!("\nsummary (median [fastest] of 41 interleaved rounds of 500 calls, this run):");
     for Case { name, kind, step: (step_fast, step_slow), reset: (reset_fast, reset_slow) } in BENCHES {

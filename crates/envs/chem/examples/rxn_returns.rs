@@ -1,5 +1,5 @@
 //! Prints the heuristic return of every reaction-bench target with both data sets, for comparing
-//! with the original's reference numbers (spec §9): `cargo run -p gomdp-chem --example rxn_returns`.
+//! with the original's reference numbers (docs/chemgymrl-reference.md §9): `cargo run -p gomdp-chem --example rxn_returns`.
 
 use gomdp_chem::{DataSet, ReactionBench, ReactionBenchConfig, ReactionBenchKind, ReactionPolicy};
 use gomdp_core::Env;

@@ -205,7 +205,7 @@ struct RawDensity {
     gas: Option<f64>,
 }
 
-/// A material as written in a data file; defaults are the original's (spec §2).
+/// A material as written in a data file; defaults are the original's (docs/chemgymrl-reference.md §2).
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawMaterial {

@@ -1,4 +1,4 @@
-//! The distillation bench (thesis §6.1.4, §6.5; spec §4 "DiT"): `GenWurtzDistill-v2`, purifying a
+//! The distillation bench (thesis §6.1.4, §6.5; docs/chemgymrl-reference.md §4 "DiT"): `GenWurtzDistill-v2`, purifying a
 //! Wurtz product by boiling off the hexane it is dissolved in. Heat contact follows Newton
 //! cooling with the boiling-point cascade (thesis eqs. 6.1-6.2): the vapour condenses into Beaker
 //! 1; salt dissolves and precipitates by the `precipitation` reaction set every step; the reward
@@ -38,7 +38,7 @@ pub const DISTILL_HEAT: [(f64, f64); 10] = [
     (1000.0, 30.0),
 ];
 
-/// The original's `newton` solver (spec §3): explicit Euler on N base sub-steps dt/N with an
+/// The original's `newton` solver (docs/chemgymrl-reference.md §3): explicit Euler on N base sub-steps dt/N with an
 /// adaptive multiplier (doubled while the largest relative decrease is below 5e-4 and the
 /// multiplier below 10, halved while above 0.1), concentrations clipped at 0 every sub-step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -776,7 +776,7 @@ fn pick<const S: usize>(slot: usize, changing: &[f64; S], values: &[f64; FUSED_S
 #[derive(Debug, Clone, PartialEq)]
 pub struct DistillConfig {
     /// Data set; [`DataSet::ChemGymRL`] keeps the original's initial-reward bug (computed before
-    /// the salt's first dissolution step, spec §10.9), [`DataSet::Corrected`] lets the starting
+    /// the salt's first dissolution step, docs/chemgymrl-reference.md §10 item 9), [`DataSet::Corrected`] lets the starting
     /// vessel reach dissolution equilibrium (one reaction step) before the initial reward.
     pub data_set: DataSet,
     /// Fix the target instead of drawing it at reset.
@@ -1134,7 +1134,7 @@ impl DiscreteBench for DistillBench {
     }
 }
 
-/// The original's `WurtzDistillHeuristic` (spec §6) for levels 2 and 3: level 2 is
+/// The original's `WurtzDistillHeuristic` (docs/chemgymrl-reference.md §6) for levels 2 and 3: level 2 is
 /// [9, 9, 9, 9, 30]; level 3 adds a pour of everything into Beaker 2 and a second boil when
 /// salt is present.
 #[must_use]

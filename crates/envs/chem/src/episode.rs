@@ -1,5 +1,5 @@
 //! Running and replaying reaction-bench episodes with a record of every vessel, for the CLI, the
-//! report's plots and debugging against the original (issue: `gomdp chem run` / `replay`).
+//! report's plots and debugging against the original (`gomdp chem run` / `replay`).
 
 use gomdp_core::{Action, Env, EnvOptions, Info, Space, StepResult};
 use serde::Serialize;
@@ -35,7 +35,7 @@ impl ReactionEnv {
         }
     }
 
-    /// The original's heuristic for this bench (spec §6); the bandits have none.
+    /// The original's heuristic for this bench (docs/chemgymrl-reference.md §6); the bandits have none.
     pub fn heuristic(&self) -> Result<ReactionPolicy> {
         match self {
             ReactionEnv::Bandit(_) => Err(Error::Config("the original defines no heuristic for the bandit benches; use the random policy".into())),

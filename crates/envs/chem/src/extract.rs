@@ -1,4 +1,4 @@
-//! The extraction bench (thesis §6.1.3, §6.5; spec §4 "ExT"): `GenWurtzExtract-v2` and
+//! The extraction bench (thesis §6.1.3, §6.5; docs/chemgymrl-reference.md §4 "ExT"): `GenWurtzExtract-v2` and
 //! `WaterOilExtract-v0`, separating a target from salts by adding a second solvent, shaking,
 //! settling and draining layers.
 //!
@@ -370,7 +370,7 @@ impl ExtractBench {
         Ok(())
     }
 
-    /// The reward function R of the working vessels (spec §4): Wurtz: Σ_v amount²/(non-solvent
+    /// The reward function R of the working vessels (docs/chemgymrl-reference.md §4): Wurtz: Σ_v amount²/(non-solvent
     /// mol − excluded) with the amount counting dissolved Na⁺/Cl⁻ pairs for NaCl; water/oil:
     /// Σ_v dissolved NaCl + NaCl − hexane.
     #[must_use]
@@ -634,7 +634,7 @@ pub(crate) fn step_discrete<B: DiscreteBench>(bench: &mut B, action: &Action, ob
     Ok(StepResult { reward, terminated: done, truncated: false, info })
 }
 
-/// The original's `WurtzExtractHeuristic` for levels 2 and 3 (spec §6): a fixed action sequence.
+/// The original's `WurtzExtractHeuristic` for levels 2 and 3 (docs/chemgymrl-reference.md §6): a fixed action sequence.
 #[must_use]
 pub fn wurtz_extract_heuristic(level: u8) -> Vec<usize> {
     match level {
@@ -643,7 +643,7 @@ pub fn wurtz_extract_heuristic(level: u8) -> Vec<usize> {
     }
 }
 
-/// The original's `WaterOilHeuristic` for levels 2 and 3 (spec §6).
+/// The original's `WaterOilHeuristic` for levels 2 and 3 (docs/chemgymrl-reference.md §6).
 #[must_use]
 pub fn water_oil_heuristic(level: u8) -> Vec<usize> {
     let head = [33, 9, 39, 39, 4, 4, 4, 4];

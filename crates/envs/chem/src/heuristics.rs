@@ -1,4 +1,4 @@
-//! The original's hand-written reaction-bench policies (spec §6, `RL_rollout/Heuristic_Policies`)
+//! The original's hand-written reaction-bench policies (docs/chemgymrl-reference.md §6, `RL_rollout/Heuristic_Policies`)
 //! and a uniform random baseline.
 
 use rand::{RngExt, SeedableRng};

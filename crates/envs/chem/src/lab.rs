@@ -4,7 +4,7 @@
 //!
 //! The output vessel of a bench is the input of the next, unchanged (contents, temperature,
 //! layer state). Deviation: the original on `main` has no working lab (its `lab/` is
-//! non-functional, spec §10.11); the hand-over rule "the working vessel that holds the most
+//! non-functional, docs/chemgymrl-reference.md §10 item 11); the hand-over rule "the working vessel that holds the most
 //! target" is ours.
 
 use gomdp_core::{Action, Env};
@@ -67,7 +67,7 @@ impl BenchKind {
 /// Who operates a bench: the original's heuristic or a policy closure mapping the bench's
 /// observation to an action (Continuous(5) for RxN, Discrete for ExT/DiT).
 pub enum Driver<'a> {
-    /// The heuristic of spec §6 (RxN: the target's mask; ExT and DiT: the given level, 2 or 3).
+    /// The heuristic of docs/chemgymrl-reference.md §6 (RxN: the target's mask; ExT and DiT: the given level, 2 or 3).
     Heuristic {
         /// Heuristic level for ExT/DiT (ignored for RxN).
         level: u8,

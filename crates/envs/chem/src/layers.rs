@@ -1,4 +1,4 @@
-//! Layer separation in a vessel (thesis appendix 8.5.2, eqs. 8.9-8.12; spec §5a-5b): every
+//! Layer separation in a vessel (thesis appendix 8.5.2, eqs. 8.9-8.12; docs/chemgymrl-reference.md §5a-5b): every
 //! solvent (and undissolved "misc" material, and the air above them) is a Gaussian along the
 //! vessel's height whose variance shrinks as the vessel settles and grows when it is shaken;
 //! solutes partition between solvents by polarity; a stochastic 100-pixel image of the layers is
@@ -11,7 +11,7 @@
 //!
 //! Arrays the original keeps in `float32` are rounded to `f32` where it stores them, and `mix`
 //! computes in the precisions numba gives the original's code, so that the reference
-//! trajectories of spec §9 are reproduced.
+//! trajectories of docs/chemgymrl-reference.md §9 are reproduced.
 
 use crate::error::Result;
 use crate::legacy_rng::LegacyRng;
@@ -44,7 +44,7 @@ fn f32r(x: f64) -> f64 {
 /// Which behaviour of the original the layer model reproduces.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LayerMode {
-    /// The original's behaviour, including its bugs (spec §10.6): a drained pixel counts as
+    /// The original's behaviour, including its bugs (docs/chemgymrl-reference.md §10 item 6): a drained pixel counts as
     /// 0.01 L whatever the vessel's capacity, and non-solvent layers are never drained.
     #[default]
     ChemGymRL,
@@ -480,7 +480,7 @@ impl LayeredVessel {
     /// `drain by pixel`): for each solvent layer, the fraction of its pixels among the drained
     /// ones, divided by its layer volume, of the solvent and of every solute dissolved in it.
     ///
-    /// In [`LayerMode::ChemGymRL`] a pixel is 0.01 L and only solvents drain (spec §10.6); in
+    /// In [`LayerMode::ChemGymRL`] a pixel is 0.01 L and only solvents drain (docs/chemgymrl-reference.md §10 item 6); in
     /// [`LayerMode::Corrected`] a pixel is capacity/100 L and undissolved layers drain too.
     /// The target's overflow decides the status.
     pub fn drain_by_pixel(&mut self, target: &mut Vessel, n_pixel: usize, mode: LayerMode) -> Result<EventStatus> {

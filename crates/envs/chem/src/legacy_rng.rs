@@ -1,5 +1,5 @@
 //! numpy's legacy global generator (`np.random.seed` + `np.random.choice`), so that `reset(seed)`
-//! draws the same target as the original for the same seed (spec §1).
+//! draws the same target as the original for the same seed (docs/chemgymrl-reference.md §1).
 //!
 //! MT19937 with `init_genrand`, evaluated lazily: the state words and the twist are computed only
 //! up to the outputs actually drawn (a target draw after [`LegacyRng::new`] or

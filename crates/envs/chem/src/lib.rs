@@ -33,7 +33,7 @@
 //!     obs = next;
 //!     ret += reward;
 //! }
-//! assert!((ret - 0.449358).abs() < 2e-5); // the original's heuristic return (spec §9)
+//! assert!((ret - 0.449358).abs() < 2e-5); // the original's heuristic return (docs/chemgymrl-reference.md §9)
 //! ```
 #![deny(missing_docs)]
 

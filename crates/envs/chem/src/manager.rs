@@ -1,6 +1,6 @@
 //! The lab manager (thesis §6.8, left there as future work): an agent that sends vessels to
-//! benches, where bench agents (the heuristics) operate, pays for measurements (the original's
-//! open issue #210, "measurement actions with costs") and is rewarded with the lab's final
+//! benches, where bench agents (the heuristics) operate, pays for measurements (requested in the original's
+//! tracker, https://github.com/chemgymrl/chemgymrl/issues/210, "measurement actions with costs") and is rewarded with the lab's final
 //! product.
 //!
 //! Deviation: nothing of this exists in the original's `main` (its `lab/manager.py` does not

@@ -70,7 +70,7 @@ impl Peak {
     /// Centre on the normalized axis: x0 = |(1e7/wavenumber − 2000)/(2000 − 20000)|.
     ///
     /// A centre above 1 lies outside the spectrometer's window (the original's fict_F is such a
-    /// material, spec §10.3).
+    /// material, docs/chemgymrl-reference.md §10 item 3).
     #[must_use]
     pub fn center(&self) -> f64 {
         ((1e7 / self.wavenumber - SPECTRUM_MIN_NM) / (SPECTRUM_MIN_NM - SPECTRUM_MAX_NM)).abs()
@@ -158,7 +158,7 @@ fn atomic_weight(symbol: &str) -> Option<f64> {
 ///
 /// Vessels hold per-instance copies, so an instance can differ from its class (a dissolved
 /// Na⁺ ion has charge +1 and polarity 2.0 where the class `Na` has 0 and 0); pouring keeps the
-/// instance's values (spec §10.5 fixed) unless a vessel's quirks ask for the original's reversion.
+/// instance's values (docs/chemgymrl-reference.md §10 item 5 fixed) unless a vessel's quirks ask for the original's reversion.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Material {
     /// Registry name (`dodecane`, `1-chlorohexane`, `fict_A`): the material's identity.

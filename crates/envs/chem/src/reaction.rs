@@ -266,7 +266,7 @@ impl OdeSystem for KineticsAt<'_> {
     }
 }
 
-/// Runs a reaction set in vessels: the original's `react` event (spec §3).
+/// Runs a reaction set in vessels: the original's `react` event (docs/chemgymrl-reference.md §3).
 #[derive(Debug, Clone)]
 pub struct Reactor {
     set: Arc<ReactionSet>,

@@ -54,7 +54,7 @@ pub struct ReactionBenchLayout {
 }
 
 impl ReactionBenchLayout {
-    /// The original's layout of `kind` (spec §3).
+    /// The original's layout of `kind` (docs/chemgymrl-reference.md §3).
     #[must_use]
     pub fn original(kind: ReactionBenchKind) -> ReactionBenchLayout {
         let wurtz_targets: Vec<String> =
@@ -289,7 +289,7 @@ impl ReactionBench {
     }
 
     /// R = mol(target) in the reaction vessel, minus the penalized material's mol when that is
-    /// not the target (spec §3).
+    /// not the target (docs/chemgymrl-reference.md §3).
     #[must_use]
     pub fn reward_value(&self) -> f64 {
         let vessel = &self.vessels[0];
@@ -319,7 +319,7 @@ impl ReactionBench {
         }
     }
 
-    /// Applies one step's actions and the reaction (spec §1 step, continuous branch).
+    /// Applies one step's actions and the reaction (docs/chemgymrl-reference.md §1 step, continuous branch).
     fn apply(&mut self, action: &[f32]) -> Result<()> {
         let a0 = f64::from(action[0]);
         let activ = if a0 > 0.0 { a0 } else { 0.0 };
@@ -393,7 +393,7 @@ impl Env for ReactionBench {
 /// FictReactBandit-v0/-v1: the whole 20-step FictReact episode as one bandit pull.
 ///
 /// # Description
-/// Spec §3: the observation is the target one-hot only; one `step` runs the full episode.
+/// docs/chemgymrl-reference.md §3: the observation is the target one-hot only; one `step` runs the full episode.
 ///
 /// # Action Space
 /// `Box(0, 1, (9,))`: a0..a4 as FictReact-v2's action, applied every step (a0 held constant);
@@ -534,7 +534,7 @@ mod tests {
 
     #[test]
     fn both_integrators_reproduce_the_originals_heuristic_returns() {
-        // Spec §9 reference returns; the tolerance is the spec's 2e-5, and the two Dormand-Prince
+        // docs/chemgymrl-reference.md §9 reference returns; the tolerance is 2e-5 (the references are printed to 6 decimals), and the two Dormand-Prince
         // implementations must agree with each other to 1e-9.
         let wurtz = ReactionPolicy::WurtzHeuristic { n_targets: 7 };
         let cases = [

@@ -1,5 +1,5 @@
 //! The characterization bench: a UV-Vis spectrometer any vessel can be handed to (thesis §6.1.5),
-//! plus the other observations benches build from a vessel (PVT, target one-hot; spec §4).
+//! plus the other observations benches build from a vessel (PVT, target one-hot; docs/chemgymrl-reference.md §4).
 
 use std::sync::Arc;
 
@@ -30,7 +30,7 @@ impl Spectrum {
 /// The characterization bench's UV-Vis spectrometer: it observes a vessel without changing it.
 ///
 /// The spectrum is Σ over materials of c_m · (unit spectrum of m), c = n / filled volume in mol/L,
-/// clipped to [0, 1] (thesis §6.1.5; spec §4).
+/// clipped to [0, 1] (thesis §6.1.5; docs/chemgymrl-reference.md §4).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Spectrometer;
 
@@ -219,7 +219,7 @@ mod tests {
         let cat = Catalog::builtin(DataSet::ChemGymRL).unwrap();
         let mut v = Vessel::new("v", 1.0);
         v.add(cat.material("H2O").unwrap(), 30.0).unwrap();
-        // fict_F's only peak lies at x0 = 2.1466, outside the window (spec §10.3).
+        // fict_F's only peak lies at x0 = 2.1466, outside the window (docs/chemgymrl-reference.md §10 item 3).
         v.add(cat.material("fict_F").unwrap(), 1.0).unwrap();
         assert!(Spectrometer.measure(&v).absorbance.iter().all(|a| *a == 0.0));
         assert!(cat.material("fict_F").unwrap().unit_spectrum().is_none());

@@ -1,5 +1,5 @@
 //! Vessels: the containers that hold materials and pass between benches (thesis §6.1.1), with the
-//! original's events (pour, drain, heat contact with the boiling cascade; spec §1 and §5c).
+//! original's events (pour, drain, heat contact with the boiling cascade; docs/chemgymrl-reference.md §1 and §5c).
 
 use std::sync::Arc;
 
@@ -23,7 +23,7 @@ pub enum EventStatus {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct VesselQuirks {
     /// When a material is poured into a vessel that lacks it, recreate it from its class
-    /// defaults (the original's `ration()`, spec §10.5), dropping per-instance properties such as
+    /// defaults (the original's `ration()`, docs/chemgymrl-reference.md §10 item 5), dropping per-instance properties such as
     /// the polarity 2.0 and charge ±1 of dissolved Na⁺/Cl⁻ but keeping the phase and the
     /// solute/solvent flags ([`Portion::rationed`]). `false` (corrected) keeps everything.
     pub pour_reverts_to_class: bool,
@@ -100,7 +100,7 @@ impl Portion {
     }
 
     /// The material the original's `ration()` creates when this portion enters a vessel that
-    /// lacks it (spec §1 "pour by percent", §10.5): a fresh instance of the class that keeps only
+    /// lacks it (docs/chemgymrl-reference.md §1 "pour by percent", §10.5): a fresh instance of the class that keeps only
     /// the instance's phase and solute/solvent flags; polarity, charge, colour and boiling point
     /// revert to the class's. A dissolved Na⁺ thus stays a liquid solute (0.856 g/cm³, not the
     /// class's solid 0.968) wherever it is poured, drained or boiled to.
@@ -481,7 +481,7 @@ impl Vessel {
     }
 
     /// Heat contact with a reservoir at `reservoir_temperature` K through a thermal conductance
-    /// × time `heat_transfer` (J/K), with the boiling cascade (thesis eqs. 6.1-6.2, spec §5c).
+    /// × time `heat_transfer` (J/K), with the boiling cascade (thesis eqs. 6.1-6.2, docs/chemgymrl-reference.md §5c).
     ///
     /// Newton cooling T* = T_f + (T − T_f)·exp(−ht/C); while T* passes the next boiling point
     /// (materials sorted by boiling point), the heat-time needed to reach it is spent, then
@@ -635,7 +635,7 @@ mod tests {
         let cat = catalog();
         let mut v = Vessel::new("Reaction Vessel", 1.0);
         v.add(cat.material("diethyl ether").unwrap(), 4.0).unwrap();
-        // Spec §3: initial filled volume 0.415604 L and C = 35420.16 J/K.
+        // docs/chemgymrl-reference.md §3: initial filled volume 0.415604 L and C = 35420.16 J/K.
         assert!((v.filled_volume() - 0.41560414914493976).abs() < 1e-15);
         assert!((v.heat_capacity() - 35420.16).abs() < 0.01, "{}", v.heat_capacity());
     }
@@ -676,7 +676,7 @@ mod tests {
     #[test]
     fn a_rationed_pour_keeps_phase_and_flags_so_volume_is_conserved() {
         // The original's ration() re-creates the class but copies the instance's phase and
-        // solute/solvent flags (spec §1, §10.5): a dissolved Na⁺ (liquid, 0.856 g/cm³; the class
+        // solute/solvent flags (docs/chemgymrl-reference.md §1, §10.5): a dissolved Na⁺ (liquid, 0.856 g/cm³; the class
         // is a solid of 0.968) keeps its volume when poured into an empty vessel, and a product
         // made a solute (5-methylundecane's class is not one) stays dissolved there.
         let cat = catalog();

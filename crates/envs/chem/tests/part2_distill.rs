@@ -1,4 +1,4 @@
-//! Distillation bench against the original's reference returns (spec §9), the initial-reward
+//! Distillation bench against the original's reference returns (docs/chemgymrl-reference.md §9), the initial-reward
 //! bug of the `chemgymrl` mode and its fix.
 
 use gomdp_chem::{DataSet, DistillBench, DistillConfig, wurtz_distill_heuristic};
@@ -47,7 +47,7 @@ fn heuristic_means_over_two_hundred_seeds_match_the_original() {
 
 #[test]
 fn docs_lesson_matches_the_original() {
-    // Spec §9: the docs' lesson with dodecane + NaCl (seed 2) returns 0.5070838.
+    // docs/chemgymrl-reference.md §9: the docs' lesson with dodecane + NaCl (seed 2) returns 0.5070838.
     let (_, salt, r) = episode(DataSet::ChemGymRL, 2, 2, &[9, 9, 9, 9, 28, 9, 9, 9, 9, 30]);
     assert!(salt);
     assert!((r - 0.5070838).abs() < 1e-6, "{r}");

@@ -1,4 +1,4 @@
-//! Extraction bench against the original's reference returns (spec §9, `chemgymrl` data set),
+//! Extraction bench against the original's reference returns (docs/chemgymrl-reference.md §9, `chemgymrl` data set),
 //! and its penalty, end action and corrected mode.
 
 use gomdp_chem::{DataSet, ExtractBench, ExtractConfig, ExtractKind, NumpyGenerator, water_oil_heuristic, wurtz_extract_heuristic};
@@ -22,7 +22,7 @@ fn episode(kind: ExtractKind, data: DataSet, seed: u64, actions: &[usize]) -> (S
 
 #[test]
 fn wurtz_extract_heuristics_match_the_original() {
-    // Spec §9: seeds 2, 10, 5, 1, 9 draw dodecane, 5-MU, 5,6-DMD, 4,5-DEO, NaCl.
+    // docs/chemgymrl-reference.md §9: seeds 2, 10, 5, 1, 9 draw dodecane, 5-MU, 5,6-DMD, 4,5-DEO, NaCl.
     let cases = [
         (2u64, "dodecane", 0.510567, 0.654272),
         (10, "5-methylundecane", 0.510567, 0.654272),
@@ -43,7 +43,7 @@ fn wurtz_extract_heuristics_match_the_original() {
 #[test]
 fn water_oil_lesson_and_heuristics_match_the_original() {
     // Bit for bit: `LayerState::mix` follows the original's float32/float64 arithmetic (numba's
-    // types), so the docs lesson's spec value and the transcription's L3 value are exact. With
+    // types), so the docs lesson's reference value and the transcription's L3 value are exact. With
     // the arithmetic in f64 they differ by 1.2e-8.
     let lesson = [33, 39, 39, 9, 39, 39, 4, 4, 4, 4, 24, 40];
     for seq in [lesson.to_vec(), water_oil_heuristic(2)] {
@@ -58,7 +58,7 @@ fn water_oil_lesson_and_heuristics_match_the_original() {
 
 #[test]
 fn level_two_does_not_depend_on_the_layer_seed() {
-    // Spec §9: the L2 return is independent of the layer image's random stream.
+    // docs/chemgymrl-reference.md §9: the L2 return is independent of the layer image's random stream.
     let (_, a, _) = episode(ExtractKind::WurtzV2, DataSet::ChemGymRL, 2, &wurtz_extract_heuristic(2));
     let (_, b, _) = episode(ExtractKind::WurtzV2, DataSet::ChemGymRL, 16, &wurtz_extract_heuristic(2));
     assert!((a - b).abs() < 1e-9);
@@ -69,7 +69,7 @@ fn ending_at_once_and_pouring_everything_out_return_zero() {
     let (_, r, rewards) = episode(ExtractKind::WurtzV2, DataSet::ChemGymRL, 2, &[40]);
     assert_eq!(rewards.len(), 1);
     assert!(r.abs() < 1e-12, "{r}");
-    // A proportional split leaves the purity reward unchanged (spec §4).
+    // A proportional split leaves the purity reward unchanged (docs/chemgymrl-reference.md §4).
     let (_, r, _) = episode(ExtractKind::WurtzV2, DataSet::ChemGymRL, 2, &[24, 40]);
     assert!(r.abs() < 1e-9, "{r}");
 }
@@ -142,7 +142,7 @@ fn gymnasium_random_mean(kind: ExtractKind, seeds: std::ops::Range<u64>) -> (f64
 
 #[test]
 fn random_returns_match_the_original_on_its_own_action_sequences() {
-    // Spec §9's random-policy numbers are `env.action_space.sample()` after `env.reset(seed=s)`:
+    // docs/chemgymrl-reference.md §9's random-policy numbers are `env.action_space.sample()` after `env.reset(seed=s)`:
     // ExT over seeds 0-199 (-0.821 ± 0.043, the ± the standard error) and water/oil over seeds
     // 0-99 (-3.23, printed without an error). Replaying those action sequences reproduces both:
     // the water/oil number is a low draw of 100 episodes (their s.e. is 0.19), not a different
@@ -182,7 +182,7 @@ fn a_full_vessel_takes_back_what_it_poured_out() {
     // Seed 503's `action_space.sample()` actions, which never drain (so the layer images do not
     // matter): two overflows leave the extraction vessel at exactly 1 L, 0.4 L go to the waste
     // and come back at step 9 without an overflow, as in the original, whose code (transcribed;
-    // it returns the spec's 0.8213018800367559 for the docs lesson) gives -4.699377508010289.
+    // it returns the reference 0.8213018800367559 of docs/chemgymrl-reference.md §9 for the docs lesson) gives -4.699377508010289.
     let actions = [10, 16, 29, 10, 11, 28, 27, 21, 16, 36, 30, 6, 12, 33, 35, 14, 17, 40];
     let mut rng = NumpyGenerator::new(503);
     assert_eq!(actions.to_vec(), (0..actions.len()).map(|_| rng.integers(41) as usize).collect::<Vec<_>>());

@@ -11,7 +11,7 @@ use gomdp_core::{Action, Env, EnvOptions, Registry, check_env};
 fn reaction_stage_hands_on_the_original_heuristic_product() {
     let cfg = LabConfig::new(DataSet::ChemGymRL);
     let (vessel, report) = run_reaction(&cfg, &mut Driver::Heuristic { level: 2 }, 0).unwrap();
-    // Spec §9: the dodecane heuristic ends with these amounts.
+    // docs/chemgymrl-reference.md §9: the dodecane heuristic ends with these amounts.
     let v = &vessel.vessel;
     for (name, mol) in [("dodecane", 0.449358), ("1-chlorohexane", 0.101284), ("Na", 2.101284), ("NaCl", 0.898716), ("diethyl ether", 4.0)] {
         assert!((v.mol(name) - mol).abs() < 2e-5, "{name}: {}", v.mol(name));

@@ -1,4 +1,4 @@
-//! Layer separation physics (thesis eqs. 8.9-8.12, spec §5a-5b): equilibrium partition
+//! Layer separation physics (thesis eqs. 8.9-8.12, docs/chemgymrl-reference.md §5a-5b): equilibrium partition
 //! independent of the starting split, conservation of every material, density ordering.
 
 use std::sync::Arc;

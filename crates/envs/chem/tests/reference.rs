@@ -1,4 +1,4 @@
-//! Alignment with the original ChemGymRL (spec §9 reference runs, chemgymrl/chemgymrl@ab8227b):
+//! Alignment with the original ChemGymRL (docs/chemgymrl-reference.md §9 reference runs, chemgymrl/chemgymrl@ab8227b):
 //! heuristic returns per target and over seeds, target draws per seed, initial vessels.
 
 use gomdp_chem::{DataSet, ReactionBench, ReactionBenchConfig, ReactionBenchKind, ReactionPolicy};
@@ -27,7 +27,7 @@ fn check(kind: ReactionBenchKind, policy: ReactionPolicy, seed: u64, target: &st
     assert!((ret - expect).abs() <= tol, "{target} (seed {seed}): return {ret:.7}, reference {expect} ± {tol}");
 }
 
-/// Spec §9 requires agreement within 2e-5 (the original's own scipy versions differ by ≤ 1e-7).
+/// docs/chemgymrl-reference.md §9 requires agreement within 2e-5 (the original's own scipy versions differ by ≤ 1e-7).
 const TOL: f64 = 2e-5;
 
 #[test]
@@ -92,7 +92,7 @@ fn mean_heuristic_return(kind: ReactionBenchKind, mut policy: ReactionPolicy, se
 
 #[test]
 fn heuristic_means_over_seeds_0_to_199_match_the_original() {
-    // Spec §9: 0.6187 (Wurtz) and 0.8366 (fictitious), quoted to 4 decimals.
+    // docs/chemgymrl-reference.md §9: 0.6187 (Wurtz) and 0.8366 (fictitious), quoted to 4 decimals.
     let wurtz = mean_heuristic_return(ReactionBenchKind::GenWurtzV2, ReactionPolicy::WurtzHeuristic { n_targets: 7 }, 0..200);
     assert!((wurtz - 0.6187).abs() < 5e-5, "{wurtz}");
     let fict = mean_heuristic_return(ReactionBenchKind::FictV2, ReactionPolicy::FictHeuristic, 0..200);
@@ -126,7 +126,7 @@ fn constant_action_return(kind: ReactionBenchKind, seed: u64, action: [f32; 5]) 
 
 #[test]
 fn cold_reservoir_changes_the_wurtz_return_by_only_1e_6() {
-    // Spec §9: the dodecane mask with a 156 K reservoir gives 0.449357 (T -> 262.56 K); E_a = 1 J/mol.
+    // docs/chemgymrl-reference.md §9: the dodecane mask with a 156 K reservoir gives 0.449357 (T -> 262.56 K); E_a = 1 J/mol.
     let (target, ret, env) = constant_action_return(ReactionBenchKind::GenWurtzV2, 2, [0.0, 1.0, 0.0, 0.0, 1.0]);
     assert_eq!(target, "dodecane");
     assert!((ret - 0.449357).abs() < TOL, "{ret}");
@@ -135,7 +135,7 @@ fn cold_reservoir_changes_the_wurtz_return_by_only_1e_6() {
 
 #[test]
 fn fict_all_reactants_hot_every_step_matches_the_original() {
-    // Spec §9: "all reactants hot every step": E 0.354983, F/G/H 0.026511, I -0.105478.
+    // docs/chemgymrl-reference.md §9: "all reactants hot every step": E 0.354983, F/G/H 0.026511, I -0.105478.
     let seeds = target_seeds("FictReact-v2");
     for (target, expect) in [("fict_E", 0.354983), ("fict_F", 0.026511), ("fict_G", 0.026511), ("fict_H", 0.026511), ("fict_I", -0.105478)] {
         let seed = seeds.iter().find(|(_, t)| t == target).map(|(s, _)| *s).unwrap();
@@ -149,7 +149,7 @@ fn fict_all_reactants_hot_every_step_matches_the_original() {
 
 #[test]
 fn uniform_target_means_match_the_original() {
-    // Spec §9: heuristic mean 0.6055 uniform over the 7 Wurtz targets, v0 0.3599 over its 6,
+    // docs/chemgymrl-reference.md §9: heuristic mean 0.6055 uniform over the 7 Wurtz targets, v0 0.3599 over its 6,
     // FictReact 0.8266 over its 5.
     let wurtz = ReactionPolicy::WurtzHeuristic { n_targets: 7 };
     let mut returns = Vec::new();

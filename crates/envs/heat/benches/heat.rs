@@ -1,5 +1,5 @@
 //! Speed of the heat engine: one environment step, one MLP forward pass, and a full default
-//! evolution run (300 generations x 100 networks x 200 steps, issue 3 target: under 10 s).
+//! evolution run (300 generations x 100 networks x 200 steps, target: under 10 s).
 //!
 //! Run with `cargo bench -p gomdp-heat`.
 

@@ -88,7 +88,7 @@ fn reference_cycles_match_their_closed_forms() {
         check_cycle(CycleKind::Stirling, Some(4.0), dv, 0.279172);
         check_cycle(CycleKind::Otto, None, dv, 0.370039);
     }
-    // Spec §3 numbers of the ideal Carnot cycle.
+    // The ideal Carnot cycle's heat intake (docs/heat.md, "Reference cycles and closed forms").
     let e = engine(2e-5);
     assert!((carnot_heat_in(&e) - 0.15648992).abs() < 5e-9);
     // The authors' Q_0^* is 5 Q_in(Carnot) up to their rounding of the constants (1.7e-11 kJ).
@@ -266,7 +266,7 @@ fn pomdp_engine_scores_the_best_efficiency() {
 fn mdp_engine_budgets_and_numbers() {
     let e = engine(2e-5);
     assert!((mdp_work_ceiling(&e, THESIS_HEAT_BUDGET) - 0.312980).abs() < 5e-7);
-    // η_S Q_0^* = 0.2279863; the issue quotes 0.227985 (rounded differently, 1.3e-6 apart).
+    // η_S Q_0^* = 0.2279863; the tolerance also admits 0.227985, a value 1.3e-6 lower once quoted for it.
     assert!((mdp_stirling_work(&e, THESIS_HEAT_BUDGET) - 0.227985).abs() < 2e-6);
     // Five exact Carnot cycles spend Q_0^* exactly and make the ceiling.
     let five = ReferenceCycle::carnot(&e).unwrap().simulate(&e, 5, 2e-5);

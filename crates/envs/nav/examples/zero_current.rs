@@ -1,4 +1,4 @@
-//! The zero-current slice of the thesis-scale sweep (issue 4, item 7): every chart x start of
+//! The zero-current slice of the thesis-scale sweep (docs/nav.md, "Zero-current timeouts"): every chart x start of
 //! `SweepConfig::thesis(seed)` at w_max = 0 for each growth rate, printing the episodes that do
 //! not succeed: `cargo run --release -p gomdp-nav --example zero_current -- [SEED [CHECK LOOKAHEAD]]`,
 //! CHECK `whole` (default) or `centre` ([`gomdp_nav::CrashCheck`]), LOOKAHEAD `capped` (default)

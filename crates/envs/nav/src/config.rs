@@ -71,7 +71,7 @@ pub struct NavConfig {
 /// the grid DP's cells are valued by the moves of their centres, and beside a coast a move that
 /// lands a little off the centre's end point can fall into much worse cells. The one-step
 /// lookahead then hops between two points that each see the other's inflated V, until the move
-/// limit (issue 4: seeds 1 and 2 of `SweepConfig::thesis`, docs/nav.md).
+/// limit (seeds 1 and 2 of `SweepConfig::thesis`, docs/nav.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum StillLookahead {
     /// r_f + gamma V(e), eq. 5.2 as printed (with the zero-throttle rule of
@@ -101,7 +101,7 @@ impl StillLookahead {
 /// each cell by the moves of one representative point. With [`CrashCheck::CellCentre`] a cell can be
 /// valued by a move that is blocked from most of the cell (a path past a coast that only the
 /// centre clears), and the policy, reading that value beside the centre, can be drawn to points
-/// from which the move does not exist and cycle between them (issue 4: high chart 144 start 9 of
+/// from which the move does not exist and cycle between them (high chart 144 start 9 of
 /// `SweepConfig::thesis(0)`, docs/nav.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum CrashCheck {

@@ -17,11 +17,11 @@
 //! - **Zero throttle in still water.** Where an action does not move the submarine (M + w = 0),
 //!   each sample values it by the best move really reachable from the sample's start
 //!   ([`Scenario::action_value`]), not by gamma V read at the same point, which could stall the
-//!   agent beside a narrow passage (issue 4). The plain DP policy uses the same rule.
+//!   agent beside a narrow passage (docs/nav.md). The plain DP policy uses the same rule.
 //! - **Still-water end points.** In still water (w = 0: every decision at growth 0 or w_max = 0)
 //!   a move's end point e is credited with min(V(e), best real move from e) rather than V(e)
 //!   ([`crate::StillLookahead::Capped`], [`Scenario::action_values`]), so the lookahead cannot
-//!   hop between two points that each see the other's inflated V (issue 4). The plain DP policy
+//!   hop between two points that each see the other's inflated V (docs/nav.md). The plain DP policy
 //!   uses the same rule.
 //! - **Measurement test.** Alg. 8.7 compares the "minimal value" V_min with the measurement costs;
 //!   we read V_min as the expected loss from uncertainty, Q(p̂, 0, Ŵ, 0, a*) - max_a Q(p̂, sigma_p,

@@ -210,7 +210,7 @@ impl Scenario {
     ///
     /// Deviation: eq. 5.2 reads V at the end point for every action; for an action that stays
     /// put that is V interpolated at p from grid neighbours whose own moves may be blocked from p,
-    /// which can outvalue every feasible move there and stall the agent (issue 4, docs/nav.md).
+    /// which can outvalue every feasible move there and stall the agent (docs/nav.md).
     #[must_use]
     pub fn action_value(&self, p: [f64; 2], w: [f64; 2], a: usize, interp: Interpolation) -> f64 {
         let (m, fuel) = self.moves[a];

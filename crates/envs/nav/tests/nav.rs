@@ -1,4 +1,4 @@
-//! The checks of issue 4, item 7: physics and policy properties with fixed seeds.
+//! The chapter 5 checks (docs/nav.md): physics and policy properties with fixed seeds.
 
 use gomdp_core::{Action, Env, EnvOptions, Outcome, Registry};
 use gomdp_nav::sweep::{ShardSelection, SweepConfig, compare_densities, read_finished, run_shard, run_shards, run_sweep, summarize, summary_csv};
@@ -34,7 +34,7 @@ fn without_current_every_reachable_start_succeeds() {
     }
 }
 
-/// Regression for issue 4 (item 7, <https://github.com/gomdp/gomdp/issues/4>): on these
+/// Regression (docs/nav.md, "Zero-current timeouts"): on these
 /// thesis-scale charts (`SweepConfig::thesis(0)`, high density) the W = 0 policy used to reach a
 /// point off a cell centre beside a narrow passage where every useful move crosses land, value
 /// zero throttle as gamma V(p) and stay there until the 25-move limit. Zero throttle is now
@@ -96,7 +96,7 @@ fn thesis_start(seed: u64, chart: usize, k: usize, nav: &NavConfig) -> (Scenario
     (scn, start)
 }
 
-/// Regression for issue 4 (item 7): high chart 144 start 9 of `SweepConfig::thesis(0)`, the last
+/// Regression (docs/nav.md, "Zero-current timeouts"): high chart 144 start 9 of `SweepConfig::thesis(0)`, the last
 /// zero-current failure of the seed-0 thesis sweep. With the cell-centre crash check the grid DP
 /// put the cells of two points one move from the target although every move from the points
 /// themselves into the target clips a hazard cell, and the W = 0 policy alternated between them
@@ -143,7 +143,7 @@ fn issue_4_zero_current_never_cycles_on_cells_valued_from_their_centre() {
     }
 }
 
-/// Regression for issue 4 (item 7): high chart 27 start 5 of `SweepConfig::thesis(2)`. With the
+/// Regression (docs/nav.md, "Zero-current timeouts"): high chart 27 start 5 of `SweepConfig::thesis(2)`. With the
 /// one-step lookahead the W = 0 policy hops between two points at speed 0.2: V read bilinearly
 /// at each is well above every real move from it (a neighbouring cell's better value), so each
 /// looks like the way forward from the other. Capping the end point's V by the best real move
@@ -524,7 +524,7 @@ fn success_falls_with_island_density() {
 }
 
 /// `gomdp/NauticalNav-v0` stays registered with the cell-centre crash check it was released
-/// with; v1 draws its starts under the whole-cell check (issue 4).
+/// with; v1 draws its starts under the whole-cell check (docs/nav.md).
 #[test]
 fn nautical_nav_v0_keeps_the_cell_centre_crash_check() {
     let mut reg = Registry::new();

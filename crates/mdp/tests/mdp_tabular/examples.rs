@@ -90,7 +90,7 @@ fn separated_path_matches_its_closed_form() {
     assert!(discounted_gomdp_report(&mdp).is_generalized_gomdp());
 }
 
-/// The thesis's literal form, +1 for every arrival in Y1, breaks condition 3 (theory.md §0 item 3).
+/// The thesis's literal form, +1 for every arrival in Y1, breaks condition 3 (docs/theory-notes.md §0 item 3).
 #[test]
 fn the_positive_reward_separated_path_is_not_a_generalized_gomdp() {
     let shipped = separated_path();

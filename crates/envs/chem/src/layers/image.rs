@@ -1,4 +1,4 @@
-//! The 100-pixel layer image (the original's `separate.map_to_state`, spec §5b; thesis appendix
+//! The 100-pixel layer image (the original's `separate.map_to_state`, docs/chemgymrl-reference.md §5b; thesis appendix
 //! 8.5.2): pixel budgets per layer, then one draw per pixel, bottom to top, picking a layer in
 //! proportion to its clipped Gaussian. [`LayerState::refresh_image_reference`] is the original's
 //! loop as written; [`LayerState::refresh_image`] takes the same decisions with less arithmetic

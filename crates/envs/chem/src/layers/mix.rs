@@ -1,4 +1,4 @@
-//! The layer model's `mix` (the original's `separate.mix`, spec §5a; thesis appendix 8.5.2,
+//! The layer model's `mix` (the original's `separate.mix`, docs/chemgymrl-reference.md §5a; thesis appendix 8.5.2,
 //! eqs. 8.9-8.12): layer variances and centres after shaking or settling, and the solutes'
 //! partition between the solvents. [`LayerState::mix_reference`] is the original's code as first
 //! written; [`LayerState::mix`] computes the same bits with less work and is tested against it.
@@ -9,7 +9,7 @@ use crate::vessel::Vessel;
 
 impl LayerState {
     /// Shakes (`t < 0`) or lets the vessel settle for `t` (`t > 0`): the original's `mix` event,
-    /// `separate.mix` (spec §5a, thesis eqs. 8.9-8.12).
+    /// `separate.mix` (docs/chemgymrl-reference.md §5a, thesis eqs. 8.9-8.12).
     ///
     /// Layer variances move between the settled value v/3.5 and the mixed value V/3 along
     /// C = s_f + (s_i − s_f)·exp(−2(T/V)²) with a time-like T that advances with t scaled by the
@@ -368,7 +368,7 @@ impl LayerState {
         }
     }
 
-    /// The plain `separate.mix` as first written (spec §5a), in the original's precisions (see
+    /// The plain `separate.mix` as first written (docs/chemgymrl-reference.md §5a), in the original's precisions (see
     /// [`LayerState::mix`]): the reference [`LayerState::mix`] is tested against, every output bit
     /// for bit.
     pub fn mix_reference(&mut self, vessel: &mut Vessel, t: f64) -> Result<()> {
