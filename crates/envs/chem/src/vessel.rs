@@ -100,7 +100,7 @@ impl Portion {
     }
 
     /// The material the original's `ration()` creates when this portion enters a vessel that
-    /// lacks it (docs/chemgymrl-reference.md §1 "pour by percent", §10.5): a fresh instance of the class that keeps only
+    /// lacks it (docs/chemgymrl-reference.md §1 "pour by percent", §10 item 5): a fresh instance of the class that keeps only
     /// the instance's phase and solute/solvent flags; polarity, charge, colour and boiling point
     /// revert to the class's. A dissolved Na⁺ thus stays a liquid solute (0.856 g/cm³, not the
     /// class's solid 0.968) wherever it is poured, drained or boiled to.
@@ -676,7 +676,7 @@ mod tests {
     #[test]
     fn a_rationed_pour_keeps_phase_and_flags_so_volume_is_conserved() {
         // The original's ration() re-creates the class but copies the instance's phase and
-        // solute/solvent flags (docs/chemgymrl-reference.md §1, §10.5): a dissolved Na⁺ (liquid, 0.856 g/cm³; the class
+        // solute/solvent flags (docs/chemgymrl-reference.md §1, §10 item 5): a dissolved Na⁺ (liquid, 0.856 g/cm³; the class
         // is a solid of 0.968) keeps its volume when poured into an empty vessel, and a product
         // made a solute (5-methylundecane's class is not one) stays dissolved there.
         let cat = catalog();
