@@ -68,6 +68,7 @@ pub fn registry() -> Registry {
     gomdp_heat::register(&mut reg);
     gomdp_nav::register(&mut reg);
     gomdp_chem::register(&mut reg);
+    gomdp_classic::register(&mut reg);
     register_pomdps(&mut reg);
     reg
 }
