@@ -187,7 +187,8 @@ enum Phase {
 /// - an action outside the action space (including NaN components) is rejected before the
 ///   inner environment sees it;
 /// - a buffer of the wrong length is [`Error::BufferLength`];
-/// - after `max_episode_steps` steps the episode is truncated (unless it terminated).
+/// - after `max_episode_steps` steps the episode is truncated (unless it terminated);
+/// - `reset` of an environment whose spaces fail [`Space::validate`] is [`Error::InvalidSpace`].
 pub struct Checked<E> {
     inner: E,
     max_episode_steps: Option<u64>,
@@ -223,6 +224,7 @@ impl<E: Env> Env for Checked<E> {
     }
 
     fn reset_into(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<Info> {
+        validate_spaces(&self.inner)?;
         let expected = self.inner.observation_space().flat_dim();
         if obs.len() != expected {
             return Err(Error::BufferLength { expected, got: obs.len() });
@@ -257,4 +259,15 @@ impl<E: Env> Env for Checked<E> {
         }
         Ok(res)
     }
+}
+
+/// Checks that both spaces of `env` are non-empty sets ([`Space::validate`]), naming which one is not.
+pub(crate) fn validate_spaces(env: &(impl Env + ?Sized)) -> Result<()> {
+    for (what, space) in [("observation", env.observation_space()), ("action", env.action_space())] {
+        space.validate().map_err(|e| match e {
+            Error::InvalidSpace(message) => Error::InvalidSpace(format!("{what} space {space}: {message}")),
+            other => other,
+        })?;
+    }
+    Ok(())
 }

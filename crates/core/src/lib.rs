@@ -13,6 +13,7 @@
 //!   same-step autoreset.
 //! - [`Registry`] maps ids such as `gomdp/HeatEngine-v0` to constructors (gomdp's `gym.make`).
 //! - [`derive_seed`] and [`EnvRng`] make every random stream a pure function of one run seed.
+//! - [`write_atomic`] writes a record so that it is either complete on disk or absent.
 //!
 //! ```
 //! use gomdp_core::{Action, Env, Space, StepResult, Info, Result, EnvRng};
@@ -55,6 +56,7 @@
 mod check;
 mod env;
 mod error;
+mod fs;
 mod registry;
 mod rollout;
 mod seed;
@@ -64,6 +66,7 @@ mod vec_env;
 pub use check::{EnvReport, check_env};
 pub use env::{Action, Checked, Env, Info, InfoValue, StepResult, Transition};
 pub use error::{Error, Result};
+pub use fs::write_atomic;
 pub use registry::{EnvOptions, EnvSpec, Registry};
 pub use rollout::{Episode, Outcome, rollout};
 pub use seed::{EnvRng, derive_seed};

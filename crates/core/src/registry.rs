@@ -147,10 +147,12 @@ impl Registry {
         })
     }
 
-    /// Builds `id` with `options`, wrapped in [`Checked`] with the registered time limit.
+    /// Builds `id` with `options`, wrapped in [`Checked`] with the registered time limit; an
+    /// environment whose spaces fail [`crate::Space::validate`] is an error.
     pub fn make(&self, id: &str, options: &EnvOptions) -> Result<Box<dyn Env>> {
         let spec = self.spec(id)?;
         let env = (spec.constructor)(options)?;
+        crate::env::validate_spaces(env.as_ref())?;
         Ok(Box::new(Checked::new(env, spec.max_episode_steps)))
     }
 }

@@ -33,21 +33,67 @@ pub enum Space {
 }
 
 impl Space {
+    /// The discrete space `{0, ..., n-1}`, checking that it has at least one element.
+    pub fn discrete(n: u64) -> Result<Space> {
+        let space = Space::Discrete { n };
+        space.validate()?;
+        Ok(space)
+    }
+
+    /// The product of discrete spaces with `nvec[i]` elements each, checking every `nvec[i] >= 1`.
+    pub fn multi_discrete(nvec: Vec<u64>) -> Result<Space> {
+        let space = Space::MultiDiscrete { nvec };
+        space.validate()?;
+        Ok(space)
+    }
+
     /// A box space, checking that `low` and `high` have one length and `low <= high`.
     pub fn boxed(low: Vec<f64>, high: Vec<f64>) -> Result<Space> {
-        if low.len() != high.len() {
-            return Err(Error::InvalidSpace(format!(
-                "low has {} components, high has {}",
-                low.len(),
-                high.len()
-            )));
-        }
-        for (i, (l, h)) in low.iter().zip(&high).enumerate() {
-            if l.is_nan() || h.is_nan() || l > h {
-                return Err(Error::InvalidSpace(format!("component {i}: low {l} > high {h}")));
+        let space = Space::Box { low, high };
+        space.validate()?;
+        Ok(space)
+    }
+
+    /// Checks that this space is a non-empty set, naming the first broken rule.
+    ///
+    /// The variants' fields are public, so a space built by hand may be empty: `Discrete { n: 0 }`,
+    /// a `MultiDiscrete` component of 0, or a box with bounds of different lengths, a NaN bound,
+    /// `low > high`, `low = +inf` or `high = -inf`. The constructors ([`Space::discrete`],
+    /// [`Space::multi_discrete`], [`Space::boxed`]) call this; [`crate::Checked`], [`crate::VecEnv`]
+    /// and [`crate::Registry::make`] refuse an environment whose spaces fail it.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            Space::Discrete { n } => {
+                if *n == 0 {
+                    return Err(Error::InvalidSpace("Discrete(0) has no elements (n must be at least 1)".into()));
+                }
+                if usize::try_from(*n).is_err() {
+                    return Err(Error::InvalidSpace(format!("Discrete({n}) has more elements than usize::MAX = {}", usize::MAX)));
+                }
+            }
+            Space::MultiDiscrete { nvec } => {
+                if let Some(i) = nvec.iter().position(|n| *n == 0) {
+                    return Err(Error::InvalidSpace(format!("MultiDiscrete({nvec:?}): component {i} has no elements (each must be at least 1)")));
+                }
+                if let Some(n) = nvec.iter().find(|n| usize::try_from(**n).is_err()) {
+                    return Err(Error::InvalidSpace(format!("MultiDiscrete component {n} is above usize::MAX = {}", usize::MAX)));
+                }
+            }
+            Space::Box { low, high } => {
+                if low.len() != high.len() {
+                    return Err(Error::InvalidSpace(format!("low has {} components, high has {}", low.len(), high.len())));
+                }
+                for (i, (l, h)) in low.iter().zip(high).enumerate() {
+                    if l.is_nan() || h.is_nan() || l > h {
+                        return Err(Error::InvalidSpace(format!("component {i}: low {l} > high {h}")));
+                    }
+                    if *l == f64::INFINITY || *h == f64::NEG_INFINITY {
+                        return Err(Error::InvalidSpace(format!("component {i}: [{l}, {h}] contains no real number")));
+                    }
+                }
             }
         }
-        Ok(Space::Box { low, high })
+        Ok(())
     }
 
     /// A box of `dim` components, each in `[low, high]`.
@@ -145,16 +191,23 @@ impl Space {
 
     /// A uniformly random element. Unbounded box components are drawn from a standard normal
     /// shifted to the finite bound (or centred at 0 when both bounds are infinite), as Gymnasium does.
+    ///
+    /// Never panics: on a space that fails [`Space::validate`] it returns an action that the space
+    /// does not contain (0 for an empty discrete component, the lower bound, else the upper bound,
+    /// else 0 for a broken box component; a box's extra bounds are ignored), which
+    /// [`Space::check`] then rejects.
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Action {
+        let index = |rng: &mut R, n: u64| if n == 0 { 0 } else { rng.random_range(0..n) as usize };
         match self {
-            Space::Discrete { n } => Action::Discrete(rng.random_range(0..*n) as usize),
-            Space::MultiDiscrete { nvec } => {
-                Action::MultiDiscrete(nvec.iter().map(|n| rng.random_range(0..*n) as usize).collect())
-            }
+            Space::Discrete { n } => Action::Discrete(index(rng, *n)),
+            Space::MultiDiscrete { nvec } => Action::MultiDiscrete(nvec.iter().map(|n| index(rng, *n)).collect()),
             Space::Box { low, high } => Action::Continuous(
                 low.iter()
                     .zip(high)
                     .map(|(l, h)| {
+                        if l.is_nan() || h.is_nan() || l > h {
+                            return [*l, *h].into_iter().find(|b| !b.is_nan()).unwrap_or(0.0) as f32;
+                        }
                         let x = match (l.is_finite(), h.is_finite()) {
                             (true, true) => l + (h - l) * rng.random::<f64>(),
                             (true, false) => l + standard_exponential(rng),
@@ -233,6 +286,34 @@ mod tests {
         assert!(Space::boxed(vec![1.0], vec![0.0]).is_err());
         assert!(Space::boxed(vec![0.0, 0.0], vec![1.0]).is_err());
         assert!(Space::boxed(vec![f64::NAN], vec![1.0]).is_err());
+        assert!(Space::boxed(vec![f64::INFINITY], vec![f64::INFINITY]).is_err());
+        assert!(Space::boxed(vec![f64::NEG_INFINITY], vec![f64::NEG_INFINITY]).is_err());
+        assert!(Space::boxed(vec![f64::NEG_INFINITY], vec![f64::INFINITY]).is_ok());
+    }
+
+    /// Spaces built by hand through the public fields may be empty: they fail `validate` with a
+    /// message naming the value, and `sample` returns a non-element instead of panicking.
+    #[test]
+    fn hand_built_empty_spaces_fail_validation_and_sample_without_panicking() {
+        let broken = [
+            (Space::Discrete { n: 0 }, "Discrete(0) has no elements"),
+            (Space::MultiDiscrete { nvec: vec![3, 0] }, "component 1 has no elements"),
+            (Space::Box { low: vec![0.0, 2.0], high: vec![1.0, 1.0] }, "component 1: low 2 > high 1"),
+            (Space::Box { low: vec![f64::NAN], high: vec![1.0] }, "component 0: low NaN > high 1"),
+            (Space::Box { low: vec![0.0], high: vec![] }, "low has 1 components, high has 0"),
+            (Space::Box { low: vec![f64::INFINITY], high: vec![f64::INFINITY] }, "[inf, inf] contains no real number"),
+        ];
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        for (space, message) in &broken {
+            let err = space.validate().unwrap_err().to_string();
+            assert!(err.contains(message), "{space:?}: {err}");
+            let a = space.sample(&mut rng);
+            assert!(!space.contains(&a), "{space:?} contains its sample {a:?}");
+        }
+        assert_eq!(Space::discrete(0).unwrap_err().to_string(), "invalid space: Discrete(0) has no elements (n must be at least 1)");
+        assert!(Space::multi_discrete(vec![0]).is_err());
+        assert_eq!(Space::discrete(4).unwrap(), Space::Discrete { n: 4 });
+        assert_eq!(Space::multi_discrete(vec![2, 5]).unwrap(), Space::MultiDiscrete { nvec: vec![2, 5] });
     }
 
     #[test]

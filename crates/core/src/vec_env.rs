@@ -56,11 +56,13 @@ pub struct VecEnv {
 }
 
 impl VecEnv {
-    /// Batches `envs`, which must share their observation and action spaces.
+    /// Batches `envs`, which must share their observation and action spaces, and those spaces must
+    /// pass [`Space::validate`].
     pub fn new(envs: Vec<Box<dyn Env>>, mode: AutoresetMode) -> Result<Self> {
         let Some(first) = envs.first() else {
             return Err(Error::InvalidSpace("a VecEnv needs at least one environment".into()));
         };
+        crate::env::validate_spaces(first.as_ref())?;
         let obs_space = first.observation_space().clone();
         let act_space = first.action_space().clone();
         for (index, env) in envs.iter().enumerate().skip(1) {

@@ -152,7 +152,9 @@ fn vec_env_is_bitwise_reproducible_across_thread_counts() {
 
 #[test]
 fn vec_env_rows_match_single_envs() {
-    // Row i of a VecEnv is exactly the single env seeded with derive_seed(seed, i).
+    // Row i of a VecEnv is exactly the single env seeded with derive_seed(seed, i), step for step:
+    // observation, reward and end flags, and in next-step mode the autoreset step is the single
+    // env's reset(None) with reward 0.
     let n = 4;
     let mut venv = vec_env(n, AutoresetMode::NextStep);
     venv.reset(Some(5)).unwrap();
@@ -165,16 +167,60 @@ fn vec_env_rows_match_single_envs() {
             e
         })
         .collect();
-    for _ in 0..5 {
-        venv.step(&vec![Action::Discrete(1); n]).unwrap();
+    let mut ended = vec![false; n];
+    let (mut episodes_ended, mut rewards_seen) = (0, 0.0);
+    for step in 0..60 {
+        let actions: Vec<Action> = (0..n).map(|i| Action::Discrete((i + step) % 3 % 2)).collect();
+        venv.step(&actions).unwrap();
         for (i, e) in singles.iter_mut().enumerate() {
-            if let Ok((obs, r, ..)) = e.step(&Action::Discrete(1))
-                && venv.rewards()[i] == r
-            {
-                assert_eq!(obs, venv.observations()[2 * i..2 * i + 2]);
-            }
+            let row = &venv.observations()[2 * i..2 * i + 2];
+            let (obs, reward, term, trunc) = if ended[i] {
+                let (obs, _) = e.reset(None).unwrap();
+                (obs, 0.0, false, false)
+            } else {
+                let (obs, reward, term, trunc, _) = e.step(&actions[i]).unwrap();
+                (obs, reward, term, trunc)
+            };
+            assert_eq!(obs, row, "row {i} at step {step}");
+            assert_eq!(reward, venv.rewards()[i], "reward of row {i} at step {step}");
+            assert_eq!((term, trunc), (venv.terminated()[i], venv.truncated()[i]), "end flags of row {i} at step {step}");
+            ended[i] = term || trunc;
+            episodes_ended += usize::from(ended[i]);
+            rewards_seen += reward;
         }
     }
+    // The comparison covered autoresets and paid rewards, not only quiet steps.
+    assert!(episodes_ended >= n, "only {episodes_ended} episodes ended");
+    assert!(rewards_seen > 0.0);
+}
+
+/// A walk whose spaces are set by the test, to build environments with empty spaces.
+fn walk_with(obs_space: Space, act_space: Space) -> Walk {
+    Walk { obs_space, act_space, ..Walk::new() }
+}
+
+#[test]
+fn environments_with_empty_spaces_are_refused_everywhere() {
+    let empty_action = || walk_with(Walk::new().obs_space, Space::Discrete { n: 0 });
+    let inverted_box = || walk_with(Space::Box { low: vec![1.0, 0.0], high: vec![0.0, 1.0] }, Space::Discrete { n: 2 });
+    let mut env = Checked::new(empty_action(), None);
+    let err = env.reset(Some(0)).unwrap_err().to_string();
+    assert_eq!(err, "invalid space: action space Discrete(0): Discrete(0) has no elements (n must be at least 1)");
+    // The environment never started, so stepping is still refused as before reset.
+    assert!(matches!(env.step(&Action::Discrete(0)), Err(Error::StepBeforeReset)));
+    let err = Checked::new(inverted_box(), None).reset(Some(0)).unwrap_err().to_string();
+    assert!(err.contains("observation space") && err.contains("component 0: low 1 > high 0"), "{err}");
+
+    let err = VecEnv::new(vec![Box::new(inverted_box()), Box::new(inverted_box())], AutoresetMode::NextStep).err().unwrap().to_string();
+    assert!(err.contains("low 1 > high 0"), "{err}");
+
+    fn make_empty(_: &EnvOptions) -> Result<Box<dyn Env>> {
+        Ok(Box::new(walk_with(Walk::new().obs_space, Space::MultiDiscrete { nvec: vec![2, 0] })))
+    }
+    let mut reg = Registry::new();
+    reg.register(EnvSpec { id: "test/Empty-v0", description: "empty", max_episode_steps: None, constructor: make_empty });
+    let err = reg.make("test/Empty-v0", &EnvOptions::new()).err().unwrap().to_string();
+    assert!(err.contains("component 1 has no elements"), "{err}");
 }
 
 #[test]
