@@ -22,6 +22,22 @@ pub enum Boundary {
     Periodic,
 }
 
+/// Most cells a grid may have (2^26, about 67 million): every constructor and reader checks
+/// `width x height` against it, with checked arithmetic, before allocating anything, so a crafted
+/// header such as `P2 4294967296 4294967296 255` is an error instead of an abort.
+pub const MAX_GRID_CELLS: usize = 1 << 26;
+
+/// `width x height` when it is at least 1 and at most [`MAX_GRID_CELLS`].
+fn cell_count(width: usize, height: usize) -> Result<usize> {
+    if width == 0 || height == 0 {
+        return Err(Error::InvalidGrid(format!("grid must be at least 1 x 1, got {width} x {height}")));
+    }
+    match width.checked_mul(height) {
+        Some(n) if n <= MAX_GRID_CELLS => Ok(n),
+        _ => Err(Error::InvalidGrid(format!("a {width} x {height} grid has more cells than the limit {MAX_GRID_CELLS}"))),
+    }
+}
+
 /// A `width x height` grid of free (navigable) and blocked cells; cell `(x, y)` has index `y * width + x`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct OccupancyGrid {
@@ -33,10 +49,7 @@ pub struct OccupancyGrid {
 impl OccupancyGrid {
     /// Builds a grid from a row-major free mask (`free[y * width + x]`).
     pub fn new(width: usize, height: usize, free: Vec<bool>) -> Result<Self> {
-        if width == 0 || height == 0 {
-            return Err(Error::InvalidGrid(format!("grid must be at least 1 x 1, got {width} x {height}")));
-        }
-        if free.len() != width * height {
+        if free.len() != cell_count(width, height)? {
             return Err(Error::InvalidGrid(format!("{} cells for a {width} x {height} grid", free.len())));
         }
         Ok(OccupancyGrid { width, height, free })
@@ -44,7 +57,7 @@ impl OccupancyGrid {
 
     /// An obstacle-free grid.
     pub fn open(width: usize, height: usize) -> Result<Self> {
-        OccupancyGrid::new(width, height, vec![true; width * height])
+        OccupancyGrid::new(width, height, vec![true; cell_count(width, height)?])
     }
 
     /// Samples a membership oracle `chi(x, y) -> bool` (thesis Algorithm 8.1, line 4): cell `(i, j)`
@@ -65,7 +78,7 @@ impl OccupancyGrid {
             return Err(Error::InvalidGrid(format!("grid step must be positive, got {step}")));
         }
         let samples = samples.max(1);
-        let mut free = vec![false; width * height];
+        let mut free = vec![false; cell_count(width, height)?];
         for j in 0..height {
             for i in 0..width {
                 let mut hit = false;
@@ -170,7 +183,7 @@ impl OccupancyGrid {
         if max == 0 || max > 65535 {
             return Err(Error::InvalidGrid(format!("PGM maximum value {max} outside 1..=65535")));
         }
-        let n = width * height;
+        let n = cell_count(width, height)?;
         let pixels: Vec<usize> = if bytes.starts_with(b"P5") {
             let data = &bytes[(pos + 1).min(bytes.len())..];
             let per = if max < 256 { 1 } else { 2 };
@@ -319,6 +332,26 @@ mod tests {
         assert_eq!(g.free_mask(), &[false, true, false]);
         assert!(OccupancyGrid::parse_pgm(b"P5 3 1 255\n\x00").is_err());
         assert!(OccupancyGrid::parse_pgm(b"P2 x").is_err());
+    }
+
+    /// A 33-byte PGM whose header claims 2^32 x 2^32 pixels: the product wraps to 0 in unchecked
+    /// 64-bit arithmetic, and the grid would then fail later with an abort.
+    #[test]
+    fn a_pgm_header_beyond_the_cell_limit_is_an_error_naming_both() {
+        let crafted = b"P2 4294967296 4294967296 255
+0 0
+";
+        assert_eq!(crafted.len(), 33);
+        let err = OccupancyGrid::parse_pgm(crafted).unwrap_err().to_string();
+        assert_eq!(err, format!("invalid grid: a 4294967296 x 4294967296 grid has more cells than the limit {MAX_GRID_CELLS}"));
+        // Just above the limit, with a product that does not wrap, is refused before allocating.
+        let big = format!("P5 {} 2 255\n", MAX_GRID_CELLS / 2 + 1);
+        assert!(OccupancyGrid::parse_pgm(big.as_bytes()).unwrap_err().to_string().contains("more cells than the limit"));
+        assert!(OccupancyGrid::open(1 << 20, 1 << 20).is_err());
+        assert!(OccupancyGrid::open(0, 3).unwrap_err().to_string().contains("at least 1 x 1"));
+        assert!(OccupancyGrid::from_oracle(usize::MAX, 2, (0.0, 0.0), 1.0, 1, |_, _| true).is_err());
+        // At the limit's scale a small grid still reads.
+        assert_eq!(OccupancyGrid::open(8, 8).unwrap().n_free(), 64);
     }
 
     #[test]

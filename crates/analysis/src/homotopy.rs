@@ -363,10 +363,16 @@ pub fn geodesic_classes(
     Ok(out)
 }
 
+/// Longest path-length bound [`length_bounded_classes`] accepts (2^16 edges): the search's cost
+/// grows with the bound (words get longer, pruning weaker), and a bound far beyond any grid's
+/// scale would search until the state limit with nothing to show.
+pub const MAX_PATH_LENGTH: u32 = 1 << 16;
+
 /// Length-bounded classes N_ℓ(s, t) (theory.md §8): every homotopy class whose shortest
 /// representative has at most `max_len` edges, by breadth-first search over (cell, reduced word)
 /// states pruned by `depth + d(cell, t) <= max_len`; one shortest representative per class, sorted by
-/// length. Errors with [`Error::TooLarge`] beyond `state_limit` states.
+/// length. Errors with [`Error::TooLarge`] beyond `state_limit` states or when `max_len` is above
+/// [`MAX_PATH_LENGTH`].
 pub fn length_bounded_classes(
     complex: &CubicalComplex,
     labeling: &PathLabeling,
@@ -375,6 +381,9 @@ pub fn length_bounded_classes(
     max_len: u32,
     state_limit: usize,
 ) -> Result<Vec<PathClass>> {
+    if max_len > MAX_PATH_LENGTH {
+        return Err(Error::TooLarge { what: "the path length bound".into(), size: max_len.to_string(), limit: MAX_PATH_LENGTH.to_string() });
+    }
     let d_t = ShortestPathDag::new(complex, target)?;
     if !complex.is_vertex(source) {
         let (x, y) = complex.grid().coords(source);

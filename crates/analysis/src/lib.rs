@@ -55,10 +55,10 @@ pub use empirical::{
     mdp_failure_probability, pomdp_failure_monte_carlo, regularized_beta,
 };
 pub use error::{Error, Result};
-pub use grid::{Boundary, OccupancyGrid};
+pub use grid::{Boundary, MAX_GRID_CELLS, OccupancyGrid};
 pub use homotopy::{
-    ClassWord, PathClass, PathLabeling, WordConvention, are_homotopic_by_flips, face_flips, flip_classes, geodesic_classes,
-    length_bounded_classes, push_letter,
+    ClassWord, MAX_PATH_LENGTH, PathClass, PathLabeling, WordConvention, are_homotopic_by_flips, face_flips, flip_classes,
+    geodesic_classes, length_bounded_classes, push_letter,
 };
 pub use separated_path::{RewardForm, SeparatedPathModel, gomdp_form_note};
 pub use paths::{GridPath, ShortestPathDag, UNREACHABLE, binomial};

@@ -35,3 +35,18 @@ fn bad_files_give_clear_errors() {
     let err = OccupancyGrid::read(&data("missing.txt")).unwrap_err().to_string();
     assert!(err.contains("missing.txt"), "{err}");
 }
+
+/// `gomdp analyze paths --max-len 1000000000` used to search until the state limit with no
+/// output; a bound above the documented maximum is refused at once, naming both numbers.
+#[test]
+fn a_path_length_bound_beyond_the_limit_is_refused() {
+    let grid = OccupancyGrid::read(&data("three_holes.txt")).unwrap();
+    let k = CubicalComplex::new(grid, Boundary::Planar).unwrap();
+    let lab = PathLabeling::new(&k).unwrap();
+    let (s, t) = (k.grid().index(0, 0), k.grid().index(6, 4));
+    let err = length_bounded_classes(&k, &lab, s, t, 1_000_000_000, 1_000_000).unwrap_err().to_string();
+    assert_eq!(err, format!("the path length bound is 1000000000, above the limit {}", gomdp_analysis::MAX_PATH_LENGTH));
+    // The limit itself is accepted; here it finds more classes than the bound 16 and stops at the state limit.
+    let err = length_bounded_classes(&k, &lab, s, t, gomdp_analysis::MAX_PATH_LENGTH, 10_000).unwrap_err().to_string();
+    assert!(err.contains("search states"), "{err}");
+}

@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::model::{DiscountedMdp, FiniteHorizonMdp, RewardModel};
+use crate::reader::{Problem, Sizes, names_problem, read_text, size_problems};
 use crate::sparse::SparseMatrix;
 use crate::validate::Finding;
 
@@ -232,7 +233,7 @@ pub fn read_model(path: &Path) -> Result<ModelDocument> {
 /// Reads, parses and validates a model file, returning every finding; a file that cannot be read
 /// or parsed is an [`Error::ModelFile`] naming the path.
 pub fn check_model_path(path: &Path) -> Result<ModelCheck> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::ModelFile { path: path.display().to_string(), message: e.to_string() })?;
+    let text = read_text(path).map_err(|message| Error::ModelFile { path: path.display().to_string(), message })?;
     check_model_text(&text, FileSyntax::from_path(path)).map_err(|e| match e {
         Error::ModelFile { message, .. } => Error::ModelFile { path: path.display().to_string(), message },
         other => other,
@@ -255,14 +256,14 @@ pub fn check_model_file(file: &MdpFile) -> ModelCheck {
     }
     let n_states = file.n_states;
     let n_actions = file.n_actions;
-    if n_states == 0 {
-        findings.push(Finding::new("n_states", "0, expected at least 1"));
-    }
-    if n_actions == 0 {
-        findings.push(Finding::new("n_actions", "0, expected at least 1"));
-    }
-    check_names(file.state_names.as_deref(), n_states, "state_names", &mut findings);
-    check_names(file.action_names.as_deref(), n_actions, "action_names", &mut findings);
+    // Sizes are checked before anything sized by them is built (see `crate::reader`).
+    let size_findings = size_problems(Sizes { n_states, n_actions, n_observations: None, horizon: file.horizon });
+    let sizes_ok = size_findings.is_empty();
+    let problems = size_findings
+        .into_iter()
+        .chain(names_problem(file.state_names.as_deref(), "state_names", n_states))
+        .chain(names_problem(file.action_names.as_deref(), "action_names", n_actions));
+    findings.extend(problems.map(|Problem { field, value, expected }| Finding::new(field, format!("{value}, expected {expected}"))));
     let discounted = match file.kind.as_str() {
         KIND_DISCOUNTED_MDP => true,
         KIND_FINITE_HORIZON_MDP => false,
@@ -275,7 +276,7 @@ pub fn check_model_file(file: &MdpFile) -> ModelCheck {
             return ModelCheck { findings, document: None };
         }
     };
-    if n_states == 0 || n_actions == 0 {
+    if !sizes_ok {
         return ModelCheck { findings, document: None };
     }
     let mut model = if discounted { build_discounted(file, &mut findings) } else { build_finite_horizon(file, &mut findings) };
@@ -427,14 +428,6 @@ pub(crate) fn matrices_from_spec<'a>(
         }
     }
     ok.then_some(out)
-}
-
-fn check_names(names: Option<&[String]>, expected: usize, field: &str, findings: &mut Vec<Finding>) {
-    if let Some(names) = names
-        && names.len() != expected
-    {
-        findings.push(Finding::new(field, format!("{} names, expected {expected}", names.len())));
-    }
 }
 
 fn push_model_error(err: Error, findings: &mut Vec<Finding>) {
@@ -626,6 +619,28 @@ mod tests {
         let no_rewards = check_model_text(&format!(r#"{{{head}, "transitions": [[[1.0]]], "terminal_reward": [3.0]}}"#), FileSyntax::Json).unwrap();
         let TabularModel::FiniteHorizon(m) = no_rewards.document.unwrap().model else { panic!("kind") };
         assert_eq!((m.expected_reward(0, 0, 1), m.terminal_reward(0)), (0.0, 3.0));
+    }
+
+    /// The MDP reader applies the same size limits as the POMDP reader, before allocating.
+    #[test]
+    fn crafted_sizes_are_findings_not_allocations() {
+        let discounted = |n_states: &str| {
+            format!(
+                r#"{{"format_version": 1, "kind": "discounted_mdp", "n_states": {n_states}, "n_actions": 1, "discount": 0.9,
+                "transitions": [[[1.0]]], "rewards": {{"state_action": [[0.0]]}}}}"#
+            )
+        };
+        assert_eq!(findings(&discounted("1000000000000000")), ["n_states: 1000000000000000, expected at most 16777216 (the reader's limit)"]);
+        // Within the limit but with one row in the file: a shape finding, no per-state tables.
+        assert!(findings(&discounted("16777216"))[0].starts_with("transitions[action 0]: 1 rows, expected n_states = 16777216"));
+        let err = check_model_text(&discounted("1e15"), FileSyntax::Json).unwrap_err().to_string();
+        assert!(err.contains("invalid type: floating point `1000000000000000.0`, expected usize"), "{err}");
+        let finite = r#"{"format_version": 1, "kind": "finite_horizon_mdp", "n_states": 1000, "n_actions": 1, "horizon": 1000000,
+            "transitions": [[[1.0]]]}"#;
+        assert_eq!(
+            findings(finite),
+            [format!("(horizon + 1) x n_states: 1000001 x 1000 = 1000001000, expected at most {} entries (the reader's limit)", crate::MAX_TABLE_ENTRIES)]
+        );
     }
 
     #[test]

@@ -358,3 +358,18 @@ fn pomdp_env_runs_tiger_and_the_exact_policy_earns_its_value() {
     assert_eq!(obs.iter().sum::<f32>(), 1.0);
     assert!(env.step(&Action::Discrete(3)).is_err());
 }
+
+/// `gomdp pomdp solve examples/tiger.json --horizon 100000000000000` used to clone the stage once
+/// per epoch and wrap `γ^t` past `i32::MAX`: the truncation names the horizon and the limit.
+#[test]
+fn truncating_beyond_the_horizon_limit_is_an_error_naming_both() {
+    let err = tiger().truncated(100_000_000_000_000).unwrap_err().to_string();
+    assert_eq!(err, format!("invalid solver option: horizon 100000000000000 is above the limit {}", gomdp_mdp::MAX_HORIZON));
+    assert!(tiger().truncated(gomdp_mdp::MAX_HORIZON + 1).is_err());
+    // A long truncation within the limit is built, with γ^t folded in exactly.
+    let m = tiger();
+    let long = m.truncated(2000).unwrap();
+    assert_eq!(long.horizon(), 2000);
+    let t = 1999;
+    assert_eq!(long.stage(t).reward(LISTEN)[0], m.stage().reward(LISTEN)[0] * m.discount().powi(t as i32));
+}

@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::format::{FORMAT_VERSION, FileSyntax, RewardSpec, RowProblem, RowSpec, matrices_from_spec, rows_to_spec};
 use crate::pomdp::model::{DiscountedPomdp, FiniteHorizonPomdp, Labels, PomdpStage, check_distribution};
+use crate::reader::{Sizes, holds_rows, names_problem, read_text, size_problems};
 use crate::sparse::SparseMatrix;
 
 /// Kind tag of discounted POMDP files.
@@ -95,8 +96,7 @@ pub struct PomdpFile {
 impl Pomdp {
     /// Reads a model file (TOML for a `.toml` extension, JSON otherwise).
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::PomdpFile { path: path.display().to_string(), message: e.to_string() })?;
+        let text = read_text(path).map_err(|message| Error::PomdpFile { path: path.display().to_string(), message })?;
         Pomdp::from_text(&text, FileSyntax::from_path(path)).map_err(|e| match e {
             Error::PomdpFile { message, .. } => Error::PomdpFile { path: path.display().to_string(), message },
             other => other,
@@ -131,19 +131,44 @@ impl Pomdp {
                 return Err(Error::InvalidPomdp(findings));
             }
         };
-        for (n, field) in [(file.n_states, "n_states"), (file.n_actions, "n_actions"), (file.n_observations, "n_observations")] {
-            if n == 0 {
-                findings.push(format!("{field} is 0, expected at least 1"));
-            }
-        }
-        let labels = Labels {
-            states: names(file.state_names.as_deref(), file.n_states, "state_names", &mut findings),
-            actions: names(file.action_names.as_deref(), file.n_actions, "action_names", &mut findings),
-            observations: names(file.observation_names.as_deref(), file.n_observations, "observation_names", &mut findings),
+        // Sizes are checked before anything sized by them is built (see `crate::reader`).
+        let sizes = Sizes {
+            n_states: file.n_states,
+            n_actions: file.n_actions,
+            n_observations: Some(file.n_observations),
+            horizon: file.horizon.filter(|_| !discounted),
         };
+        findings.extend(size_problems(sizes).into_iter().map(|p| format!("{} is {}, expected {}", p.field, p.value, p.expected)));
+        for (given, field, n) in [
+            (file.state_names.as_deref(), "state_names", file.n_states),
+            (file.action_names.as_deref(), "action_names", file.n_actions),
+            (file.observation_names.as_deref(), "observation_names", file.n_observations),
+        ] {
+            findings.extend(names_problem(given, field, n).map(|p| format!("{field} has {}, expected {}", p.value, p.expected)));
+        }
         if !findings.is_empty() {
             return Err(Error::InvalidPomdp(findings));
         }
+        let actions = names(file.action_names.as_deref(), file.n_actions);
+        // Per-state tables (default names, the uniform belief, zero terminal rewards) are allocated
+        // only once the transitions prove the file holds one row per state and action.
+        let first_transitions = file.transitions.as_deref().or_else(|| file.transitions_by_time.as_deref().and_then(<[_]>::first).map(Vec::as_slice));
+        if !holds_rows(first_transitions, file.n_actions, file.n_states) {
+            let labels = Labels { states: Vec::new(), actions, observations: Vec::new() };
+            match first_transitions {
+                Some(rows) => {
+                    let name = if file.transitions.is_some() { "transitions" } else { "t = 0: transitions" };
+                    matrices(rows, file.n_states, file.n_states, name, &labels, &mut findings);
+                }
+                None => findings.push("transitions is missing".into()),
+            }
+            return Err(Error::InvalidPomdp(findings));
+        }
+        let labels = Labels {
+            states: names(file.state_names.as_deref(), file.n_states),
+            actions,
+            observations: names(file.observation_names.as_deref(), file.n_observations),
+        };
         let n_states = file.n_states;
         let initial_belief = file.initial_belief.clone().unwrap_or_else(|| vec![1.0 / n_states as f64; n_states]);
         // Checked here too (not only by the model constructors) so that they are reported together
@@ -333,15 +358,9 @@ impl Pomdp {
     }
 }
 
-fn names(given: Option<&[String]>, n: usize, field: &str, findings: &mut Vec<String>) -> Vec<String> {
-    match given {
-        Some(list) if list.len() == n => list.to_vec(),
-        Some(list) => {
-            findings.push(format!("{field} has {} names, expected {n}", list.len()));
-            Vec::new()
-        }
-        None => (0..n).map(|i| i.to_string()).collect(),
-    }
+/// The given names (their count already checked), or `"0"`, `"1"`, ... when absent.
+fn names(given: Option<&[String]>, n: usize) -> Vec<String> {
+    given.map_or_else(|| (0..n).map(|i| i.to_string()).collect(), <[String]>::to_vec)
 }
 
 /// Converts `rows[a][r]` into one `n_rows x n_cols` matrix per action, reporting shapes and
@@ -461,6 +480,37 @@ mod tests {
         );
         let actions = format!(r#"{{{head}, "transitions": [[[1.0, 0.0], [0.0, 1.0]], []], "observation_model": [[[1.0, 0.0], [0.0, 1.0]]]}}"#);
         assert_eq!(findings(&actions), ["transitions has 2 entries, expected one per action (1)"]);
+    }
+
+    /// A header may claim any size: the claim is checked against the documented limits before
+    /// anything is allocated, and a claim within them must be backed by rows in the file.
+    #[test]
+    fn crafted_sizes_are_findings_not_allocations() {
+        let with = |n_states: &str, rest: &str| {
+            format!(
+                r#"{{"format_version": 1, "kind": "discounted_pomdp", "n_states": {n_states}, "n_actions": 1, "n_observations": 1,
+                "discount": 0.9, "rewards": {{"state_action": [[0.0]]}}, "observation_model": [[[1.0]]]{rest}}}"#
+            )
+        };
+        assert_eq!(
+            findings(&with("1000000000000000", r#", "transitions": [[[1.0]]]"#)),
+            ["n_states is 1000000000000000, expected at most 16777216 (the reader's limit)"]
+        );
+        // Within the limit but with one row in the file: a shape finding, no per-state tables.
+        assert_eq!(
+            findings(&with("16777216", r#", "transitions": [[[1.0]]]"#)),
+            ["transitions[action 0] has 1 rows, expected 16777216"]
+        );
+        assert_eq!(findings(&with("16777216", "")), ["transitions is missing"]);
+        // A float is not a count: a parse error naming the field's type.
+        let err = Pomdp::from_json_str(&with("1e15", r#", "transitions": [[[1.0]]]"#)).unwrap_err().to_string();
+        assert!(err.contains("invalid type: floating point `1000000000000000.0`, expected usize"), "{err}");
+        let toml = "format_version = 1\nkind = \"discounted_pomdp\"\nn_states = 1e15\nn_actions = 1\nn_observations = 1\n";
+        assert!(Pomdp::from_text(toml, FileSyntax::Toml).is_err());
+        // A finite horizon beyond the limit.
+        let long = r#"{"format_version": 1, "kind": "finite_horizon_pomdp", "n_states": 1, "n_actions": 1, "n_observations": 1,
+            "horizon": 100000000000000, "transitions": [[[1.0]]], "observation_model": [[[1.0]]], "rewards": {"state_action": [[0.0]]}}"#;
+        assert_eq!(findings(long), [format!("horizon is 100000000000000, expected at most {} (the reader's limit)", crate::MAX_HORIZON)]);
     }
 
     #[test]

@@ -457,11 +457,27 @@ impl DiscountedPomdp {
     ///
     /// Deviation: discounting is folded into the rewards, `r_t(s, a) = γ^t r(s, a)`, so the
     /// finite-horizon solvers (which do not discount) return the `horizon`-step discounted value.
+    ///
+    /// Each epoch gets its own copy of the stage, so `horizon` is at most
+    /// [`crate::MAX_HORIZON`] and `horizon` copies at most [`crate::MAX_TABLE_ENTRIES`] numbers;
+    /// a longer horizon is [`Error::InvalidConfig`] naming the value and the limit.
     pub fn truncated(&self, horizon: usize) -> Result<FiniteHorizonPomdp> {
+        if horizon > crate::MAX_HORIZON {
+            return Err(Error::InvalidConfig(format!("horizon {horizon} is above the limit {}", crate::MAX_HORIZON)));
+        }
+        let per_stage = self.stage.rewards.len()
+            + (0..self.n_actions()).map(|a| self.stage.transition(a).nnz() + self.stage.observation(a).nnz()).sum::<usize>();
+        if horizon.checked_mul(per_stage).is_none_or(|n| n > crate::MAX_TABLE_ENTRIES) {
+            return Err(Error::InvalidConfig(format!(
+                "horizon {horizon} would store {horizon} copies of a stage of {per_stage} numbers, above the limit {} in all",
+                crate::MAX_TABLE_ENTRIES
+            )));
+        }
         let stages = (0..horizon.max(1))
             .map(|t| {
                 let mut stage = self.stage.clone();
-                let scale = self.discount.powi(t as i32);
+                // `t <= MAX_HORIZON < i32::MAX`, checked above.
+                let scale = self.discount.powi(i32::try_from(t).unwrap_or(i32::MAX));
                 stage.rewards.iter_mut().for_each(|r| *r *= scale);
                 stage
             })

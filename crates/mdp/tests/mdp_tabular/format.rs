@@ -128,5 +128,8 @@ fn a_missing_file_names_its_path() {
 fn absurd_sizes_are_findings_not_allocations() {
     let text = r#"{"format_version": 1, "kind": "finite_horizon_mdp", "n_states": 1000000000000000, "n_actions": 1, "horizon": 1,
         "transitions": [[[1.0]]]}"#;
-    check(text, &["transitions[action 0]: 1 rows, expected n_states = 1000000000000000"]);
+    check(text, &["n_states: 1000000000000000, expected at most 16777216 (the reader's limit)"]);
+    // Within the limit, the rows must be in the file before anything of that size is built.
+    let text = text.replace("1000000000000000", "16777216");
+    check(&text, &["transitions[action 0]: 1 rows, expected n_states = 16777216"]);
 }
