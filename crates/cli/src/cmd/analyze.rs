@@ -526,7 +526,7 @@ fn write_model(path: &Path, model: &SeparatedPathModel, form: Form) -> anyhow::R
         state_names: None,
         action_names: None,
     };
-    std::fs::write(path, gomdp_mdp::model_to_json(&doc)?).with_context(|| format!("writing {}", path.display()))?;
+    gomdp_core::write_atomic(path, gomdp_mdp::model_to_json(&doc)?.as_bytes()).with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }
 

@@ -230,6 +230,7 @@ impl DataName {
 
 fn run_episodes(args: &RunArgs) -> anyhow::Result<()> {
     anyhow::ensure!(args.episodes > 0, "the number of episodes must be positive");
+    anyhow::ensure!(args.seed.checked_add(args.episodes - 1).is_some(), "--seed {} with --episodes {} runs past the largest seed {}: episode k resets with seed SEED + k", args.seed, args.episodes, u64::MAX);
     match bench_id(&args.env)? {
         BenchId::Lab(lab) => return run_lab_episodes(args, lab),
         BenchId::Reaction => {
@@ -267,7 +268,7 @@ fn run_episodes(args: &RunArgs) -> anyhow::Result<()> {
         bar.inc(1);
     }
     bar.finish_and_clear();
-    println!("{} with the {:?} policy, data set {}, seeds {}..{}", args.env, args.policy, args.data.data_set().name(), args.seed, args.seed + args.episodes - 1);
+    println!("{} with the {:?} policy, data set {}, seeds {}..{}", args.env, args.policy, args.data.data_set().name(), args.seed, args.seed + (args.episodes - 1));
     println!("{:<26} {:>8} {:>12} {:>12} {:>12}", "target", "episodes", "mean return", "min", "max");
     let mut all = Vec::new();
     for (target, returns) in &per_target {

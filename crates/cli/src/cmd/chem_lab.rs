@@ -214,6 +214,7 @@ fn workflow(args: &WorkflowArgs) -> anyhow::Result<()> {
 /// extract|distill`, and of `gomdp chem run` on a lab bench).
 pub fn run_bench_episodes(run: &LabRun<'_>) -> anyhow::Result<()> {
     anyhow::ensure!(run.episodes > 0, "the number of episodes must be positive");
+    anyhow::ensure!(run.seed.checked_add(run.episodes - 1).is_some(), "--seed {} with --episodes {} runs past the largest seed {}: episode k resets with seed SEED + k", run.seed, run.episodes, u64::MAX);
     let data_set = run.data.data_set();
     let mut bench = run.bench.build(data_set)?;
     let name = run.bench.id();
@@ -256,7 +257,7 @@ pub fn run_bench_episodes(run: &LabRun<'_>) -> anyhow::Result<()> {
         (None, LabPolicy::Random) => "Random".to_owned(),
         (None, LabPolicy::OriginalRandom) => "the original's random actions".to_owned(),
     };
-    println!("{name} with {policy}, data set {}, seeds {}..{}", data_set.name(), run.seed, run.seed + run.episodes - 1);
+    println!("{name} with {policy}, data set {}, seeds {}..{}", data_set.name(), run.seed, run.seed + (run.episodes - 1));
     println!("{:<26} {:>8} {:>12} {:>12} {:>12}", "target", "episodes", "mean return", "min", "max");
     let mut all = Vec::new();
     for (target, returns) in &per_target {

@@ -1,7 +1,7 @@
 //! `gomdp pomdp`: solve POMDP model files (thesis §2.4) and write alpha-vectors as JSON.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
@@ -210,7 +210,7 @@ fn run_solve(args: SolveArgs) -> anyhow::Result<()> {
     let text = serde_json::to_string_pretty(&file)? + "\n";
     match &args.out {
         Some(path) => {
-            write_atomic(path, &text)?;
+            gomdp_core::write_atomic(path, text.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
             println!(
                 "{}: V(initial belief) = {:.6} ({}, {} alpha-vectors, {} iterations{})",
                 args.model.display(),
@@ -327,10 +327,3 @@ impl SolveProgress {
     }
 }
 
-/// Writes `text` to `path` through a temporary file and a rename.
-fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, text).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))?;
-    Ok(())
-}

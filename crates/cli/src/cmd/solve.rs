@@ -1,7 +1,7 @@
 //! `gomdp solve` (exact solvers of thesis §2.2) and `gomdp check` (validation and the
 //! generalized-GOMDP report of thesis §3.2) for tabular MDP model files.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
@@ -225,7 +225,7 @@ pub fn run_solve(args: SolveArgs) -> anyhow::Result<()> {
     let file = SolutionFile { seconds: start.elapsed().as_secs_f64(), ..file };
     let text = one_field_per_line(&serde_json::to_value(&file)?)?;
     match &args.out {
-        Some(path) => write_atomic(path, &text)?,
+        Some(path) => gomdp_core::write_atomic(path, text.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?,
         None => {
             use std::io::Write;
             std::io::stdout().lock().write_all(text.as_bytes())?;
@@ -327,16 +327,11 @@ fn one_field_per_line(value: &serde_json::Value) -> anyhow::Result<String> {
     Ok(format!("{{\n{}\n}}\n", fields.join(",\n")))
 }
 
-/// Writes `text` to `path` through a temporary file and a rename.
-fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, text).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))?;
-    Ok(())
-}
 
 #[cfg(test)]
 mod tests {
+    use std::path::Path;
+
     use super::*;
 
     fn solve_to_json(method: Method, compact: bool, eliminate_actions: bool, dir: &Path) -> serde_json::Value {
