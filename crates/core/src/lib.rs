@@ -14,6 +14,7 @@
 //! - [`Registry`] maps ids such as `gomdp/HeatEngine-v0` to constructors (gomdp's `gym.make`).
 //! - [`derive_seed`] and [`EnvRng`] make every random stream a pure function of one run seed;
 //!   [`NumpyGenerator`] is numpy's `default_rng(seed)`, for ports that must draw what Gymnasium draws.
+//! - [`write_atomic`] writes a record so that it is either complete on disk or absent.
 //!
 //! ```
 //! use gomdp_core::{Action, Env, Space, StepResult, Info, Result, EnvRng};
@@ -57,6 +58,7 @@ mod check;
 mod env;
 mod error;
 mod numpy_rng;
+mod fs;
 mod registry;
 mod rollout;
 mod seed;
@@ -67,6 +69,7 @@ pub use check::{EnvReport, check_env};
 pub use env::{Action, Checked, Env, Info, InfoValue, StepResult, Transition};
 pub use error::{Error, Result};
 pub use numpy_rng::NumpyGenerator;
+pub use fs::write_atomic;
 pub use registry::{EnvOptions, EnvSpec, Registry};
 pub use rollout::{Episode, Outcome, rollout};
 pub use seed::{EnvRng, derive_seed};
