@@ -35,6 +35,7 @@ pub fn registry() -> Registry {
     gomdp_heat::register(&mut reg);
     gomdp_nav::register(&mut reg);
     gomdp_chem::register(&mut reg);
+    gomdp_classic::register(&mut reg);
     reg.register(EnvSpec {
         id: "gomdp/Tiger-v0",
         description: "the Tiger POMDP (Kaelbling et al. 1998), thesis §2.4",
