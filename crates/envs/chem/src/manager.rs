@@ -128,6 +128,11 @@ impl LabManager {
         if config.slots == 0 || config.max_steps == 0 {
             return Err(Error::Config(format!("lab manager needs slots ≥ 1 and max_steps ≥ 1, got {} and {}", config.slots, config.max_steps)));
         }
+        // Checked before the spaces and slots are allocated: a huge count must be an error, not an
+        // allocation failure that aborts the process.
+        if config.slots > MAX_SLOTS {
+            return Err(Error::Config(format!("lab manager takes at most {MAX_SLOTS} slots, got {}", config.slots)));
+        }
         for (name, cost) in [("bench_cost", config.bench_cost), ("measure_cost", config.measure_cost)] {
             if !(cost.is_finite() && cost >= 0.0) {
                 return Err(Error::Config(format!("{name} must be a finite non-negative number, got {cost}")));
@@ -323,6 +328,9 @@ fn make_manager(options: &gomdp_core::EnvOptions) -> gomdp_core::Result<Box<dyn 
     };
     Ok(Box::new(LabManager::new(&config).map_err(|e| option_err(id, e))?))
 }
+
+/// The most vessel slots a lab manager takes (its observation has `SLOT_FEATURES` values per slot).
+pub const MAX_SLOTS: usize = 1024;
 
 /// Ids of the part-2 environments: extraction, distillation and the lab manager.
 pub const LAB_ENV_IDS: [&str; 4] = ["gomdp/GenWurtzExtract-v2", "gomdp/WaterOilExtract-v0", "gomdp/GenWurtzDistill-v2", "gomdp/LabManager-v0"];
