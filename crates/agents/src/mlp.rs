@@ -1,9 +1,11 @@
 //! A small hand-written f32 multilayer perceptron: observation -> one tanh hidden layer -> one
 //! output per action, forward pass only (thesis figure 4.1 b).
 //!
-//! At this size a framework costs ten times the arithmetic (spec/ecosystem.md §1), so the forward
-//! pass is written out: the input layer runs input-major so the hidden loop vectorises, tanh is a
-//! rational approximation that vectorises, and the output dot products use eight accumulators.
+//! At this size a framework costs about ten times the arithmetic (a batch-1 forward pass of a
+//! 2x64 network takes under 1 us written out and about 8 us in candle; `cargo bench -p gomdp-nn
+//! --bench mlp` measures both), so the forward pass is written out: the input layer runs
+//! input-major so the hidden loop vectorises, tanh is a rational approximation that vectorises,
+//! and the output dot products use eight accumulators.
 
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;

@@ -18,8 +18,8 @@ const FORBIDDEN: [&str; 6] = [
 ];
 
 /// Known citations in files that other work owns and has not yet rewritten: (path, text).
-/// Each must still occur (so the entry is removed once it is fixed); FIXME: rewrite them.
-const PENDING: [(&str, &str); 1] = [("crates/agents/src/mlp.rs", concat!("spec", "/ecosystem.md"))];
+/// Each must still occur (so the entry is removed once it is fixed). Empty today.
+const PENDING: [(&str, &str); 0] = [];
 
 fn source_files(dir: &Path, out: &mut Vec<PathBuf>) {
     let Ok(entries) = std::fs::read_dir(dir) else { return };
