@@ -1,13 +1,13 @@
 //! Density trend of §5.5 with chart-level confidence intervals, read from a finished (or
 //! partly finished) sweep directory:
-//! `cargo run --release -p gomdp-nav --example density_trend -- nav-sweep`.
+//! `cargo run --release -p gomdp-experiments --example density_trend -- nav-sweep`.
 //!
 //! For each pre-specified slice of the (w_max, growth) grid it prints each class's mean
 //! per-chart rate, the difference low - high with its 95 % interval and Welch z, and the charts
 //! per class a two-class comparison would need to detect that difference one-sided at 5 % with
 //! 80 % power, n = (1.645 + 0.842)^2 (s_low^2 + s_high^2) / d^2.
 use gomdp_nav::NavOutcome;
-use gomdp_nav::sweep::{EpisodeRecord, SweepConfig, chart_rates, compare_densities, read_finished};
+use gomdp_experiments::nav_sweep::{EpisodeRecord, SweepConfig, chart_rates, compare_densities, read_finished};
 
 fn variance(v: &[f64]) -> f64 {
     let n = v.len() as f64;

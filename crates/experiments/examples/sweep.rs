@@ -1,5 +1,5 @@
-//! Runs a sweep preset and prints its table and timing: `cargo run --release -p gomdp-nav --example sweep -- standard`.
-use gomdp_nav::sweep::*;
+//! Runs a sweep preset and prints its table and timing: `cargo run --release -p gomdp-experiments --example sweep -- standard`.
+use gomdp_experiments::nav_sweep::*;
 fn main() {
     let which = std::env::args().nth(1).unwrap_or_else(|| "quick".into());
     let cfg = match which.as_str() { "standard" => SweepConfig::standard(0), "thesis" => SweepConfig::thesis(0), _ => SweepConfig::quick(0) };

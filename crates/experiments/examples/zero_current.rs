@@ -1,9 +1,9 @@
 //! The zero-current slice of the thesis-scale sweep (issue 4, item 7): every chart x start of
 //! `SweepConfig::thesis(seed)` at w_max = 0 for each growth rate, printing the episodes that do
-//! not succeed: `cargo run --release -p gomdp-nav --example zero_current -- [SEED [CHECK LOOKAHEAD]]`,
+//! not succeed: `cargo run --release -p gomdp-experiments --example zero_current -- [SEED [CHECK LOOKAHEAD]]`,
 //! CHECK `whole` (default) or `centre` ([`gomdp_nav::CrashCheck`]), LOOKAHEAD `capped` (default)
 //! or `one-step` ([`gomdp_nav::StillLookahead`]).
-use gomdp_nav::sweep::{SweepConfig, sweep_starts};
+use gomdp_experiments::nav_sweep::{SweepConfig, sweep_starts};
 use gomdp_nav::{CrashCheck, NavOutcome, Navigator, NavigatorConfig, Scenario, Sea, StillLookahead, sail};
 use rayon::prelude::*;
 

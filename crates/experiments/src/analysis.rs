@@ -423,7 +423,7 @@ fn pomdp_check(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Vec<Figure>
 /// Holes, TC and path classes of nautical charts of low, medium and high island density, next to
 /// the success rate of the navigation sweep (thesis §3.4 and §5.2).
 fn chart_table(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Figure, String)> {
-    use gomdp_nav::sweep::{SweepConfig, run_shard, sweep_starts};
+    use crate::nav_sweep::{SweepConfig, run_shard, sweep_starts};
     let mut config = SweepConfig::quick(ctx.seed);
     if ctx.scale == Scale::Quick {
         for d in &mut config.densities {
@@ -437,10 +437,10 @@ fn chart_table(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Figure, Str
     let n_shards = config.n_shards();
     let per_chart: Vec<_> = (0..n_shards)
         .map(|shard| -> Result<_> {
-            let (d, c) = config.locate(shard).map_err(nav_err)?;
+            let (d, c) = config.locate(shard)?;
             let (stream, n_islands) = config.chart_identity(d, c);
             let scenario = gomdp_nav::Scenario::sample(&config.nav, stream, n_islands).map_err(nav_err)?;
-            let starts = sweep_starts(&scenario, stream, config.starts_per_chart).map_err(nav_err)?;
+            let starts = sweep_starts(&scenario, stream, config.starts_per_chart)?;
             let g = scenario.grid();
             let free: Vec<bool> = scenario.hazard().iter().map(|h| !h).collect();
             let grid = OccupancyGrid::new(g.n, g.n, free).map_err(err)?;
@@ -463,7 +463,7 @@ fn chart_table(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Figure, Str
                 };
                 (geo.len().to_string(), n_ell, bounded.unwrap_or(geo))
             };
-            let records = run_shard(&config, shard).map_err(nav_err)?;
+            let records = run_shard(&config, shard)?;
             let successes = records.iter().filter(|r| r.outcome == gomdp_nav::NavOutcome::Success).count();
             Ok((d, c, n_islands, est, n0, n_ell, successes, records.len(), k, classes))
         })
@@ -551,12 +551,10 @@ pub fn draw_topology(path: &Path, complex: &CubicalComplex, classes: &[PathClass
 mod tests {
     use super::*;
 
-    /// The whole section at quick scale (slow in the dev profile: gated).
+    /// The whole section at quick scale (slow in the dev profile).
     #[test]
+    #[ignore = "slow: run with `cargo test --release -p gomdp-experiments -- --ignored`"]
     fn quick_section_runs() {
-        if std::env::var("GOMDP_SLOW_TESTS").map_or(true, |v| v != "1") {
-            return;
-        }
         let out = std::env::temp_dir().join(format!("gomdp-analysis-test-{}", std::process::id()));
         let ctx = ReproduceContext { out_dir: out.clone(), scale: Scale::Quick, seed: 0, progress: &|name, done, total| eprintln!("{name} {done}/{total}") };
         let start = std::time::Instant::now();
@@ -568,6 +566,25 @@ mod tests {
         eprintln!("{}", section.body);
         for f in &section.figures {
             assert!(out.join(&f.path).exists(), "{}", f.path.display());
+        }
+    }
+
+    /// Two of the section's tables as the report builds them: Betti numbers and Euler
+    /// characteristics against the closed forms of rectangles, rings, cylinders and tori, and
+    /// every sample-complexity bound against its reference value.
+    #[test]
+    fn topology_and_bounds_tables_match_closed_forms() {
+        let t = topology_table().unwrap();
+        let betti = |name: &str| t.rows.iter().find(|r| r[0] == name).unwrap_or_else(|| panic!("no row {name}"))[2..6].to_vec();
+        assert_eq!(betti("open 10x10"), ["1", "0", "0", "1"]);
+        assert_eq!(betti("ring 3x3"), ["1", "1", "0", "0"]);
+        assert_eq!(betti("two holes 5x3"), ["1", "2", "0", "-1"]);
+        assert_eq!(betti("torus 6x6"), ["1", "2", "1", "0"]);
+        assert_eq!(betti("torus 6x6, blocked row (cylinder)"), ["1", "1", "0", "0"]);
+        let b = bounds_table().unwrap();
+        assert_eq!(b.rows[0][2], "2302");
+        for row in &b.rows[1..] {
+            assert_eq!(format!("{} / {}", row[2], row[3]), row[4], "{row:?}");
         }
     }
 

@@ -330,13 +330,31 @@ mod tests {
         assert!((mean - 0.110).abs() < 3.0 * (se * se + 0.009f64 * 0.009).sqrt(), "{mean} ± {se}");
     }
 
+    /// The cross-entropy search against baselines it does not produce itself: uniform random
+    /// actions on the same bench, drawn from other seeds. Its best return must be its action's
+    /// return when replayed on a fresh bench and beat every one of 200 random actions and the
+    /// best of a random search with as many pulls (a search that learned nothing would lose to
+    /// the 296 random pulls about three times in four).
     #[test]
-    fn cross_entropy_improves_on_its_first_generation() {
-        let (first, _, _) = bandit_cross_entropy("FictReactBandit-v1", DataSet::ChemGymRL, 16, 1, 4).unwrap();
-        let (later, action, pulls) = bandit_cross_entropy("FictReactBandit-v1", DataSet::ChemGymRL, 16, 6, 4).unwrap();
+    fn cross_entropy_beats_uniform_random_actions() {
+        let id = "FictReactBandit-v1";
+        let (best, action, pulls) = bandit_cross_entropy(id, DataSet::ChemGymRL, 16, 6, 4).unwrap();
         assert_eq!(pulls, 96);
         assert_eq!(action.len(), 9);
-        assert!(later >= first);
+        let pull = |a: &[f32]| {
+            let mut env = ReactionEnv::make(id, &options(DataSet::ChemGymRL)).unwrap();
+            env.reset(Some(0)).unwrap();
+            env.step(&Action::Continuous(a.to_vec())).unwrap().1
+        };
+        assert_eq!(pull(&action), best);
+        let mut rng = ChaCha8Rng::seed_from_u64(1_000_003);
+        let random: Vec<f64> = (0..200).map(|_| pull(&(0..9).map(|_| rng.random::<f32>()).collect::<Vec<_>>())).collect();
+        let mean = random.iter().sum::<f64>() / 200.0;
+        let sd = (random.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / 199.0).sqrt();
+        let (random_best, _) = bandit_search(id, DataSet::ChemGymRL, pulls, 1_000_033).unwrap();
+        eprintln!("cross-entropy best {best}; uniform random mean {mean} sd {sd}, best of {pulls} {random_best}");
+        assert!(random.iter().all(|r| *r < best), "best {best} vs random mean {mean} sd {sd}, max {:?}", random.iter().copied().reduce(f64::max));
+        assert!(best > random_best, "best {best} vs best of {pulls} random pulls {random_best}");
     }
 
     #[test]

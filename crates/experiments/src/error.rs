@@ -4,8 +4,9 @@
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
-    /// Reading or writing a file failed.
-    #[error("{path}: {source}")]
+    /// Reading or writing a file failed; the cause is the error's source (shown by `{:#}` and
+    /// every error-chain printer), so the message holds only the path.
+    #[error("{path}")]
     Io {
         /// The file.
         path: std::path::PathBuf,
@@ -27,6 +28,14 @@ pub enum Error {
         path: std::path::PathBuf,
         /// The cause.
         source: serde_json::Error,
+    },
+    /// A record file is malformed or incomplete (a partially written file is never read as complete).
+    #[error("{path}: {message}")]
+    Record {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What is wrong.
+        message: String,
     },
     /// An experiment's configuration is invalid.
     #[error("invalid experiment configuration: {0}")]

@@ -17,7 +17,7 @@ use gomdp_heat::{
 
 use crate::error::{Error, Result};
 use crate::plot::{Axes, Series, line_plot};
-use crate::report::{Figure, ReproduceContext, Scale, Section, Table, write_atomic};
+use crate::report::{Figure, ReproduceContext, Scale, Section, Table, save};
 
 /// Which engine an evolution run learns on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -242,7 +242,7 @@ pub fn write_learning_curve_csv(path: &Path, history: &[GenerationRecord]) -> Re
             r.generation, r.best, r.mean, r.median, r.best_ever
         );
     }
-    write_atomic(path, csv.as_bytes())
+    save(path, csv.as_bytes())
 }
 
 /// The P-V diagram of `ledger` with each step coloured by its process (figure 4.2 a-c), plus
@@ -788,12 +788,10 @@ mod tests {
     }
 
     /// Issue 3: within 0.001 of the grid optimum within 300 generations for at least 8 of 10
-    /// seeds at dV = 2e-5 m^3. Slow (10 full runs): set GOMDP_SLOW_TESTS=1.
+    /// seeds at dV = 2e-5 m^3. Slow (10 full runs).
     #[test]
+    #[ignore = "slow: run with `cargo test --release -p gomdp-experiments -- --ignored`"]
     fn evolution_rediscovers_the_grid_optimum_for_most_seeds() {
-        if std::env::var("GOMDP_SLOW_TESTS").as_deref() != Ok("1") {
-            return;
-        }
         let mut reached = 0;
         let mut report = String::new();
         for seed in 0..10 {
@@ -812,12 +810,10 @@ mod tests {
         );
     }
 
-    /// The quick-scale report section writes every figure it lists. Slow: GOMDP_SLOW_TESTS=1.
+    /// The quick-scale report section writes every figure it lists. Slow.
     #[test]
+    #[ignore = "slow: run with `cargo test --release -p gomdp-experiments -- --ignored`"]
     fn quick_reproduce_writes_its_figures() {
-        if std::env::var("GOMDP_SLOW_TESTS").as_deref() != Ok("1") {
-            return;
-        }
         let out = std::env::temp_dir().join(format!("gomdp-heat-reproduce-{}", std::process::id()));
         let ctx = ReproduceContext {
             out_dir: out.clone(),

@@ -11,6 +11,7 @@ pub mod chem_lab;
 mod error;
 pub mod heat;
 pub mod nav;
+pub mod nav_sweep;
 pub mod plot;
 mod registry;
 mod report;
@@ -19,4 +20,5 @@ pub mod solve;
 
 pub use error::{Error, Result};
 pub use registry::registry;
-pub use report::{Figure, ReproduceContext, Scale, Section, Table, write_atomic, write_report};
+pub use gomdp_core::write_atomic;
+pub use report::{Figure, ReproduceContext, Scale, Section, Table, write_report};

@@ -5,12 +5,12 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use gomdp_nav::sweep::{CellSummary, EpisodeRecord, SweepConfig, compare_densities, run_sweep, summarize, summary_csv, sweep_starts};
 use gomdp_nav::{CurrentModel, NavOutcome, Navigator, NavigatorConfig, Scenario, Sea, ValueFunction, Voyage, sail};
 
 use crate::error::Result;
+use crate::nav_sweep::{CellSummary, EpisodeRecord, SweepConfig, compare_densities, run_sweep, summarize, summary_csv, sweep_starts};
 use crate::plot::{Axes, Grid, Series, heatmap};
-use crate::report::{Figure, ReproduceContext, Scale, Section, Table, write_atomic};
+use crate::report::{Figure, ReproduceContext, Scale, Section, Table, save};
 
 /// Palette indices (see [`crate::plot::palette`]).
 const GREEN: usize = 2;
@@ -22,30 +22,35 @@ const BLACK: usize = 7;
 /// Runs the chapter 5 sweep at the context's scale (resuming a stopped one) and writes its CSV,
 /// heatmaps, an example trajectory and the chart figure under `out_dir/nav/`.
 pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
-    let dir = ctx.subdir("nav")?;
     let (config, scale) = match ctx.scale {
         Scale::Quick => (SweepConfig::quick(ctx.seed), "quick"),
         Scale::Thesis => (SweepConfig::thesis(ctx.seed), "thesis"),
     };
+    section(ctx, &config, scale)
+}
+
+/// The section for any sweep `config`; its records go to `nav/sweep-<scale>-seed<seed>/`.
+fn section(ctx: &ReproduceContext, config: &SweepConfig, scale: &str) -> Result<Section> {
+    let dir = ctx.subdir("nav")?;
     let sweep_dir = dir.join(format!("sweep-{scale}-seed{}", ctx.seed));
     let started = std::time::Instant::now();
-    let records = run_sweep(&config, &sweep_dir, true, &|done, total| (ctx.progress)("nav sweep", done as u64, total as u64))?;
+    let records = run_sweep(config, &sweep_dir, true, &|done, total| (ctx.progress)("nav sweep", done as u64, total as u64))?;
     let elapsed = started.elapsed().as_secs_f64();
-    let cells = summarize(&config, &records);
+    let cells = summarize(config, &records);
     let csv_path = dir.join("summary.csv");
-    write_atomic(&csv_path, summary_csv(&cells).as_bytes())?;
+    save(&csv_path, summary_csv(&cells).as_bytes())?;
     let mut section = Section { title: "Nautical navigation (chapter 5)".into(), ..Section::default() };
-    for path in plot_heatmaps(&dir, &config, &cells)? {
+    for path in plot_heatmaps(&dir, config, &cells)? {
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         section.figures.push(Figure { path: Path::new("nav").join(&name), caption: heatmap_caption(&name) });
     }
     for d in &config.densities {
         for (metric, pick) in [("success", pick_success as fn(&CellSummary) -> f64), ("crash", pick_crash)] {
-            section.tables.push(rate_table(&config, &cells, &d.name, metric, pick));
+            section.tables.push(rate_table(config, &cells, &d.name, metric, pick));
         }
     }
     // Figure 5.5: a trajectory on the first high-density chart at a moderate current.
-    let example = example_voyages(&config)?;
+    let example = example_voyages(config)?;
     for (name, scn, voyage, w_max, growth) in &example {
         let path = dir.join(format!("trajectory-{name}.png"));
         plot_chart(&path, scn, None, Some(voyage), None, &format!("growth {growth}, w_max {w_max}: {}", voyage.outcome.label()))?;
@@ -67,7 +72,7 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
         section.figures.push(Figure { path: Path::new("nav").join("value-still.png"), caption: "Figure 5.2(b, e) analogue: converged value function for W = 0 (eq. 5.2, Algorithm 8.6, gamma 0.9, 152 x 152 grid) with the true current as sky-blue arrows; grey is land.".into() });
         section.figures.push(Figure { path: Path::new("nav").join("value-true-current.png"), caption: format!("Figure 5.2(f) analogue: the same chart's value function when the true current (w_max {w_max}) is known.") });
     }
-    section.body = body(&config, &cells, &records, elapsed, &csv_path);
+    section.body = body(config, &cells, &records, elapsed, &csv_path);
     Ok(section)
 }
 
@@ -369,12 +374,44 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 
-    /// The whole quick-scale section (about 10 s in release; gated because tests run at opt-level 1).
+    /// The section end to end on a tiny sweep (one chart per class, a coarse grid): every table
+    /// and figure it lists is written, the rates are rates, and still water is always crossed.
     #[test]
-    fn quick_reproduce_writes_its_section() {
-        if std::env::var("GOMDP_SLOW_TESTS").as_deref() != Ok("1") {
-            return;
+    fn a_tiny_section_writes_every_table_and_figure() {
+        let dir = std::env::temp_dir().join(format!("gomdp-nav-tiny-section-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let mut config = SweepConfig::quick(0);
+        config.nav.grid = 60;
+        config.densities.iter_mut().for_each(|d| d.charts = 1);
+        config.starts_per_chart = 2;
+        config.w_max = vec![0.0, 0.5];
+        config.growth = vec![0.0, 0.6];
+        let ctx = ReproduceContext { out_dir: dir.clone(), scale: Scale::Quick, seed: 0, progress: &|_, _, _| {} };
+        let section = section(&ctx, &config, "tiny").unwrap();
+        assert_eq!(section.tables.len(), 6);
+        for table in &section.tables {
+            assert_eq!(table.rows.len(), 2);
+            for row in &table.rows {
+                assert!(row[1..].iter().all(|v| (0.0..=1.0).contains(&v.parse::<f64>().unwrap())), "{row:?}");
+            }
         }
+        // w_max = 0 (column 1) is still water: every episode succeeds, none crashes.
+        for (table, want) in section.tables.iter().zip(["1.00", "0.00"].iter().cycle()) {
+            assert!(table.rows.iter().all(|row| row[1] == *want), "{}: {:?}", table.caption, table.rows);
+        }
+        assert!(section.figures.len() >= 8);
+        for figure in &section.figures {
+            assert!(dir.join(&figure.path).is_file(), "{} missing", figure.path.display());
+        }
+        let csv = std::fs::read_to_string(dir.join("nav/summary.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 1 + 3 * 2 * 2);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// The whole quick-scale section (about 10 s in release, far longer at the tests' opt-level 1).
+    #[test]
+    #[ignore = "slow: run with `cargo test --release -p gomdp-experiments -- --ignored`"]
+    fn quick_reproduce_writes_its_section() {
         let dir = std::env::temp_dir().join(format!("gomdp-nav-reproduce-{}", std::process::id()));
         let ctx = ReproduceContext { out_dir: dir.clone(), scale: Scale::Quick, seed: 0, progress: &|_, _, _| {} };
         let section = reproduce(&ctx).unwrap();

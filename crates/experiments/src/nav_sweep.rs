@@ -1,23 +1,22 @@
 //! The chapter 5 experiment (§5.4-5.5): success, crash and timeout rates over island density,
 //! maximum current and uncertainty growth rate, as independent shards with resumable records.
 //!
+//! It lives here, not in gomdp-nav, because it is an experiment with file I/O: the environment
+//! crate knows the dynamics and the policy, this module runs them over a grid of settings.
+//!
 //! A shard is one chart: [`run_shard`] is a pure function of (config, shard index) -> records,
 //! so shards can run in any order, on any machine (the Python/Ray helper spreads them), and an
 //! interrupted [`run_sweep`] resumes by skipping the shards whose record files exist.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use gomdp_core::derive_seed;
+use gomdp_nav::{DiscRule, Interpolation, NavConfig, NavOutcome, Navigator, NavigatorConfig, Scenario, Sea, sail};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use crate::config::NavConfig;
 use crate::error::{Error, Result};
-use crate::policy::{DiscRule, Navigator, NavigatorConfig};
-use crate::scenario::Scenario;
-use crate::value::Interpolation;
-use crate::voyage::{NavOutcome, Sea, sail};
 
 /// Version of the record and config files.
 pub const FORMAT_VERSION: u32 = 1;
@@ -252,7 +251,7 @@ pub struct EpisodeRecord {
 /// The starts of a scenario for a sweep: drawn from the chart's stream.
 pub fn sweep_starts(scenario: &Scenario, chart_stream: u64, n: usize) -> Result<Vec<[f64; 2]>> {
     let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(chart_stream, 2));
-    (0..n).map(|_| scenario.sample_start(&mut rng)).collect()
+    (0..n).map(|_| scenario.sample_start(&mut rng).map_err(Error::from)).collect()
 }
 
 /// The records of `shard` (one chart, every start x w_max x growth): a pure function of
@@ -379,11 +378,11 @@ pub fn run_shards(
     config.check()?;
     ShardSelection::new(selection.index, selection.count)?;
     let shards_dir = dir.join("shards");
-    std::fs::create_dir_all(&shards_dir).map_err(|e| Error::Io { path: shards_dir.clone(), source: e })?;
+    std::fs::create_dir_all(&shards_dir).map_err(|e| Error::io(&shards_dir, e))?;
     let config_path = dir.join("config.json");
     let json = serde_json::to_string_pretty(config).map_err(|e| record_error(&config_path, e))?;
     if (resume || !selection.is_all()) && config_path.exists() {
-        let old = std::fs::read_to_string(&config_path).map_err(|e| Error::Io { path: config_path.clone(), source: e })?;
+        let old = std::fs::read_to_string(&config_path).map_err(|e| Error::io(&config_path, e))?;
         let old: SweepConfig = serde_json::from_str(&old).map_err(|e| record_error(&config_path, e))?;
         if &old != config {
             return Err(Error::Config(format!(
@@ -442,7 +441,7 @@ pub fn read_finished(config: &SweepConfig, dir: &Path) -> Result<(Vec<EpisodeRec
 
 /// The records of one shard file.
 pub fn read_shard(path: &Path) -> Result<Vec<EpisodeRecord>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })?;
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     text.lines()
         .filter(|l| !l.trim().is_empty())
         .map(|l| {
@@ -519,13 +518,9 @@ pub fn summary_csv(cells: &[CellSummary]) -> String {
     s
 }
 
-/// Writes `bytes` to `path` through a temporary file and a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let mut tmp: PathBuf = path.to_path_buf();
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    tmp.set_file_name(format!(".{name}.tmp"));
-    std::fs::write(&tmp, bytes).map_err(|e| Error::Io { path: tmp.clone(), source: e })?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })
+/// Writes a sweep file with [`gomdp_core::write_atomic`], naming the path on failure.
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    gomdp_core::write_atomic(path, bytes).map_err(|e| Error::io(path, e))
 }
 
 fn record_error(path: &Path, e: serde_json::Error) -> Error {

@@ -97,14 +97,12 @@ pub fn write_report(out_dir: &Path, title: &str, preamble: &str, sections: &[Sec
         }
     }
     let path = out_dir.join("README.md");
-    write_atomic(&path, md.as_bytes())?;
+    save(&path, md.as_bytes())?;
     Ok(path)
 }
 
-/// Writes `bytes` to `path` through a temporary file and a rename, so that an interrupted run
-/// never leaves a half-written file.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+/// Writes `bytes` to `path` with [`gomdp_core::write_atomic`] (complete or absent, never half
+/// written), naming the path on failure.
+pub(crate) fn save(path: &Path, bytes: &[u8]) -> Result<()> {
+    gomdp_core::write_atomic(path, bytes).map_err(|e| Error::io(path, e))
 }

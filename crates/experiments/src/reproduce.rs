@@ -6,7 +6,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::report::{ReproduceContext, Scale, Section, write_atomic, write_report};
+use crate::report::{ReproduceContext, Scale, Section, save, write_report};
 
 /// One experiment of the report.
 pub struct Experiment {
@@ -77,7 +77,7 @@ pub fn reproduce(ctx: &ReproduceContext, only: &[String], resume: bool, on_secti
                     section: section.clone(),
                 };
                 let json = serde_json::to_vec_pretty(&record).map_err(|e| Error::Json { path: record_path.clone(), source: e })?;
-                write_atomic(&record_path, &json)?;
+                save(&record_path, &json)?;
                 section
             }
         };

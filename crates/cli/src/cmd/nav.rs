@@ -8,7 +8,7 @@ use clap::{Args, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use gomdp_experiments::nav::{plot_chart, plot_heatmaps};
-use gomdp_nav::sweep::{ShardSelection, SweepConfig, read_finished, run_shards, summarize, summary_csv, sweep_starts, write_atomic};
+use gomdp_experiments::nav_sweep::{CellSummary, ShardSelection, SweepConfig, read_finished, run_shards, summarize, summary_csv, sweep_starts};
 use gomdp_nav::{CurrentModel, DiscRule, Interpolation, NavConfig, Navigator, NavigatorConfig, Scenario, Sea, ValueFunction, sail};
 
 /// Subcommands of `gomdp nav`.
@@ -149,6 +149,7 @@ pub fn run(cmd: NavCommand) -> anyhow::Result<()> {
 
 fn run_chart(args: ChartArgs) -> anyhow::Result<()> {
     let config = args.preset.config();
+    anyhow::ensure!(args.w_max.is_finite() && (0.0..=2.0).contains(&args.w_max), "w_max must be in [0, 2], got {}", args.w_max);
     let scn = Scenario::sample(&config, args.seed, args.islands).context("building the chart")?;
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let path = args.out.join(format!("chart-{}-{}.png", args.seed, args.islands));
@@ -245,11 +246,11 @@ fn run_sweep_cmd(args: SweepArgs) -> anyhow::Result<()> {
     }
     let cells = summarize(&config, &records);
     let csv = args.out.join("summary.csv");
-    write_atomic(&csv, summary_csv(&cells).as_bytes())?;
+    gomdp_core::write_atomic(&csv, summary_csv(&cells).as_bytes()).with_context(|| format!("cannot write {}", csv.display()))?;
     let figures = plot_heatmaps(&args.out, &config, &cells)?;
     println!("{} episodes over {} charts; rates per (density, w_max, growth) in {}", records.len(), config.n_shards(), csv.display());
     for d in &config.densities {
-        let pick = |f: &dyn Fn(&gomdp_nav::sweep::CellSummary) -> bool, m: fn(&gomdp_nav::sweep::CellSummary) -> f64| {
+        let pick = |f: &dyn Fn(&CellSummary) -> bool, m: fn(&CellSummary) -> f64| {
             let sel: Vec<_> = cells.iter().filter(|c| c.density == d.name && f(c)).collect();
             sel.iter().map(|c| m(c)).sum::<f64>() / sel.len().max(1) as f64
         };

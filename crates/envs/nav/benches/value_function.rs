@@ -1,8 +1,7 @@
 //! Benchmarks: one chart's W = 0 value function (152 x 152 grid x 96 actions) on one core, with
 //! the whole-cell (default) and cell-centre crash checks, still-water decisions with capped and
-//! one-step end points, one policy decision of the controlled-sensing navigator, and thesis-scale sweep shards (one chart
-//! of each density class, 660 episodes each) on one core: 500 charts x (this time / 3) / 2
-//! cores estimates the full thesis-scale sweep on this 2-core machine.
+//! one-step end points, and one policy decision of the controlled-sensing navigator. The
+//! thesis-scale sweep shards are `cargo bench -p gomdp-experiments --bench nav_sweep`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use gomdp_nav::{CrashCheck, CurrentModel, DiscRule, Interpolation, NavConfig, Navigator, NavigatorConfig, Scenario, StillLookahead, ValueFunction};
@@ -54,22 +53,9 @@ fn value_function(c: &mut Criterion) {
     c.bench_function("navigator/best_move-pruned/rule-1x6/both-discs", |b| b.iter(|| nav.best_move(&belief)));
 }
 
-fn thesis_shards(c: &mut Criterion) {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("thread pool");
-    let config = gomdp_nav::sweep::SweepConfig::thesis(0);
-    // The first chart of each class: shards 0 (low), 100 (medium) and 250 (high).
-    c.bench_function("sweep/thesis-shards/low+medium+high/episodes-3x660/threads-1", |b| {
-        b.iter(|| {
-            pool.install(|| {
-                [0, 100, 250].map(|s| gomdp_nav::sweep::run_shard(&config, s).expect("shard").len())
-            })
-        });
-    });
-}
-
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(10);
-    targets = value_function, thesis_shards
+    targets = value_function
 }
 criterion_main!(benches);

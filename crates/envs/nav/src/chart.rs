@@ -86,11 +86,18 @@ pub struct Chart {
 /// Resolution of the lattice on which the current normaliser is taken (the value-function grid).
 pub const CURRENT_SCALE_RESOLUTION: usize = 152;
 
+/// Most islands a chart may have (the thesis's densest class has 20): every current and hazard
+/// evaluation sums over the islands, so a chart of millions would run for hours.
+pub const MAX_ISLANDS: usize = 1000;
+
 impl Chart {
     /// The chart of (`seed`, `n_islands`): islands drawn in the order A, x0, y0, a, c, b from the
     /// stream `derive_seed(seed, n_islands)` (appendix 8.4.2).
     pub fn generate(seed: u64, n_islands: usize, params: &ChartParams) -> Result<Chart> {
         params.check()?;
+        if n_islands > MAX_ISLANDS {
+            return Err(Error::Config(format!("{n_islands} islands is above the limit {MAX_ISLANDS}")));
+        }
         let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(seed, n_islands as u64));
         let l = params.size;
         let mut islands = Vec::with_capacity(n_islands);

@@ -1,6 +1,6 @@
 //! The error type of nautical navigation.
 
-/// Everything that can go wrong building charts, solving value functions or running sweeps.
+/// Everything that can go wrong building charts, solving value functions or sailing.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
@@ -24,22 +24,6 @@ pub enum Error {
         iterations: usize,
         /// The last sup-norm change.
         change: f64,
-    },
-    /// Reading or writing a sweep file failed.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: std::path::PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// A sweep record could not be (de)serialised.
-    #[error("{path}: {message}")]
-    Record {
-        /// The file.
-        path: std::path::PathBuf,
-        /// What is wrong.
-        message: String,
     },
     /// The environment contract failed.
     #[error(transparent)]

@@ -16,7 +16,6 @@
 //!   Algorithm 8.7); [`sail`] runs one episode of it on the true [`Sea`].
 //! - [`NauticalNav`]: the same dynamics behind the [`gomdp_core::Env`] contract, registered as
 //!   `gomdp/NauticalNav-v1` (and the earlier `-v0`) by [`register`].
-//! - [`sweep`]: the chapter 5 experiment as independent shards with resumable records.
 //!
 //! ```
 //! use gomdp_nav::{NavConfig, Scenario, Navigator, NavigatorConfig, DiscRule, Interpolation, Sea, sail};
@@ -42,11 +41,10 @@ mod env;
 mod error;
 mod policy;
 mod scenario;
-pub mod sweep;
 mod value;
 mod voyage;
 
-pub use chart::{CURRENT_SCALE_RESOLUTION, Chart, ChartParams, Island, Target, torus_delta, wrap};
+pub use chart::{CURRENT_SCALE_RESOLUTION, Chart, ChartParams, Island, MAX_ISLANDS, Target, torus_delta, wrap};
 pub use config::{CrashCheck, NavConfig, StillLookahead};
 pub use current::{max_norm_signed_sum, max_norm_signs};
 pub use env::{NAUTICAL_NAV_ID, NAUTICAL_NAV_V0_ID, NauticalNav, NauticalNavConfig, OBS_HEADER, OBS_PER_ISLAND, register};
