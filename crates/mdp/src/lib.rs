@@ -48,7 +48,7 @@ pub use gomdp::{
 };
 pub use model::{ContinuousOrigin, DiscountedMdp, FiniteHorizonMdp, RewardModel};
 pub use policy_iteration::{EXACT_EVALUATION_MAX_STATES, EvaluationMethod, PolicyEvaluation, PolicyIterationConfig, evaluate_policy, policy_iteration};
-pub use reader::{MAX_ACTIONS, MAX_HORIZON, MAX_MODEL_FILE_BYTES, MAX_OBSERVATIONS, MAX_STATES, MAX_TABLE_ENTRIES};
+pub use reader::{MAX_ACTIONS, MAX_HORIZON, MAX_MODEL_FILE_BYTES, MAX_OBSERVATIONS, MAX_STATES, MAX_TABLE_ENTRIES, read_model_text};
 pub use solution::{FiniteHorizonSolution, Policy, Solution, ValueFunction};
 pub use sparse::SparseMatrix;
 pub use value_iteration::{ValueIterationConfig, bellman_sweep, reference_value_iteration, value_iteration};

@@ -13,6 +13,7 @@
 
 use std::path::Path;
 
+use crate::error::{Error, Result};
 use crate::format::RowSpec;
 
 /// Largest model file a reader opens (1 GiB); the text is read into memory whole.
@@ -113,6 +114,14 @@ pub(crate) fn names_problem(names: Option<&[String]>, field: &str, expected: usi
 /// that size may be allocated.
 pub(crate) fn holds_rows(rows: Option<&[Vec<RowSpec>]>, n_actions: usize, n_rows: usize) -> bool {
     rows.is_some_and(|rows| rows.len() == n_actions && rows.iter().all(|per_action| per_action.len() == n_rows))
+}
+
+/// Reads a file of the model format family as text, as the readers do: a file above
+/// [`MAX_MODEL_FILE_BYTES`] or not UTF-8 is an [`Error::ModelFile`] naming the path. For callers
+/// that look at the text first (for example to dispatch on its `kind` with
+/// [`crate::read_header`]).
+pub fn read_model_text(path: &Path) -> Result<String> {
+    read_text(path).map_err(|message| Error::ModelFile { path: path.display().to_string(), message })
 }
 
 /// Reads a model file as text, refusing one above [`MAX_MODEL_FILE_BYTES`]; the error is the

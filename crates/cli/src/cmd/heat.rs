@@ -110,6 +110,9 @@ fn run_cycle_command(args: &CycleArgs) -> anyhow::Result<()> {
         CycleName::Stirling => CycleKind::Stirling,
         CycleName::Otto => CycleKind::Otto,
     };
+    if let (CycleKind::Carnot, Some(ratio)) = (kind, args.ratio) {
+        anyhow::bail!("--ratio {ratio} applies to the stirling and otto cycles, not to carnot (its volumes are the thesis's)");
+    }
     let mut out = std::io::stdout().lock();
     let run = run_cycle(kind, args.ratio, args.dv, args.cycles)?;
     std::fs::create_dir_all(&args.out)

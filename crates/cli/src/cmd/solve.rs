@@ -239,7 +239,7 @@ pub fn run_check(args: CheckArgs) -> anyhow::Result<()> {
     use std::io::Write;
     let path = &args.model;
     let mut out = std::io::stdout().lock();
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = gomdp_mdp::read_model_text(path)?;
     let header = read_header(&text, FileSyntax::from_path(path)).ok();
     if let Some(header) = header.filter(|h| h.kind.as_deref().is_some_and(|k| k.ends_with("pomdp"))) {
         return match gomdp_mdp::pomdp::Pomdp::load(path) {
