@@ -11,11 +11,13 @@ pub mod chem_lab;
 mod error;
 pub mod heat;
 pub mod nav;
+pub mod nav_sweep;
 pub mod plot;
 mod report;
 pub mod reproduce;
 pub mod solve;
 
 pub use error::{Error, Result};
+pub use gomdp_core::write_atomic;
 pub use gomdp_registry::registry;
-pub use report::{Figure, ReproduceContext, Scale, Section, Table, write_atomic, write_report};
+pub use report::{Figure, ReproduceContext, Scale, Section, Table, write_report};
