@@ -3,10 +3,21 @@
 //! Learning agents over the Env/VecEnv contract: evolutionary search, heuristics and deep RL.
 #![deny(missing_docs)]
 
+pub mod a2c;
+mod actor_critic;
+mod deep_error;
 mod evolution;
 mod mlp;
+mod normalize;
+pub mod ppo;
 
 pub use evolution::{
     EvolutionConfig, EvolutionError, EvolutionResult, GenerationRecord, episodic_return, evolve, rollout_greedy,
 };
 pub use mlp::{Mlp, MlpScratch, fast_tanh};
+pub use actor_critic::{
+    ActionKind, ActorCritic, CURVE_COLUMNS, EpisodeRecord, Grads, IterationLog, NetworkConfig, Policy, Preset, RolloutConfig,
+    RunOptions, Timing, TrainOutcome, checkpoint_path, explained_variance, gae,
+};
+pub use deep_error::{TrainError, TrainResult};
+pub use normalize::{RewardNormalizer, RunningMeanStd};
