@@ -587,9 +587,9 @@ impl Runner {
 
             let rewards = &mut buf.rewards[row..row + n];
             let mut dones = Vec::with_capacity(n);
-            for e in 0..n {
+            for (e, reward) in rewards.iter_mut().enumerate() {
                 let raw = self.envs.rewards()[e];
-                rewards[e] = raw as f32;
+                *reward = raw as f32;
                 self.ep_return[e] += raw;
                 self.ep_length[e] += 1;
                 let done = self.envs.terminated()[e] || self.envs.truncated()[e];
@@ -610,7 +610,7 @@ impl Runner {
             }
             self.observe();
             if rollout.bootstrap_truncation {
-                for e in 0..n {
+                for (e, reward) in rewards.iter_mut().enumerate() {
                     if self.envs.truncated()[e] && !self.envs.terminated()[e] {
                         let start = std::time::Instant::now();
                         let (obs, scratch) = self.scratch.split_at_mut(obs_dim);
@@ -621,7 +621,7 @@ impl Runner {
                         }
                         let mut v = [0.0f32];
                         ac.value.forward_one(obs, &mut v, scratch)?;
-                        rewards[e] += gamma * v[0];
+                        *reward += gamma * v[0];
                         timing.inference_s += start.elapsed().as_secs_f64();
                     }
                 }
