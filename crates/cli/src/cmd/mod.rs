@@ -9,6 +9,7 @@ mod nav;
 mod pomdp;
 mod reproduce;
 mod solve;
+mod train;
 
 use clap::{Parser, Subcommand};
 
@@ -46,6 +47,10 @@ enum Command {
     /// Difficulty analysis: topology, path classes, sample-complexity bounds (thesis chapter 3).
     #[command(subcommand)]
     Analyze(analyze::AnalyzeCommand),
+    /// Train a deep RL agent (PPO, A2C) on a registered environment.
+    Train(train::TrainArgs),
+    /// Evaluate a trained policy: mean and standard error of the return.
+    Eval(train::EvalArgs),
 }
 
 /// Runs the parsed command line.
@@ -60,5 +65,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Nav(cmd) => nav::run(cmd),
         Command::Chem(cmd) => chem::run(cmd),
         Command::Analyze(cmd) => analyze::run(cmd),
+        Command::Train(args) => train::run_train(args),
+        Command::Eval(args) => train::run_eval(args),
     }
 }
