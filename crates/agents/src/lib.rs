@@ -6,10 +6,15 @@
 pub mod a2c;
 mod actor_critic;
 mod deep_error;
+pub mod dqn;
 mod evolution;
 mod mlp;
 mod normalize;
+mod offpolicy;
 pub mod ppo;
+mod replay;
+pub mod sac;
+pub mod td3;
 
 pub use evolution::{
     EvolutionConfig, EvolutionError, EvolutionResult, GenerationRecord, episodic_return, evolve, rollout_greedy,
@@ -21,3 +26,5 @@ pub use actor_critic::{
 };
 pub use deep_error::{TrainError, TrainResult};
 pub use normalize::{RewardNormalizer, RunningMeanStd};
+pub use offpolicy::{OFF_POLICY_CHART_COLUMNS, OffPolicyLog, linear_schedule, polyak_update, twin_critic_loss};
+pub use replay::{ReplayBatch, ReplayBuffer};
