@@ -11,6 +11,7 @@ mod evolution;
 mod mlp;
 mod normalize;
 mod offpolicy;
+mod offpolicy_policy;
 pub mod ppo;
 mod replay;
 pub mod sac;
@@ -27,4 +28,5 @@ pub use actor_critic::{
 pub use deep_error::{TrainError, TrainResult};
 pub use normalize::{RewardNormalizer, RunningMeanStd};
 pub use offpolicy::{OFF_POLICY_CHART_COLUMNS, OffPolicyLog, linear_schedule, polyak_update, twin_critic_loss};
+pub use offpolicy_policy::OffPolicyPolicy;
 pub use replay::{ReplayBatch, ReplayBuffer};

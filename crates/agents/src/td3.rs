@@ -404,6 +404,9 @@ pub fn train(
             let mut ckpt = Checkpoint::new();
             save_run_metadata(&mut ckpt, "td3", config, step, env_id)?;
             ckpt.set_metadata("obs_dim", &obs_dim.to_string());
+            ckpt.set_metadata("action_dim", &bounds.dim().to_string());
+            ckpt.insert_tensor("action_low", &[bounds.dim()], &bounds.low)?;
+            ckpt.insert_tensor("action_high", &[bounds.dim()], &bounds.high)?;
             for (net, name) in [(&actor, "actor"), (&actor_target, "actor_target"), (&qf1, "qf1"), (&qf2, "qf2"), (&qf1_target, "qf1_target"), (&qf2_target, "qf2_target")] {
                 net.save_into(name, &mut ckpt)?;
             }

@@ -8,7 +8,7 @@ use gomdp_agents::sac::{
     sac_targets, squashed_gaussian, squashed_gaussian_grad,
 };
 use gomdp_agents::td3::{self, Td3Config, Td3Scratch, smoothed_target_actions, squash_actions, td3_actor_loss, td3_targets};
-use gomdp_agents::{Preset, ReplayBatch, ReplayBuffer, RunOptions};
+use gomdp_agents::{OffPolicyPolicy, Preset, ReplayBatch, ReplayBuffer, RunOptions};
 use gomdp_core::{Action, AutoresetMode, Checked, Env, EnvRng, Info, Result as CoreResult, Space, StepResult, VecEnv};
 use gomdp_nn::{Activation, Mlp};
 use rand::{RngExt, SeedableRng};
@@ -436,7 +436,23 @@ fn dqn_learns_the_bandit() {
         seed: 3,
         ..DqnConfig::preset(Preset::CleanRl)
     };
-    let out = dqn::train(bandit_envs(false), &config, &RunOptions::default(), None, &mut |_| {}).unwrap();
+    let dir = temp_dir("dqn-bandit");
+    let options = RunOptions { out_dir: Some(dir.clone()), ..RunOptions::default() };
+    let mut rows = 0;
+    let out = dqn::train(bandit_envs(false), &config, &options, Some("test/Bandit"), &mut |_| rows += 1).unwrap();
+    assert_eq!(rows, 20, "a progress record every 100 steps");
+    let curve = std::fs::read_to_string(dir.join("curve.csv")).unwrap();
+    assert_eq!(
+        curve.lines().next().unwrap(),
+        "global_step,charts/episodic_return,charts/episodic_length,charts/SPS,charts/episodes,losses/td_loss,losses/q_values,charts/epsilon"
+    );
+    assert_eq!(curve.lines().count(), 21);
+    // The checkpoint's policy acts greedily.
+    let mut policy = OffPolicyPolicy::load(&gomdp_agents::checkpoint_path(&dir)).unwrap();
+    assert_eq!((policy.algo.as_str(), policy.env_id.as_deref()), ("dqn", Some("test/Bandit")));
+    assert_eq!(policy.act(&[1.0]).unwrap(), Action::Discrete(1));
+    assert!(policy.act(&[1.0, 2.0]).is_err());
+    std::fs::remove_dir_all(&dir).unwrap();
     let mut q = [0.0f32; 3];
     let mut scratch = vec![0.0; out.q_network.scratch_len()];
     out.q_network.forward_one(&[1.0], &mut q, &mut scratch).unwrap();
@@ -460,13 +476,19 @@ fn sac_learns_the_continuous_bandit() {
         seed: 2,
         ..SacConfig::preset(Preset::CleanRl)
     };
-    let out = sac::train(bandit_envs(true), &config, &RunOptions::default(), None, &mut |_| {}).unwrap();
+    let dir = temp_dir("sac-bandit");
+    let options = RunOptions { out_dir: Some(dir.clone()), ..RunOptions::default() };
+    let out = sac::train(bandit_envs(true), &config, &options, None, &mut |_| {}).unwrap();
+    let mut policy = OffPolicyPolicy::load(&gomdp_agents::checkpoint_path(&dir)).unwrap();
+    let Action::Continuous(loaded) = policy.act(&[1.0]).unwrap() else { panic!("SAC acts in a box") };
+    std::fs::remove_dir_all(&dir).unwrap();
     let mut head = [0.0f32; 2];
     let mut scratch = vec![0.0; out.actor.scratch_len()];
     out.actor.forward_one(&[1.0], &mut head, &mut scratch).unwrap();
     let mut a = [0.0f32];
     sac_mean_action(&head, &[-1.0], &[1.0], &mut a);
     assert!((a[0] - 0.5).abs() < 0.15, "SAC's mean action {} (optimum 0.5)", a[0]);
+    assert_eq!(loaded[0], a[0]);
     assert!(out.alpha < 1.0, "the temperature fell to {}", out.alpha);
 }
 
@@ -482,7 +504,13 @@ fn td3_learns_the_continuous_bandit() {
         seed: 2,
         ..Td3Config::preset(Preset::CleanRl)
     };
-    let out = td3::train(bandit_envs(true), &config, &RunOptions::default(), None, &mut |_| {}).unwrap();
+    let dir = temp_dir("td3-bandit");
+    let options = RunOptions { out_dir: Some(dir.clone()), ..RunOptions::default() };
+    let out = td3::train(bandit_envs(true), &config, &options, None, &mut |_| {}).unwrap();
+    let mut policy = OffPolicyPolicy::load(&gomdp_agents::checkpoint_path(&dir)).unwrap();
+    let Action::Continuous(a) = policy.act(&[1.0]).unwrap() else { panic!("TD3 acts in a box") };
+    assert!((a[0] - 0.5).abs() < 0.1, "TD3's loaded policy acts {}", a[0]);
+    std::fs::remove_dir_all(&dir).unwrap();
     let mut raw = [0.0f32];
     let mut scratch = vec![0.0; out.actor.scratch_len()];
     out.actor.forward_one(&[1.0], &mut raw, &mut scratch).unwrap();
