@@ -10,7 +10,8 @@
 //!    PyTorch's default init);
 //! 2. reparameterised, tanh-squashed actions `a = scale tanh(mean + std eps) + bias`, eps
 //!    standard normal, with the change-of-variables correction
-//!    `log pi(a|s) = sum_j [log N(x_j; mean_j, std_j) - log(scale_j (1 - tanh(x_j)^2) + 1e-6)]`;
+//!    `log pi(a|s) = sum_j [log N(x_j; mean_j, std_j) - log(k_j (1 - tanh(x_j)^2) + 1e-6)]`,
+//!    `k = scale` (CleanRL: the density of the box action) or `k = 1` (SB3: of the `[-1, 1]` one);
 //! 3. before `learning_starts` steps, uniform random actions;
 //! 4. every vector step, a minibatch: the soft target
 //!    `y = r + gamma (1 - terminated) (min(Q1_target, Q2_target)(s', a') - alpha log pi(a'|s'))`
@@ -87,6 +88,17 @@ impl LogStdBound {
     }
 }
 
+/// The squashed Gaussian's settings: the log-std bound and the units of the tanh correction.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Squash {
+    /// How the raw log-std output is bounded.
+    pub bound: LogStdBound,
+    /// Measure the density in the environment's action units, `log(scale (1 - y^2) + 1e-6)`
+    /// (CleanRL), rather than in `[-1, 1]`, `log(1 - y^2 + 1e-6)` (SB3); the two differ by
+    /// `sum log(scale)`, which shifts the entropy the temperature aims at.
+    pub env_units: bool,
+}
+
 /// The temperature's loss.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum AlphaLoss {
@@ -129,8 +141,8 @@ pub struct SacConfig {
     pub target_entropy: Option<f64>,
     /// Which temperature loss.
     pub alpha_loss: AlphaLoss,
-    /// How the log-std is bounded.
-    pub log_std_bound: LogStdBound,
+    /// The log-std bound and the units of the tanh correction.
+    pub squash: Squash,
     /// Halve the twin critic loss (SB3).
     pub half_critic_loss: bool,
     /// Hidden layer widths of the actor and of each critic.
@@ -162,7 +174,7 @@ impl SacConfig {
             autotune: true,
             target_entropy: None,
             alpha_loss: AlphaLoss::Alpha,
-            log_std_bound: LogStdBound::Tanh { min: -5.0, max: 2.0 },
+            squash: Squash { bound: LogStdBound::Tanh { min: -5.0, max: 2.0 }, env_units: true },
             half_critic_loss: false,
             hidden: vec![256, 256],
             log_frequency: 100,
@@ -174,7 +186,7 @@ impl SacConfig {
                 q_lr: 3e-4,
                 policy_frequency: 1,
                 alpha_loss: AlphaLoss::LogAlpha,
-                log_std_bound: LogStdBound::Clamp { min: -20.0, max: 2.0 },
+                squash: Squash { bound: LogStdBound::Clamp { min: -20.0, max: 2.0 }, env_units: false },
                 half_critic_loss: true,
                 ..cleanrl
             },
@@ -213,7 +225,7 @@ impl SacConfig {
         if !(self.alpha.is_finite() && self.alpha > 0.0) {
             return bad("alpha", self.alpha.to_string(), "must be finite and positive");
         }
-        let (LogStdBound::Tanh { min, max } | LogStdBound::Clamp { min, max }) = self.log_std_bound;
+        let (LogStdBound::Tanh { min, max } | LogStdBound::Clamp { min, max }) = self.squash.bound;
         if !(min.is_finite() && max.is_finite() && min < max) {
             return bad("log_std_bound", format!("[{min}, {max}]"), "must be finite with min < max");
         }
@@ -225,7 +237,8 @@ impl SacConfig {
 /// then raw log-stds), `eps` `d` standard-normal draws; writes `a = scale tanh(mean + std eps) +
 /// bias` to `action` and returns `log pi(a|s)` with the tanh correction.
 #[must_use]
-pub fn squashed_gaussian(out: &[f32], eps: &[f32], scale: &[f32], bias: &[f32], bound: LogStdBound, action: &mut [f32]) -> f32 {
+pub fn squashed_gaussian(out: &[f32], eps: &[f32], scale: &[f32], bias: &[f32], squash: Squash, action: &mut [f32]) -> f32 {
+    let bound = squash.bound;
     let d = eps.len();
     let mut log_prob = 0.0f32;
     for j in 0..d {
@@ -233,7 +246,8 @@ pub fn squashed_gaussian(out: &[f32], eps: &[f32], scale: &[f32], bias: &[f32], 
         let x = out[j] + log_std.exp() * eps[j];
         let y = x.tanh();
         action[j] = scale[j] * y + bias[j];
-        log_prob += -0.5 * eps[j] * eps[j] - log_std - HALF_LN_2PI - (scale[j] * (1.0 - y * y) + 1e-6).ln();
+        let k = if squash.env_units { scale[j] } else { 1.0 };
+        log_prob += -0.5 * eps[j] * eps[j] - log_std - HALF_LN_2PI - (k * (1.0 - y * y) + 1e-6).ln();
     }
     log_prob
 }
@@ -241,17 +255,18 @@ pub fn squashed_gaussian(out: &[f32], eps: &[f32], scale: &[f32], bias: &[f32], 
 /// ADDS to `grad_out` (the row's `2 d` actor outputs) the gradient of
 /// `L = sum_j d_action_j a_j + d_log_prob log pi(a|s)` through [`squashed_gaussian`] with the
 /// same noise: the reparameterised path `x = mean + std eps`.
-pub fn squashed_gaussian_grad(out: &[f32], eps: &[f32], scale: &[f32], bound: LogStdBound, d_action: &[f32], d_log_prob: f32, grad_out: &mut [f32]) {
-    let d = eps.len();
+pub fn squashed_gaussian_grad(out: &[f32], eps: &[f32], scale: &[f32], squash: Squash, d_action: &[f32], d_log_prob: f32, grad_out: &mut [f32]) {
+    let (d, bound) = (eps.len(), squash.bound);
     for j in 0..d {
         let (log_std, d_log_std_d_raw) = bound.apply(out[d + j]);
         let std = log_std.exp();
         let x = out[j] + std * eps[j];
         let y = x.tanh();
         let one_minus_y2 = 1.0 - y * y;
-        let c = scale[j] * one_minus_y2 + 1e-6;
-        // dL/dx: through a = scale tanh(x) + bias and through -log(scale (1 - tanh(x)^2) + 1e-6).
-        let d_x = d_action[j] * scale[j] * one_minus_y2 + d_log_prob * 2.0 * scale[j] * y * one_minus_y2 / c;
+        let k = if squash.env_units { scale[j] } else { 1.0 };
+        let c = k * one_minus_y2 + 1e-6;
+        // dL/dx: through a = scale tanh(x) + bias and through -log(k (1 - tanh(x)^2) + 1e-6).
+        let d_x = d_action[j] * scale[j] * one_minus_y2 + d_log_prob * 2.0 * k * y * one_minus_y2 / c;
         grad_out[j] += d_x;
         // dx/dlog_std = std eps; log N(x) = -eps^2/2 - log_std - ln(2 pi)/2 contributes -1.
         grad_out[d + j] += (d_x * std * eps[j] - d_log_prob) * d_log_std_d_raw;
@@ -320,14 +335,14 @@ pub struct SacScratch {
 /// Samples actions and log-probabilities for every row of `obs` from `actor` with noise `eps`
 /// (`m x d`), into `actions` and `log_prob`; the actor's pass stays on `tape`.
 #[allow(clippy::too_many_arguments)]
-fn sample_batch(actor: &Mlp, obs: &[f32], eps: &[f32], bounds: &ActionBox, bound: LogStdBound, tape: &mut Tape, actions: &mut Vec<f32>, log_prob: &mut Vec<f32>) -> TrainResult<()> {
+fn sample_batch(actor: &Mlp, obs: &[f32], eps: &[f32], bounds: &ActionBox, squash: Squash, tape: &mut Tape, actions: &mut Vec<f32>, log_prob: &mut Vec<f32>) -> TrainResult<()> {
     let d = bounds.dim();
     let m = eps.len() / d;
     let out = actor.forward(obs, m, tape)?;
     actions.resize(m * d, 0.0);
     log_prob.resize(m, 0.0);
     for i in 0..m {
-        log_prob[i] = squashed_gaussian(&out[i * 2 * d..(i + 1) * 2 * d], &eps[i * d..(i + 1) * d], &bounds.scale, &bounds.bias, bound, &mut actions[i * d..(i + 1) * d]);
+        log_prob[i] = squashed_gaussian(&out[i * 2 * d..(i + 1) * 2 * d], &eps[i * d..(i + 1) * d], &bounds.scale, &bounds.bias, squash, &mut actions[i * d..(i + 1) * d]);
     }
     Ok(())
 }
@@ -350,13 +365,13 @@ pub fn sac_actor_loss(
     eps: &[f32],
     low: &[f32],
     high: &[f32],
-    bound: LogStdBound,
+    squash: Squash,
     alpha: f32,
     grads: &mut [f32],
     scratch: &mut SacScratch,
 ) -> TrainResult<f64> {
     let bounds = ActionBox::from_space("SAC", &gomdp_core::Space::Box { low: low.iter().map(|&v| f64::from(v)).collect(), high: high.iter().map(|&v| f64::from(v)).collect() })?;
-    actor_loss_with(actor, qf1, qf2, obs, eps, &bounds, bound, alpha, grads, scratch)
+    actor_loss_with(actor, qf1, qf2, obs, eps, &bounds, squash, alpha, grads, scratch)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -367,14 +382,14 @@ fn actor_loss_with(
     obs: &[f32],
     eps: &[f32],
     bounds: &ActionBox,
-    bound: LogStdBound,
+    squash: Squash,
     alpha: f32,
     grads: &mut [f32],
     scratch: &mut SacScratch,
 ) -> TrainResult<f64> {
     let (obs_dim, d) = (actor.n_inputs(), bounds.dim());
     let m = eps.len() / d;
-    sample_batch(actor, obs, eps, bounds, bound, &mut scratch.actor_tape, &mut scratch.actions, &mut scratch.log_prob)?;
+    sample_batch(actor, obs, eps, bounds, squash, &mut scratch.actor_tape, &mut scratch.actions, &mut scratch.log_prob)?;
     let out = scratch.actor_tape.output().to_vec();
     twin_q_values(qf1, qf2, obs, obs_dim, &scratch.actions, d, &mut scratch.critic)?;
     for buf in [&mut scratch.d_log_prob, &mut scratch.d_q1, &mut scratch.d_q2] {
@@ -393,7 +408,7 @@ fn actor_loss_with(
             &out[i * 2 * d..(i + 1) * 2 * d],
             &eps[i * d..(i + 1) * d],
             &bounds.scale,
-            bound,
+            squash,
             &scratch.d_action[i * d..(i + 1) * d],
             scratch.d_log_prob[i],
             &mut scratch.grad_out[i * 2 * d..(i + 1) * 2 * d],
@@ -506,7 +521,7 @@ pub fn train(
             }
         } else {
             draw_normal(&mut rng, num_envs * d, &mut act_eps);
-            sample_batch(&actor, &env_loop.obs, &act_eps, &bounds, config.log_std_bound, &mut act_tape, &mut actions, &mut act_logp)?;
+            sample_batch(&actor, &env_loop.obs, &act_eps, &bounds, config.squash, &mut act_tape, &mut actions, &mut act_logp)?;
         }
         for (e, a) in env_actions.iter_mut().enumerate() {
             *a = Action::Continuous(actions[e * d..(e + 1) * d].to_vec());
@@ -527,7 +542,7 @@ pub fn train(
             let batch = std::mem::take(&mut scratch.batch);
             // Soft critic target from the actor's sample at s'.
             draw_normal(&mut rng, m * d, &mut scratch.eps);
-            sample_batch(&actor, &batch.next_obs, &scratch.eps, &bounds, config.log_std_bound, &mut scratch.actor_tape, &mut scratch.actions, &mut scratch.log_prob)?;
+            sample_batch(&actor, &batch.next_obs, &scratch.eps, &bounds, config.squash, &mut scratch.actor_tape, &mut scratch.actions, &mut scratch.log_prob)?;
             twin_q_values(&qf1_target, &qf2_target, &batch.next_obs, obs_dim, &scratch.actions, d, &mut scratch.critic)?;
             scratch.targets.resize(m, 0.0);
             sac_targets(&batch.rewards, &batch.terminated, &scratch.critic.q1, &scratch.critic.q2, &scratch.log_prob, alpha, config.gamma as f32, &mut scratch.targets);
@@ -545,14 +560,14 @@ pub fn train(
                     let mut grads = std::mem::take(&mut scratch.grads);
                     grads.clear();
                     grads.resize(actor.n_params(), 0.0);
-                    actor_loss = Some(actor_loss_with(&actor, &qf1, &qf2, &batch.obs, &eps, &bounds, config.log_std_bound, alpha, &mut grads, &mut scratch)?);
+                    actor_loss = Some(actor_loss_with(&actor, &qf1, &qf2, &batch.obs, &eps, &bounds, config.squash, alpha, &mut grads, &mut scratch)?);
                     opt_actor.step(actor.params_mut(), &grads)?;
                     (scratch.grads, scratch.eps) = (grads, eps);
                     update_flops += 3.0 * forward_flops(&actor_sizes, m) + 6.0 * forward_flops(&critic_sizes, m);
                     if config.autotune {
                         draw_normal(&mut rng, m * d, &mut scratch.eps);
                         let eps = std::mem::take(&mut scratch.eps);
-                        sample_batch(&actor, &batch.obs, &eps, &bounds, config.log_std_bound, &mut scratch.actor_tape, &mut scratch.actions, &mut scratch.log_prob)?;
+                        sample_batch(&actor, &batch.obs, &eps, &bounds, config.squash, &mut scratch.actor_tape, &mut scratch.actions, &mut scratch.log_prob)?;
                         scratch.eps = eps;
                         let (loss, grad) = alpha_loss(log_alpha[0], &scratch.log_prob, target_entropy, config.alpha_loss);
                         opt_alpha.step(&mut log_alpha, &[grad])?;

@@ -4,7 +4,7 @@
 
 use gomdp_agents::dqn::{self, DqnConfig, DqnScratch, TdLoss, dqn_batch_loss, dqn_targets, td_loss};
 use gomdp_agents::sac::{
-    self, AlphaLoss, LogStdBound, SacConfig, SacScratch, alpha_loss, sac_actor_loss, sac_actor_objective, sac_mean_action,
+    self, AlphaLoss, LogStdBound, SacConfig, Squash, SacScratch, alpha_loss, sac_actor_loss, sac_actor_objective, sac_mean_action,
     sac_targets, squashed_gaussian, squashed_gaussian_grad,
 };
 use gomdp_agents::td3::{self, Td3Config, Td3Scratch, smoothed_target_actions, squash_actions, td3_actor_loss, td3_targets};
@@ -113,9 +113,9 @@ fn squashed_gaussian_log_prob_has_the_tanh_correction() {
     let (scale, bias) = ([2.0f32, 0.5], [0.0f32, 1.0]);
     let out = [0.3f32, -0.8, -0.5, 0.4];
     let eps = [0.7f32, -1.3];
-    for bound in [tanh_bound, clamp_bound] {
+    for (bound, env_units) in [(tanh_bound, true), (clamp_bound, false), (tanh_bound, false)] {
         let mut a = [0.0f32; 2];
-        let lp = squashed_gaussian(&out, &eps, &scale, &bias, bound, &mut a);
+        let lp = squashed_gaussian(&out, &eps, &scale, &bias, Squash { bound, env_units }, &mut a);
         let mut want = 0.0;
         for j in 0..2 {
             let raw = f64::from(out[2 + j]);
@@ -125,7 +125,8 @@ fn squashed_gaussian_log_prob_has_the_tanh_correction() {
             };
             let x = f64::from(out[j]) + log_std.exp() * f64::from(eps[j]);
             assert_rel(f64::from(a[j]), f64::from(scale[j]) * x.tanh() + f64::from(bias[j]), "action");
-            want += reference_log_prob(f64::from(out[j]), log_std, x, f64::from(scale[j]));
+            let k = if env_units { f64::from(scale[j]) } else { 1.0 };
+            want += reference_log_prob(f64::from(out[j]), log_std, x, k);
         }
         assert_rel(f64::from(lp), want, "log prob");
     }
@@ -138,7 +139,7 @@ fn squashed_gaussian_log_prob_has_the_tanh_correction() {
         let x = (a / 2.0).atanh();
         let e = ((x - f64::from(mean)) / f64::from(log_std).exp()) as f32;
         let mut act = [0.0f32];
-        let lp = squashed_gaussian(&[mean, log_std], &[e], &[2.0], &[0.0], LogStdBound::Clamp { min: -20.0, max: 2.0 }, &mut act);
+        let lp = squashed_gaussian(&[mean, log_std], &[e], &[2.0], &[0.0], Squash { bound: clamp_bound, env_units: true }, &mut act);
         total += f64::from(lp).exp() * 4.0 / n as f64;
     }
     assert!((total - 1.0).abs() < 2e-3, "density integrates to {total}");
@@ -149,15 +150,16 @@ fn squashed_gaussian_gradient_matches_finite_differences() {
     let (scale, bias) = ([2.0f32, 0.5], [0.0f32, 1.0]);
     let eps = [0.7f32, -1.3];
     let (w, c) = ([0.6f32, -1.1], 0.35f32);
-    for bound in [LogStdBound::Tanh { min: -5.0, max: 2.0 }, LogStdBound::Clamp { min: -20.0, max: 2.0 }] {
+    for (bound, env_units) in [(LogStdBound::Tanh { min: -5.0, max: 2.0 }, true), (LogStdBound::Clamp { min: -20.0, max: 2.0 }, false)] {
+        let squash = Squash { bound, env_units };
         let out = [0.3f32, -0.8, -0.5, 0.4];
         let objective = |o: &[f32]| -> f64 {
             let mut a = [0.0f32; 2];
-            let lp = squashed_gaussian(o, &eps, &scale, &bias, bound, &mut a);
+            let lp = squashed_gaussian(o, &eps, &scale, &bias, squash, &mut a);
             f64::from(w[0] * a[0] + w[1] * a[1] + c * lp)
         };
         let mut grad = [0.0f32; 4];
-        squashed_gaussian_grad(&out, &eps, &scale, bound, &w, c, &mut grad);
+        squashed_gaussian_grad(&out, &eps, &scale, squash, &w, c, &mut grad);
         for k in 0..4 {
             let h = 1e-3f32;
             let (mut plus, mut minus) = (out, out);
@@ -218,7 +220,8 @@ fn sac_actor_gradient_reaches_the_actor_through_dq_da() {
     let obs = random_vec(&mut rng, m * obs_dim, -1.0, 1.0);
     let eps = random_vec(&mut rng, m * d, -1.5, 1.5);
     let (low, high) = ([-2.0f32, 0.0], [2.0f32, 1.0]);
-    for bound in [LogStdBound::Tanh { min: -5.0, max: 2.0 }, LogStdBound::Clamp { min: -20.0, max: 2.0 }] {
+    for (bound, env_units) in [(LogStdBound::Tanh { min: -5.0, max: 2.0 }, true), (LogStdBound::Clamp { min: -20.0, max: 2.0 }, false)] {
+        let bound = Squash { bound, env_units };
         let mut grads = vec![0.0; actor.n_params()];
         sac_actor_loss(&actor, &qf1, &qf2, &obs, &eps, &low, &high, bound, 0.3, &mut grads, &mut SacScratch::default()).unwrap();
         let loss = |net: &Mlp| {
@@ -383,7 +386,7 @@ fn the_replay_buffer_bootstraps_truncated_and_not_terminated_transitions() {
     envs.reset(Some(5)).unwrap();
     let mut rb = ReplayBuffer::new(100, 2, 1).unwrap();
     let mut obs = envs.observations().to_vec();
-    let (mut n_truncated, mut n_terminated) = (0, 0);
+    let mut n_truncated = 0;
     let mut expected = Vec::new();
     for step in 0..12 {
         let actions: Vec<Action> = (0..3).map(|e| Action::Discrete((step + e) % 2)).collect();
@@ -398,7 +401,6 @@ fn the_replay_buffer_bootstraps_truncated_and_not_terminated_transitions() {
                 assert!(next[1] > 0.0 && envs.observations()[2 * e + 1] == 0.0);
             }
             n_truncated += usize::from(envs.truncated()[e]);
-            n_terminated += usize::from(envs.terminated()[e]);
             expected.push((obs[2 * e..2 * e + 2].to_vec(), next.to_vec(), if envs.terminated()[e] { 1.0 } else { 0.0 }));
         }
         obs = envs.observations().to_vec();
@@ -416,7 +418,6 @@ fn the_replay_buffer_bootstraps_truncated_and_not_terminated_transitions() {
             assert_eq!(batch.terminated[i], 0.0);
         }
     }
-    let _ = n_terminated;
 }
 
 // ---------------------------------------------------------------- learning
