@@ -85,8 +85,8 @@ pub struct DqnConfig {
 }
 
 impl DqnConfig {
-    /// A library's documented defaults (`Thesis`: SB3's with epsilon 1.0 -> 0.01 over the first
-    /// 30k steps, as thesis §6 describes its DQN runs).
+    /// A library's documented defaults. `Thesis`: SB3's (the thesis ran SB3, §6.4) with epsilon
+    /// linear from 1.0 to 0.01 over the first 30k steps and 0.01 after, as §6.4 describes.
     #[must_use]
     pub fn preset(preset: Preset) -> Self {
         let sb3 = DqnConfig {
