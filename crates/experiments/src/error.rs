@@ -49,6 +49,9 @@ pub enum Error {
     /// The ChemGymRL benches failed.
     #[error(transparent)]
     Chem(#[from] gomdp_chem::Error),
+    /// Training a deep RL agent failed.
+    #[error(transparent)]
+    Train(#[from] gomdp_agents::TrainError),
 }
 
 /// Result alias of this crate.

@@ -286,7 +286,7 @@ pub fn plot_pv(
 }
 
 /// The P-V path of a whole ledger as one series (for overlays), V in L.
-fn pv_series(name: &str, engine: &Engine, ledger: &ThermoLedger, color: usize) -> Series {
+pub(crate) fn pv_series(name: &str, engine: &Engine, ledger: &ThermoLedger, color: usize) -> Series {
     let mut points = Vec::new();
     for step in ledger.steps() {
         if step.rejection.is_none() {
@@ -489,7 +489,7 @@ pub fn write_evolution_outputs(dir: &Path, run: &HeatEvolutionRun) -> Result<Vec
 }
 
 /// `n` full-range Stirling cycles on the dV grid from (V_max, T_c) (no budget).
-fn stirling_trajectory(engine: &Engine, n: usize) -> ThermoLedger {
+pub(crate) fn stirling_trajectory(engine: &Engine, n: usize) -> ThermoLedger {
     let steps = engine.n_volume_steps();
     let mut actions = Vec::new();
     for _ in 0..n {

@@ -7,11 +7,15 @@
 
 pub mod analysis;
 pub mod chem;
+pub mod chem_learn;
 pub mod chem_lab;
 mod error;
 pub mod heat;
+pub mod heat_ppo;
+pub mod learn;
 pub mod nav;
 pub mod plot;
+pub mod plot_learn;
 mod report;
 pub mod reproduce;
 pub mod solve;

@@ -25,10 +25,40 @@ pub fn experiments() -> Vec<Experiment> {
         Experiment { name: "solve", description: "chapter 2: exact MDP and POMDP solvers, the value-iteration bound", run: crate::solve::reproduce },
         Experiment { name: "analysis", description: "chapter 3: topology, path classes, sample-complexity bounds", run: crate::analysis::reproduce },
         Experiment { name: "heat", description: "chapter 4: the model heat engine, reference cycles, evolution", run: crate::heat::reproduce },
+        Experiment { name: "heat-ppo", description: "chapter 4: PPO on the MDP heat engine beside evolution, the Stirling trap", run: crate::heat_ppo::reproduce },
         Experiment { name: "nav", description: "chapter 5: nautical navigation with controlled sensing", run: crate::nav::reproduce },
         Experiment { name: "chem", description: "chapter 6: the ChemGymRL reaction bench", run: crate::chem::reproduce },
         Experiment { name: "chem-lab", description: "chapter 6: extraction, distillation and the lab workflows", run: crate::chem_lab::reproduce },
+        Experiment { name: "chem-learn", description: "chapter 6: PPO, PPO-XL, A2C, DQN, SAC, TD3 on RxN, ExT and DiT", run: crate::chem_learn::reproduce },
     ]
+}
+
+/// The learning runs of the sections that train agents (`heat-ppo`, `chem-learn`) at `ctx`'s
+/// scale and seed: (section name, the directory of its runs, its runs in shard order).
+#[must_use]
+pub fn learning_runs(ctx: &ReproduceContext) -> Vec<(&'static str, std::path::PathBuf, Vec<crate::learn::RunSpec>)> {
+    let heat = crate::heat_ppo::ppo_spec(ctx.scale, gomdp_core::derive_seed(ctx.seed, 40));
+    let plan = crate::chem_learn::Plan::of(ctx.scale);
+    vec![
+        ("heat-ppo", ctx.out_dir.join("heat-ppo").join("runs"), vec![heat]),
+        ("chem-learn", ctx.out_dir.join("chem-learn").join("runs"), crate::chem_learn::specs(&plan, ctx.scale, ctx.seed)),
+    ]
+}
+
+/// Runs shard `selection` of the learning runs of the sections in `only` (all when empty),
+/// skipping finished runs, and writes no report: run this on K machines or processes with
+/// indices 0..K into one directory (or merge the directories), then `reproduce` finds every run
+/// finished and only draws. Returns (runs made, runs of this shard).
+pub fn run_learning_shard(ctx: &ReproduceContext, only: &[String], selection: crate::learn::ShardSelection) -> Result<(usize, usize)> {
+    let (mut ran, mut total) = (0, 0);
+    for (name, root, specs) in learning_runs(ctx) {
+        if !only.is_empty() && !only.iter().any(|o| o == name) {
+            continue;
+        }
+        total += specs.iter().enumerate().filter(|(i, s)| selection.contains(*i) && s.algo.available()).count();
+        ran += crate::learn::run_specs(&specs, &root, selection, true, ctx.progress)?;
+    }
+    Ok((ran, total))
 }
 
 /// A finished section as stored on disk (`<out>/<name>/section.json`).

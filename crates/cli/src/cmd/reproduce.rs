@@ -29,6 +29,14 @@ pub struct ReproduceArgs {
     /// List the experiments and exit.
     #[arg(long)]
     list: bool,
+    /// Split the learning runs (heat-ppo, chem-learn) over K workers; with K > 1 this worker
+    /// makes only its shard's runs (finished ones are skipped) and writes no report: run every
+    /// index 0..K into one DIR, then `gomdp reproduce` with the same scale and seed draws the report.
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    shard_count: usize,
+    /// This worker's shard: it makes the runs whose number is I modulo K.
+    #[arg(long, value_name = "I", default_value_t = 0)]
+    shard_index: usize,
 }
 
 /// Runs `gomdp reproduce`.
@@ -64,6 +72,21 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         seed: args.seed,
         progress: &progress,
     };
+    if args.shard_count > 1 || args.shard_index > 0 {
+        let selection = gomdp_experiments::learn::ShardSelection::new(args.shard_index, args.shard_count)?;
+        let (ran, total) = gomdp_experiments::reproduce::run_learning_shard(&ctx, &args.only, selection)?;
+        if let Ok(bars) = bars.lock() {
+            for (_, bar) in bars.iter() {
+                bar.finish_and_clear();
+            }
+        }
+        println!(
+            "shard {}/{}: ran {ran} of its {total} learning runs (the rest were finished) under {}; \
+             once every shard is done, `gomdp reproduce` with the same scale and seed writes the report",
+            args.shard_index, args.shard_count, args.out.display()
+        );
+        return Ok(());
+    }
     let section_bar = multi.add(ProgressBar::new_spinner());
     section_bar.enable_steady_tick(Duration::from_millis(200));
     let on_section = |name: &str, done: bool| {
