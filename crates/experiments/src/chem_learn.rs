@@ -158,7 +158,7 @@ impl Plan {
     #[must_use]
     pub fn of(scale: Scale) -> Self {
         match scale {
-            Scale::Quick => Plan { steps: 6144, num_envs: 4, num_steps: 64, runs: Some(1), eval_episodes: 12, window: 4 },
+            Scale::Quick => Plan { steps: 4096, num_envs: 4, num_steps: 64, runs: Some(1), eval_episodes: 12, window: 4 },
             Scale::Thesis => Plan { steps: 1_000_000, num_envs: 10, num_steps: 256, runs: None, eval_episodes: 100, window: 4 },
         }
     }
@@ -386,7 +386,7 @@ pub fn reproduce_with(ctx: &ReproduceContext, plan: &Plan) -> Result<Section> {
             .map(|g| {
                 let agg = aggregate(&g.records, plan.window);
                 Band {
-                    name: format!("{} ({} runs)", g.algo.name(), g.records.len()),
+                    name: format!("{} ({} run{})", g.algo.name(), g.records.len(), if g.records.len() == 1 { "" } else { "s" }),
                     lo: agg.mean.iter().zip(&agg.std).map(|(m, s)| m - s).collect(),
                     hi: agg.mean.iter().zip(&agg.std).map(|(m, s)| m + s).collect(),
                     x: agg.x,

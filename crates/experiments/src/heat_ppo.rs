@@ -28,7 +28,8 @@ use gomdp_heat::{
 use crate::error::{Error, Result};
 use crate::heat::{plot_pv, pv_series, stirling_trajectory};
 use crate::learn::{Algo, EvalEpisode, RunRecord, RunSpec, ShardSelection, read_record, run_specs};
-use crate::plot::{Axes, Series, line_plot};
+use crate::plot::{Axes, Series};
+use crate::plot_learn::band_plot;
 use crate::report::{Figure, ReproduceContext, Scale, Section, Table};
 
 /// How a closed cycle of the engine is classified.
@@ -146,7 +147,7 @@ pub fn stirling_trap(cycles: &[Cycle]) -> bool {
 #[must_use]
 pub fn ppo_spec(scale: Scale, seed: u64) -> RunSpec {
     let (steps, eval_every) = match scale {
-        Scale::Quick => (16 * 2048, 2),
+        Scale::Quick => (8 * 2048, 2),
         Scale::Thesis => (2_000_000, 5),
     };
     RunSpec {
@@ -332,11 +333,12 @@ pub fn reproduce_with(ctx: &ReproduceContext, spec: &RunSpec, generations: usize
     let curve_png = dir.join("efficiency_curve.png");
     let x_max = ppo_curve.iter().chain(&evo.efficiency).map(|p| p.0).fold(1.0, f64::max);
     let flat = |y: f64| vec![(0.0, y), (x_max, y)];
-    line_plot(
+    band_plot(
         &curve_png,
         &Axes::new("thermal efficiency of the greedy trajectory while learning ΔW", "environment steps", "η = ΔW / ΔQ").with_x_range(0.0, x_max).with_y_range(-0.05, 0.45),
+        &[],
         &[
-            Series::new(format!("PPO (seed {})", spec.seed), ppo_curve.clone(), 0),
+            Series::new("PPO (greedy policy)", ppo_curve.clone(), 0),
             Series::new("evolution (best of generation)", evo.efficiency.clone(), 1),
             Series::new("Carnot limit 0.4", flat(eta_carnot), 7),
             Series::new("Stirling, r = 5", flat(eta_stirling), 2),
@@ -363,9 +365,10 @@ pub fn reproduce_with(ctx: &ReproduceContext, spec: &RunSpec, generations: usize
     let n_fit = (THESIS_HEAT_BUDGET / carnot.heat_in).floor() as usize;
     let ideal = run_on_grid(&engine, 0, engine.initial_state(), &carnot.trajectory(n_fit.max(1)));
     let wq_png = dir.join("work_heat.png");
-    line_plot(
+    band_plot(
         &wq_png,
         &Axes::new("ΔW against ΔQ: best PPO and evolved trajectories, references", "ΔQ (analytic Carnot cycles)", "ΔW (kJ)"),
+        &[],
         &[
             Series::new("best PPO", normalise(&best.ledger), 0),
             Series::new("best evolved", normalise(&evo.best.ledger), 1),

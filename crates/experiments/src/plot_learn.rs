@@ -241,7 +241,7 @@ pub fn panel_lines(
             let x0 = (left + cell_w * c as u32) as i32;
             let area = root.clone().shrink((x0, y0), (cell_w, cell_h));
             let mut builder = ChartBuilder::on(&area);
-            builder.margin(6).x_label_area_size(20).y_label_area_size(30);
+            builder.margin(6).margin_right(14).x_label_area_size(20).y_label_area_size(30);
             if r == 0 {
                 builder.caption(&col_labels[c], ("sans-serif", 14));
             }
@@ -250,6 +250,8 @@ pub fn panel_lines(
                 .configure_mesh()
                 .x_labels(3)
                 .y_labels(3)
+                .x_label_formatter(&|x| format_tick(*x))
+                .y_label_formatter(&|y| trim(*y))
                 .label_style(("sans-serif", 11))
                 .draw()
                 .map_err(|e| plot_err(path, e))?;
