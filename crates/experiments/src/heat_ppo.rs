@@ -21,7 +21,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use gomdp_agents::{EvolutionConfig, Preset, episodic_return, evolve, rollout_greedy};
 use gomdp_core::{Action, Env};
 use gomdp_heat::{
-    Engine, EngineConfig, GridStart, HEAT_ENGINE_MDP_ID, HeatEngineMdp, HeatEngineMdpConfig, Process, THESIS_HEAT_BUDGET, THESIS_VOLUME_STEP,
+    EngineConfig, GridStart, HEAT_ENGINE_MDP_ID, HeatEngineMdp, HeatEngineMdpConfig, Process, THESIS_HEAT_BUDGET, THESIS_VOLUME_STEP,
     ThermoLedger, best_grid_cycle, carnot_efficiency, carnot_heat_in, discretised_carnot, run_on_grid, stirling_efficiency,
 };
 
@@ -458,7 +458,7 @@ pub fn reproduce_with(ctx: &ReproduceContext, spec: &RunSpec, generations: usize
 #[cfg(test)]
 mod tests {
     use super::*;
-    use gomdp_heat::ReferenceCycle;
+    use gomdp_heat::{Engine, ReferenceCycle};
 
     fn carnot_actions(e: &Engine) -> Vec<Process> {
         discretised_carnot(e).unwrap().actions()

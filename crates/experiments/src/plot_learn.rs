@@ -299,7 +299,7 @@ mod tests {
         let mean: Vec<f64> = x.iter().map(|v| (v / 1e5).tanh()).collect();
         let band = Band { name: "PPO".into(), lo: mean.iter().map(|m| m - 0.1).collect(), hi: mean.iter().map(|m| m + 0.1).collect(), x, mean, color: 0 };
         let p = dir.join("band.png");
-        band_plot(&p, &Axes::new("curve", "steps", "return"), &[band.clone()], &[Series::new("heuristic", vec![(0.0, 0.9), (2e5, 0.9)], 7)]).unwrap();
+        band_plot(&p, &Axes::new("curve", "steps", "return"), std::slice::from_ref(&band), &[Series::new("heuristic", vec![(0.0, 0.9), (2e5, 0.9)], 7)]).unwrap();
         let mut bad = band;
         bad.lo.pop();
         assert!(band_plot(&p, &Axes::new("c", "x", "y"), &[bad], &[]).is_err());
