@@ -182,7 +182,8 @@ pub fn specs(plan: &Plan, scale: Scale, seed: u64) -> Vec<RunSpec> {
                     env_id: bench.id().into(),
                     env_options: serde_json::Value::Null,
                     algo,
-                    preset: Preset::Sb3,
+                    // The thesis's DQN exploration (1.0 -> 0.01 over 30k steps) is the `thesis` preset.
+                    preset: if algo == Algo::Dqn { Preset::Thesis } else { Preset::Sb3 },
                     seed: derive_seed(seed, ((b as u64) << 32) | ((a as u64) << 16) | k as u64),
                     steps: if xl { 2 * plan.steps } else { plan.steps },
                     num_envs,
@@ -313,7 +314,8 @@ pub fn reproduce_with(ctx: &ReproduceContext, plan: &Plan) -> Result<Section> {
     let _ = writeln!(
         body,
         "Deep RL on the ChemGymRL benches (thesis §6.4-6.6), `chemgymrl` data set. Settings: SB3's defaults (the `sb3` preset; PPO: 10 epochs, \
-         minibatch 64, learning rate 3e-4; A2C: RMSprop 7e-4), {} environments with {} steps each between updates, {} steps per run \
+         minibatch 64, learning rate 3e-4; A2C: RMSprop 7e-4; DQN with the thesis's exploration 1.0 -> 0.01 over the first 30k steps; \
+         DQN, SAC and TD3 with SB3's 1M-step replay buffer and learning starts after at most a quarter of the run), {} environments with {} steps each between updates, {} steps per run \
          (PPO-XL: {} environments, {} steps), networks of two hidden layers of 64 tanh units, {} run(s) per algorithm{}. \
          Each run's final deterministic policy plays {} evaluation episodes on fixed reset seeds (one per target first), \
          on which the original's heuristic and random actions are played as well.\n",
@@ -559,7 +561,8 @@ fn findings(bench: Bench, groups: &[AlgoRuns<'_>], heur: &BTreeMap<String, f64>,
     match bench {
         Bench::WurtzReact | Bench::FictReact => {
             let reference = if bench == Bench::WurtzReact { 0.6187 } else { 0.8366 };
-            let _ = write!(out, "Heuristic {heur_mean:.4} on these seeds (thesis {reference}), random {random_mean:.4} (thesis: about 0.451 on Wurtz RxN). ");
+            let random_note = if bench == Bench::WurtzReact { " (thesis: about 0.451)" } else { "" };
+            let _ = write!(out, "Heuristic {heur_mean:.4} on these seeds (thesis, over its seeds: {reference}), random {random_mean:.4}{random_note}. ");
             match get(Algo::Ppo).and_then(AlgoRuns::best).and_then(RunRecord::final_eval) {
                 Some(best) => {
                     let rel = relative(&best.episodes, heur, targets);
@@ -670,8 +673,32 @@ mod tests {
         assert!(r[2].is_nan());
     }
 
-    /// The section at a tiny scale: every listed figure is written, the missing algorithms are
-    /// named as not yet run, and the quick-scale caveat is stated.
+    /// PPO with the thesis's chapter 6 settings (SB3 defaults, 10 environments x 256 steps)
+    /// on FictReact-v2 for 100k steps, a tenth of the thesis's run: its greedy policy beats the
+    /// random policy on the evaluation seeds and closes at least half of the gap to the heuristic.
+    /// Slow (minutes on 2 cores): GOMDP_SLOW_TESTS=1.
+    #[test]
+    fn ppo_learns_fict_react_at_a_tenth_of_the_thesis_steps() {
+        if std::env::var("GOMDP_SLOW_TESTS").as_deref() != Ok("1") {
+            return;
+        }
+        let root = std::env::temp_dir().join(format!("gomdp-chem-learn-ppo-{}", std::process::id()));
+        let plan = Plan { steps: 100_000, ..Plan::of(Scale::Thesis) };
+        let spec = specs(&plan, Scale::Thesis, 0).into_iter().find(|s| s.env_id == Bench::FictReact.id() && s.algo == Algo::Ppo).unwrap();
+        let t = std::time::Instant::now();
+        run_specs(std::slice::from_ref(&spec), &root, ShardSelection::all(), false, &|_, _, _| {}).unwrap();
+        let record = read_record(&root, &spec).unwrap();
+        let ppo = record.final_eval().unwrap().mean_return();
+        let base = baselines(Bench::FictReact, &spec.eval_seeds, 1).unwrap();
+        let heur = mean(&base.heuristic.iter().map(|e| e.episodic_return).collect::<Vec<_>>());
+        let random = mean(&base.random.iter().map(|e| e.episodic_return).collect::<Vec<_>>());
+        eprintln!("FictReact-v2 PPO 100k steps in {:.0} s: greedy {ppo:.4}, heuristic {heur:.4}, random {random:.4}", t.elapsed().as_secs_f64());
+        assert!(ppo > random + 0.5 * (heur - random), "PPO {ppo} vs random {random}, heuristic {heur}");
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    /// The section at a tiny scale: every listed figure is written, every algorithm has its
+    /// row, and the quick-scale caveat is stated.
     #[test]
     fn tiny_section_writes_its_figures() {
         let out = std::env::temp_dir().join(format!("gomdp-chem-learn-{}", std::process::id()));
@@ -683,9 +710,9 @@ mod tests {
         for fig in &section.figures {
             assert!(out.join(&fig.path).is_file(), "{} missing", fig.path.display());
         }
-        assert!(section.body.contains("Not yet run"));
         assert!(section.body.contains("too short to test"));
         assert_eq!(section.tables[0].rows.len(), 16);
+        assert!(section.tables[0].rows.iter().all(|r| r[2] == "1 of 1"), "{:?}", section.tables[0].rows);
         let _ = std::fs::remove_dir_all(&out);
     }
 }

@@ -15,7 +15,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use gomdp_agents::{Policy, Preset, RunOptions, checkpoint_path};
+use gomdp_agents::{OffPolicyPolicy, Policy, Preset, RunOptions, checkpoint_path};
 use gomdp_core::{Action, AutoresetMode, EnvOptions, InfoValue, VecEnv};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -61,7 +61,13 @@ impl Algo {
     /// Whether gomdp-agents has this algorithm yet; runs of the others are reported as not run.
     #[must_use]
     pub fn available(self) -> bool {
-        matches!(self, Algo::Ppo | Algo::PpoXl | Algo::A2c)
+        true
+    }
+
+    /// Whether it learns off-policy from a replay buffer (DQN, SAC, TD3).
+    #[must_use]
+    pub fn off_policy(self) -> bool {
+        matches!(self, Algo::Dqn | Algo::Sac | Algo::Td3)
     }
 
     /// Why a run of this algorithm cannot be made, if it cannot.
@@ -207,6 +213,9 @@ impl RunSpec {
         if self.eval_every == Some(0) {
             return Err(Error::Config(format!("run {}: eval_every must be at least 1", self.key())));
         }
+        if self.eval_every.is_some() && self.algo.off_policy() {
+            return Err(Error::Config(format!("run {}: periodic evaluation is for PPO and A2C runs; {} is evaluated at the end", self.key(), self.algo.name())));
+        }
         if self.hidden.is_empty() || self.hidden.contains(&0) {
             return Err(Error::Config(format!("run {}: hidden widths {:?} must be non-empty and positive", self.key(), self.hidden)));
         }
@@ -285,7 +294,8 @@ fn make_envs(spec: &RunSpec) -> Result<VecEnv> {
 
 /// Plays the deterministic policy in `dir`'s checkpoint for each of `spec.eval_seeds`.
 pub fn evaluate(spec: &RunSpec, dir: &Path, global_step: u64) -> Result<EvalPoint> {
-    let mut policy = Policy::load(&checkpoint_path(dir))?;
+    let path = checkpoint_path(dir);
+    let mut actor = if spec.algo.off_policy() { Actor::OffPolicy(OffPolicyPolicy::load(&path)?) } else { Actor::OnPolicy(Box::new(Policy::load(&path)?)) };
     let registry = crate::registry();
     let options = spec.options()?;
     let mut env = registry.make(&spec.env_id, &options)?;
@@ -304,7 +314,10 @@ pub fn evaluate(spec: &RunSpec, dir: &Path, global_step: u64) -> Result<EvalPoin
         let (mut total, mut actions, mut final_info) = (0.0, Vec::new(), BTreeMap::new());
         // Every registered environment ends its episodes; the cap guards against one that does not.
         for _ in 0..1_000_000 {
-            let action = policy.act(&obs, true, &mut rng)?;
+            let action = match &mut actor {
+                Actor::OnPolicy(p) => p.act(&obs, true, &mut rng)?,
+                Actor::OffPolicy(p) => p.act(&obs)?,
+            };
             actions.push(flatten(&action));
             let (next, reward, terminated, truncated, info) = env.step(&action)?;
             total += reward;
@@ -317,6 +330,12 @@ pub fn evaluate(spec: &RunSpec, dir: &Path, global_step: u64) -> Result<EvalPoin
         episodes.push(EvalEpisode { seed, target, salt, episodic_return: total, actions, final_info });
     }
     Ok(EvalPoint { global_step, episodes })
+}
+
+/// A trained policy of either family.
+enum Actor {
+    OnPolicy(Box<Policy>),
+    OffPolicy(OffPolicyPolicy),
 }
 
 fn info_number(v: &InfoValue) -> Option<f64> {
@@ -362,9 +381,9 @@ pub fn run_one(spec: &RunSpec, root: &Path, progress: &mut dyn FnMut(u64, u64)) 
             resume: done > 0,
             stop_after: (stop < n_updates).then_some(stop),
         };
-        let mut on_log = |log: &gomdp_agents::IterationLog| {
-            curve.push(CurvePoint { global_step: log.global_step, episodic_return: log.episodic_return, n_episodes: log.n_episodes });
-            progress(log.iteration, n_updates);
+        let mut on_log = |point: CurvePoint| {
+            curve.push(point);
+            progress(point.global_step, spec.steps);
         };
         let envs = make_envs(spec)?;
         let outcome = train(spec, envs, &options, &mut on_log)?;
@@ -380,8 +399,13 @@ pub fn run_one(spec: &RunSpec, root: &Path, progress: &mut dyn FnMut(u64, u64)) 
 }
 
 /// Dispatches one training segment to the algorithm; returns the global step reached.
-fn train(spec: &RunSpec, envs: VecEnv, options: &RunOptions, on_log: &mut dyn FnMut(&gomdp_agents::IterationLog)) -> Result<u64> {
+///
+/// Off-policy runs keep their preset's replay settings except that learning starts after at most
+/// a quarter of the run, so that a short run learns at all.
+fn train(spec: &RunSpec, envs: VecEnv, options: &RunOptions, on_point: &mut dyn FnMut(CurvePoint)) -> Result<u64> {
     let continuous = matches!(envs.single_action_space(), gomdp_core::Space::Box { .. });
+    let on_log = &mut |log: &gomdp_agents::IterationLog| on_point(CurvePoint { global_step: log.global_step, episodic_return: log.episodic_return, n_episodes: log.n_episodes });
+    let env_id = Some(spec.env_id.as_str());
     let outcome = match spec.algo {
         Algo::Ppo | Algo::PpoXl => {
             let mut config = gomdp_agents::ppo::PpoConfig::preset(spec.preset, spec.num_envs, continuous);
@@ -399,7 +423,31 @@ fn train(spec: &RunSpec, envs: VecEnv, options: &RunOptions, on_log: &mut dyn Fn
             config.network.hidden.clone_from(&spec.hidden);
             gomdp_agents::a2c::train(envs, &config, options, Some(&spec.env_id), on_log)?
         }
-        other => return Err(Error::Config(other.unavailable_reason().unwrap_or_default())),
+        Algo::Dqn => {
+            let mut config = gomdp_agents::dqn::DqnConfig::preset(spec.preset);
+            config.seed = spec.seed;
+            config.total_timesteps = spec.steps;
+            config.hidden.clone_from(&spec.hidden);
+            config.learning_starts = config.learning_starts.min(spec.steps / 4);
+            return Ok(gomdp_agents::dqn::train(envs, &config, options, env_id, &mut |log: &gomdp_agents::OffPolicyLog| on_point(CurvePoint { global_step: log.global_step, episodic_return: log.episodic_return, n_episodes: log.n_episodes }))?.global_step);
+        }
+        Algo::Sac => {
+            let mut config = gomdp_agents::sac::SacConfig::preset(spec.preset);
+            config.seed = spec.seed;
+            config.total_timesteps = spec.steps;
+            config.hidden.clone_from(&spec.hidden);
+            config.learning_starts = config.learning_starts.min(spec.steps / 4);
+            return Ok(gomdp_agents::sac::train(envs, &config, options, env_id, &mut |log: &gomdp_agents::OffPolicyLog| on_point(CurvePoint { global_step: log.global_step, episodic_return: log.episodic_return, n_episodes: log.n_episodes }))?.global_step);
+        }
+        Algo::Td3 => {
+            let mut config = gomdp_agents::td3::Td3Config::preset(spec.preset);
+            config.seed = spec.seed;
+            config.total_timesteps = spec.steps;
+            config.actor_hidden.clone_from(&spec.hidden);
+            config.critic_hidden.clone_from(&spec.hidden);
+            config.learning_starts = config.learning_starts.min(spec.steps / 4);
+            return Ok(gomdp_agents::td3::train(envs, &config, options, env_id, &mut |log: &gomdp_agents::OffPolicyLog| on_point(CurvePoint { global_step: log.global_step, episodic_return: log.episodic_return, n_episodes: log.n_episodes }))?.global_step);
+        }
     };
     Ok(outcome.global_step)
 }
@@ -546,23 +594,26 @@ mod tests {
 
     #[test]
     fn shards_union_equals_the_unsharded_run() {
-        let specs: Vec<RunSpec> = vec![spec(0, Algo::Ppo), spec(1, Algo::Ppo), spec(0, Algo::A2c), spec(0, Algo::Sac), spec(2, Algo::A2c)];
+        let specs: Vec<RunSpec> = vec![spec(0, Algo::Ppo), spec(1, Algo::Ppo), spec(0, Algo::A2c), spec(0, Algo::Dqn), spec(2, Algo::A2c)];
         let whole = temp("whole");
-        assert_eq!(run_specs(&specs, &whole, ShardSelection::all(), false, &|_, _, _| {}).unwrap(), 4);
+        assert_eq!(run_specs(&specs, &whole, ShardSelection::all(), false, &|_, _, _| {}).unwrap(), 5);
         let sharded = temp("sharded");
         let mut ran = 0;
         for i in 0..3 {
             ran += run_specs(&specs, &sharded, ShardSelection::new(i, 3).unwrap(), true, &|_, _, _| {}).unwrap();
         }
-        assert_eq!(ran, 4);
+        assert_eq!(ran, 5);
         let strip = |r: Option<RunRecord>| r.map(|r| (r.curve, r.evals, r.global_step));
         for s in &specs {
             assert_eq!(strip(read_record(&whole, s)), strip(read_record(&sharded, s)), "{}", s.key());
         }
-        // SAC is not available: no record, and running it alone is a clear error.
-        assert!(read_record(&whole, &specs[3]).is_none());
-        let err = run_one(&specs[3], &whole, &mut |_, _| {}).unwrap_err().to_string();
-        assert!(err.contains("SAC is not yet"), "{err}");
+        // SAC on a discrete action space fails with a clear error and leaves no record.
+        let sac = spec(0, Algo::Sac);
+        let err = run_one(&sac, &whole, &mut |_, _| {}).unwrap_err().to_string();
+        assert!(err.to_lowercase().contains("sac"), "{err}");
+        assert!(read_record(&whole, &sac).is_none());
+        // Off-policy runs are evaluated at the end only.
+        assert!(run_one(&RunSpec { eval_every: Some(1), ..spec(0, Algo::Dqn) }, &whole, &mut |_, _| {}).is_err());
         assert!(ShardSelection::new(3, 3).is_err() && ShardSelection::new(0, 0).is_err());
         std::fs::remove_dir_all(&whole).unwrap();
         std::fs::remove_dir_all(&sharded).unwrap();
