@@ -21,7 +21,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::{Mutex, MutexGuard};
 
 use gomdp_core::{Action, AutoresetMode, Checked, Env, EnvOptions, Error, Info, InfoValue, Space, VecEnv};
-use numpy::{IntoPyArray, PyArray1, PyUntypedArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1, PyReadwriteArray2};
+use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyUntypedArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1, PyReadwriteArray2};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -229,7 +229,8 @@ impl RustVecEnv {
     /// Resets sub-environment `i` with `seeds[i]` (`None` continues its stream) and writes the
     /// observations into `obs_out` (`num_envs x obs_dim`, float32); returns the infos as a list
     /// of `(index, dict)` for the sub-environments whose info is not empty.
-    fn reset<'py>(&self, py: Python<'py>, seeds: Vec<Option<u64>>, mut obs_out: PyReadwriteArray2<'py, f32>) -> PyResult<Bound<'py, PyList>> {
+    #[pyo3(signature = (seeds, obs_out, merged = false))]
+    fn reset<'py>(&self, py: Python<'py>, seeds: Vec<Option<u64>>, mut obs_out: PyReadwriteArray2<'py, f32>, merged: bool) -> PyResult<Bound<'py, PyAny>> {
         self.check_rows("obs_out", obs_out.shape(), self.obs_dim)?;
         let obs_out = obs_out.as_slice_mut().map_err(|_| PyValueError::new_err("obs_out must be C-contiguous"))?;
         let id = self.id;
@@ -244,7 +245,7 @@ impl RustVecEnv {
             state.broken = matches!(res, Err(Failure::Panic(_)));
             res
         })?;
-        infos_to_py(py, &infos)
+        infos_out(py, &infos, merged)
     }
 
     /// Steps every sub-environment with its row of `actions` and writes observations, rewards
@@ -253,7 +254,7 @@ impl RustVecEnv {
     ///
     /// `actions`: int64 `(num_envs,)` for a discrete space, int64 `(num_envs, k)` for a
     /// multi-discrete one, float32 `(num_envs, d)` for a box.
-    #[pyo3(signature = (actions, obs_out, rewards_out, terminated_out, truncated_out, final_out = None))]
+    #[pyo3(signature = (actions, obs_out, rewards_out, terminated_out, truncated_out, final_out = None, merged = false))]
     #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &self,
@@ -264,7 +265,8 @@ impl RustVecEnv {
         mut terminated_out: PyReadwriteArray1<'py, bool>,
         mut truncated_out: PyReadwriteArray1<'py, bool>,
         final_out: Option<PyReadwriteArray2<'py, f32>>,
-    ) -> PyResult<Bound<'py, PyList>> {
+        merged: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let actions = batch_actions_from_py(actions, &self.action_space, self.num_envs)?;
         self.check_rows("obs_out", obs_out.shape(), self.obs_dim)?;
         for (name, shape) in [("rewards_out", rewards_out.shape()), ("terminated_out", terminated_out.shape()), ("truncated_out", truncated_out.shape())] {
@@ -307,7 +309,7 @@ impl RustVecEnv {
             state.broken = matches!(res, Err(Failure::Panic(_)));
             res
         })?;
-        infos_to_py(py, &infos)
+        infos_out(py, &infos, merged)
     }
 }
 
@@ -433,6 +435,88 @@ fn info_to_py<'py>(py: Python<'py>, info: &Info) -> PyResult<Bound<'py, PyDict>>
         }
     }
     Ok(dict)
+}
+
+/// The infos of a batch merged as Gymnasium's `VectorEnv._add_info` merges them: each key maps to
+/// an array over the environments (bool, int64, float64, an object array of strings, or a
+/// float64 matrix for vectors; typed by the first environment that reports the key) and `_key`
+/// to the mask of the environments that reported it.
+fn merge_infos<'py>(py: Python<'py>, infos: &[Info]) -> PyResult<Bound<'py, PyDict>> {
+    let n = infos.len();
+    let dict = PyDict::new(py);
+    let mut keys: Vec<&'static str> = Vec::new();
+    for info in infos {
+        for (key, _) in info.iter() {
+            if !keys.contains(&key) {
+                keys.push(key);
+            }
+        }
+    }
+    for key in keys {
+        let mask: Vec<bool> = infos.iter().map(|info| info.get(key).is_some()).collect();
+        let values = infos.iter().enumerate().filter_map(|(i, info)| info.get(key).map(|v| (i, v)));
+        let mismatch = |value: &InfoValue| PyValueError::new_err(format!("info `{key}` mixes types across environments: {value:?}"));
+        let Some((_, first)) = infos.iter().enumerate().find_map(|(i, info)| info.get(key).map(|v| (i, v))) else { continue };
+        let array: Bound<'py, PyAny> = match first {
+            InfoValue::Bool(_) | InfoValue::Int(_) | InfoValue::Float(_) => {
+                let mut column = vec![0.0f64; n];
+                for (i, value) in values {
+                    column[i] = match value {
+                        InfoValue::Bool(b) => f64::from(u8::from(*b)),
+                        InfoValue::Int(x) => *x as f64,
+                        InfoValue::Float(x) => *x,
+                        other => return Err(mismatch(other)),
+                    };
+                }
+                match first {
+                    InfoValue::Bool(_) => column.iter().map(|x| *x != 0.0).collect::<Vec<bool>>().into_pyarray(py).into_any(),
+                    InfoValue::Int(_) => {
+                        let ints: Vec<i64> = infos.iter().map(|info| match info.get(key) {
+                            Some(InfoValue::Int(x)) => *x,
+                            Some(InfoValue::Bool(b)) => i64::from(*b),
+                            Some(InfoValue::Float(x)) => *x as i64,
+                            _ => 0,
+                        }).collect();
+                        ints.into_pyarray(py).into_any()
+                    }
+                    _ => column.into_pyarray(py).into_any(),
+                }
+            }
+            InfoValue::Text(_) => {
+                let column = PyList::empty(py);
+                for info in infos {
+                    match info.get(key) {
+                        None => column.append(py.None())?,
+                        Some(InfoValue::Text(s)) => column.append(s)?,
+                        Some(other) => return Err(mismatch(other)),
+                    }
+                }
+                let numpy = py.import("numpy")?;
+                let kwargs = PyDict::new(py);
+                kwargs.set_item("dtype", numpy.getattr("object_")?)?;
+                numpy.getattr("array")?.call((column,), Some(&kwargs))?
+            }
+            InfoValue::Vector(v) => {
+                let dim = v.len();
+                let mut matrix = vec![0.0f64; n * dim];
+                for (i, value) in values {
+                    match value {
+                        InfoValue::Vector(row) if row.len() == dim => matrix[i * dim..(i + 1) * dim].copy_from_slice(row),
+                        other => return Err(mismatch(other)),
+                    }
+                }
+                matrix.into_pyarray(py).reshape([n, dim])?.into_any()
+            }
+        };
+        dict.set_item(key, array)?;
+        dict.set_item(format!("_{key}"), mask.into_pyarray(py))?;
+    }
+    Ok(dict)
+}
+
+/// The infos as `(index, dict)` pairs of the non-empty ones, or merged as Gymnasium does.
+fn infos_out<'py>(py: Python<'py>, infos: &[Info], merged: bool) -> PyResult<Bound<'py, PyAny>> {
+    if merged { Ok(merge_infos(py, infos)?.into_any()) } else { Ok(infos_to_py(py, infos)?.into_any()) }
 }
 
 fn infos_to_py<'py>(py: Python<'py>, infos: &[Info]) -> PyResult<Bound<'py, PyList>> {

@@ -24,6 +24,13 @@ def test_make_vec_picks_the_native_vector_env():
     assert isinstance(sync, SyncVectorEnv)
 
 
+def _assert_same_infos(native, sync, where):
+    assert native.keys() == sync.keys(), f"{where}: info keys {sorted(native)} against {sorted(sync)}"
+    for key, value in sync.items():
+        assert native[key].dtype == value.dtype, f"{where}: info {key} dtype {native[key].dtype} against {value.dtype}"
+        assert native[key].shape == value.shape and np.array_equal(native[key], value), f"{where}: info {key} differs"
+
+
 def _compare_with_sync(env_id, num_envs, n_steps, seed, **options):
     native = gym.make_vec(env_id, num_envs=num_envs, **options)
     sync = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="sync", **options)
@@ -31,6 +38,7 @@ def _compare_with_sync(env_id, num_envs, n_steps, seed, **options):
     obs_n, info_n = native.reset(seed=seed)
     obs_s, info_s = sync.reset(seed=seed)
     assert obs_n.tobytes() == obs_s.tobytes()
+    _assert_same_infos(info_n, info_s, f"{env_id} reset")
     sampler = gym.vector.utils.batch_space(native.single_action_space, num_envs)
     sampler.seed(seed)
     n_ended = 0
@@ -42,7 +50,7 @@ def _compare_with_sync(env_id, num_envs, n_steps, seed, **options):
         assert obs_n.tobytes() == obs_s.tobytes(), f"{env_id}: observations differ at step {step}"
         assert rew_n.tobytes() == rew_s.tobytes(), f"{env_id}: rewards differ at step {step}"
         assert np.array_equal(term_n, term_s) and np.array_equal(trunc_n, trunc_s), f"{env_id}: flags differ at step {step}"
-        assert info_n.keys() == info_s.keys(), f"{env_id}: info keys differ at step {step}"
+        _assert_same_infos(info_n, info_s, f"{env_id} step {step}")
         n_ended += int(np.sum(term_n | trunc_n))
     native.close()
     sync.close()

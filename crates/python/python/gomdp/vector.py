@@ -8,7 +8,9 @@ environment ``i``): ``observations`` float32 ``(num_envs, obs_dim)``,
 ``rewards`` float64 ``(num_envs,)``, ``terminations`` and ``truncations``
 bool ``(num_envs,)``. Rust steps every environment (in parallel, on rayon's
 threads, with the GIL released) and writes straight into these preallocated
-numpy arrays; ``step`` returns copies of them unless ``copy=False``.
+numpy arrays; ``step`` returns copies of them unless ``copy=False``. Infos
+are merged in Rust into Gymnasium's vector form (``info[key]`` an array over
+the environments, ``info["_" + key]`` the mask of those that reported it).
 
 Autoreset is next-step (``metadata["autoreset_mode"]``), as Gymnasium's
 ``SyncVectorEnv`` and RLlib assume:
@@ -129,16 +131,16 @@ class GomdpVectorEnv(VectorEnv):
         seeds = vector_seeds(seed, self.num_envs)
         if seed is not None:
             self._np_random, self._np_random_seed = gymnasium.utils.seeding.np_random(seeds[0])
-        infos = self._core.reset(seeds, self._observations)
+        infos = self._core.reset(seeds, self._observations, merged=True)
         self._was_reset = True
-        return self._out(self._observations), self._merge(infos)
+        return self._out(self._observations), infos
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         if not self._was_reset:
             raise gymnasium.error.ResetNeeded("step called before reset")
         rust_actions = self._actions_for_rust(actions)
         try:
-            infos = self._core.step(rust_actions, self._observations, self._rewards, self._terminations, self._truncations)
+            infos = self._core.step(rust_actions, self._observations, self._rewards, self._terminations, self._truncations, None, True)
         except _core.ResetNeeded as err:
             raise gymnasium.error.ResetNeeded(str(err)) from None
         return (
@@ -146,7 +148,7 @@ class GomdpVectorEnv(VectorEnv):
             self._out(self._rewards),
             self._out(self._terminations),
             self._out(self._truncations),
-            self._merge(infos),
+            infos,
         )
 
     def render(self) -> None:
@@ -157,12 +159,6 @@ class GomdpVectorEnv(VectorEnv):
 
     def _out(self, array: np.ndarray) -> np.ndarray:
         return array.copy() if self.copy else array
-
-    def _merge(self, infos: list[tuple[int, dict[str, Any]]]) -> dict[str, Any]:
-        merged: dict[str, Any] = {}
-        for index, info in infos:
-            merged = self._add_info(merged, info, index)
-        return merged
 
     def _actions_for_rust(self, actions: Any) -> np.ndarray:
         space = self.single_action_space
