@@ -165,8 +165,11 @@ fn bad_replays_and_misplaced_options_are_clear_errors() {
     check_error(&replay, "[25, 9", &["not JSON"]);
     check_error(&replay, "[25, 9, 39]", &["not ended after the 3 given actions", "action 40"]);
     check_error(&replay, "[25, 40, 9]", &["ended after 2 of the 3 given actions"]);
-    check_error(&["replay", "--env", "GenWurtzExtract-v9", "--seed", "0", "--actions", "{}"], "[40]", &["unknown bench `GenWurtzExtract-v9`", "WaterOilExtract-v0", "GenWurtzReact-v2"]);
-    check_error(&["run", "--env", "NoSuchBench-v0"], "", &["unknown bench `NoSuchBench-v0`", "GenWurtzDistill-v2", "FictReact-v2"]);
+    check_error(&["replay", "--env", "GenWurtzExtract-v9", "--seed", "0", "--actions", "{}"], "[40]", &["unknown environment id `GenWurtzExtract-v9`", "gomdp/WaterOilExtract-v0", "gomdp/GenWurtzReact-v2"]);
+    check_error(&["run", "--env", "NoSuchBench-v0"], "", &["unknown environment id `NoSuchBench-v0`", "gomdp/GenWurtzDistill-v2", "gomdp/FictReact-v2"]);
+    // A registered id that is not a bench is named as such, with the benches the command takes.
+    check_error(&["run", "--env", "gomdp/Tiger-v0"], "", &["gomdp/Tiger-v0 is not a reaction, extraction or distillation bench", "GenWurtzExtract-v2", "FictReactBandit-v1"]);
+    check_error(&["extract", "--env", "GenWurtzDistill-v2"], "", &["gomdp/GenWurtzDistill-v2 is not an extraction bench", "WaterOilExtract-v0"]);
     check_error(&["run", "--env", "GenWurtzReact-v2", "--level", "3"], "", &["--level", "GenWurtzReact-v2"]);
     check_error(&["run", "--env", "FictReact-v2", "--layers-plot", "{}"], "", &["--layers-plot", "FictReact-v2"]);
     check_error(&["run", "--env", "GenWurtzDistill-v2", "--plot", "{}"], "", &["--plot", "GenWurtzDistill-v2"]);

@@ -207,16 +207,19 @@ enum BenchId {
     Lab(LabBench),
 }
 
+/// Resolves `id` through the public registry (with or without the `gomdp/` namespace), then
+/// tells which kind of bench it is.
 fn bench_id(id: &str) -> anyhow::Result<BenchId> {
-    if let Some(lab) = LabBench::from_id(id) {
+    let registry = gomdp_registry::registry();
+    let full = registry.spec(id)?.id;
+    if let Some(lab) = LabBench::from_id(full) {
         return Ok(BenchId::Lab(lab));
     }
-    let bare = id.strip_prefix("gomdp/").unwrap_or(id);
-    if REACTION_BENCH_IDS.iter().any(|known| known.strip_prefix("gomdp/") == Some(bare)) {
+    if REACTION_BENCH_IDS.contains(&full) {
         return Ok(BenchId::Reaction);
     }
-    let known: Vec<&str> = REACTION_BENCH_IDS.iter().map(|k| k.strip_prefix("gomdp/").unwrap_or(k)).chain(LAB_BENCH_IDS).collect();
-    anyhow::bail!("unknown bench `{id}`; known: {}", known.join(", "))
+    let benches: Vec<&str> = REACTION_BENCH_IDS.iter().copied().chain(LAB_BENCH_IDS).map(|k| k.strip_prefix("gomdp/").unwrap_or(k)).collect();
+    anyhow::bail!("{full} is not a reaction, extraction or distillation bench; `gomdp chem run` and `replay` take {}", benches.join(", "))
 }
 
 impl DataName {

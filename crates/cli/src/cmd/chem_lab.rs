@@ -156,9 +156,10 @@ pub fn run(cmd: LabCommand) -> anyhow::Result<()> {
     match cmd {
         LabCommand::Workflow(args) => workflow(&args),
         LabCommand::Extract(args) => {
-            let bench = LabBench::from_id(&args.env)
+            let full = gomdp_registry::registry().spec(&args.env)?.id;
+            let bench = LabBench::from_id(full)
                 .filter(|b| *b != LabBench::WurtzDistill)
-                .with_context(|| format!("unknown extraction bench `{}`; known: GenWurtzExtract-v2, WaterOilExtract-v0", args.env.trim_start_matches("gomdp/")))?;
+                .with_context(|| format!("{full} is not an extraction bench; `gomdp chem extract` takes GenWurtzExtract-v2, WaterOilExtract-v0"))?;
             run_bench_episodes(&args.lab_run(bench)?)
         }
         LabCommand::Distill(args) => run_bench_episodes(&args.lab_run(LabBench::WurtzDistill)?),

@@ -11,7 +11,7 @@ pub enum EnvsCommand {
     /// Run the contract checks (seeded determinism, observation bounds, errors on misuse) on ID,
     /// or on every registered environment when no ID is given.
     Check {
-        /// Environment id, e.g. gomdp/HeatEngine-v0.
+        /// Environment id, e.g. gomdp/HeatEngine-v0 (the `gomdp/` namespace may be left out).
         #[arg(value_name = "ID")]
         id: Option<String>,
         /// Seed the checks with SEED.
@@ -25,7 +25,7 @@ pub enum EnvsCommand {
 
 /// Runs a `gomdp envs` subcommand.
 pub fn run(cmd: EnvsCommand) -> anyhow::Result<()> {
-    let reg = gomdp_experiments::registry();
+    let reg = gomdp_registry::registry();
     match cmd {
         EnvsCommand::List => {
             for spec in reg.specs() {
