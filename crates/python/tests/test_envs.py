@@ -119,7 +119,7 @@ def test_a_seeded_extraction_episode_equals_the_cli_replay(gomdp_bin, tmp_path, 
     actions, rewards = [], []
     terminated = truncated = False
     while not (terminated or truncated):
-        action = int(env.action_space.sample()) if len(actions) < 30 else env.action_space.n - 1
+        action = int(env.action_space.sample()) if len(actions) < 30 else int(env.action_space.n) - 1
         _, reward, terminated, truncated, _ = env.step(action)
         actions.append(action)
         rewards.append(reward)
