@@ -50,7 +50,9 @@ def heuristic(episodes: int) -> dict[str, float]:
     means = {}
     for line in out.splitlines()[2:]:
         cols = line.split()
-        if len(cols) >= 5:
+        if cols[:1] == ["all"] and len(cols) == 3:
+            means["all"] = float(cols[2])
+        elif len(cols) >= 5:
             means[" ".join(cols[:-4])] = float(cols[-3])
     return means
 
