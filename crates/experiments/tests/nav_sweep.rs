@@ -11,7 +11,7 @@ fn nav_config(growth: f64, w_max: f64) -> NavigatorConfig {
     NavigatorConfig { growth, w_max, rule: DiscRule::standard(), interpolation: Interpolation::Bilinear }
 }
 
-/// Regression for issue 4 (item 7, <https://github.com/gomdp/gomdp/issues/4>): on these
+/// Regression found on the thesis-scale sweep: on these
 /// thesis-scale charts (`SweepConfig::thesis(0)`, high density) the W = 0 policy used to reach a
 /// point off a cell centre beside a narrow passage where every useful move crosses land, value
 /// zero throttle as gamma V(p) and stay there until the 25-move limit. Zero throttle is now
@@ -19,7 +19,7 @@ fn nav_config(growth: f64, w_max: f64) -> NavigatorConfig {
 /// stall was found with (cell-centre crash check, one-step lookahead), whose path passes the
 /// trap, and under the defaults.
 #[test]
-fn issue_4_zero_current_never_stalls_beside_a_narrow_passage() {
+fn zero_current_never_stalls_beside_a_narrow_passage() {
     let nav = SweepConfig::thesis(0).nav;
     let legacy = NavConfig { crash_check: CrashCheck::CellCentre, still_lookahead: StillLookahead::OneStep, ..nav.clone() };
     for (chart, start_idx) in [(34, 6), (195, 3)] {
@@ -73,14 +73,14 @@ fn thesis_start(seed: u64, chart: usize, k: usize, nav: &NavConfig) -> (Scenario
     (scn, start)
 }
 
-/// Regression for issue 4 (item 7): high chart 144 start 9 of `SweepConfig::thesis(0)`, the last
+/// Regression found on the thesis-scale sweep: high chart 144 start 9 of `SweepConfig::thesis(0)`, the last
 /// zero-current failure of the seed-0 thesis sweep. With the cell-centre crash check the grid DP
 /// put the cells of two points one move from the target although every move from the points
 /// themselves into the target clips a hazard cell, and the W = 0 policy alternated between them
 /// for all 25 moves (at every growth rate). The whole-cell check values those cells by moves
 /// that exist from anywhere in them, and the episode succeeds.
 #[test]
-fn issue_4_zero_current_never_cycles_on_cells_valued_from_their_centre() {
+fn zero_current_never_cycles_on_cells_valued_from_their_centre() {
     let nav = SweepConfig::thesis(0).nav;
     assert_eq!((nav.crash_check, nav.still_lookahead), (CrashCheck::WholeCell, StillLookahead::Capped));
     let old_nav = NavConfig { crash_check: CrashCheck::CellCentre, still_lookahead: StillLookahead::OneStep, ..nav.clone() };
@@ -120,13 +120,13 @@ fn issue_4_zero_current_never_cycles_on_cells_valued_from_their_centre() {
     }
 }
 
-/// Regression for issue 4 (item 7): high chart 27 start 5 of `SweepConfig::thesis(2)`. With the
+/// Regression found on the thesis-scale sweep: high chart 27 start 5 of `SweepConfig::thesis(2)`. With the
 /// one-step lookahead the W = 0 policy hops between two points at speed 0.2: V read bilinearly
 /// at each is well above every real move from it (a neighbouring cell's better value), so each
 /// looks like the way forward from the other. Capping the end point's V by the best real move
 /// from it ([`StillLookahead::Capped`]) makes the episode succeed.
 #[test]
-fn issue_4_zero_current_never_hops_between_inflated_end_points() {
+fn zero_current_never_hops_between_inflated_end_points() {
     let nav = SweepConfig::thesis(2).nav;
     let one_step = NavConfig { still_lookahead: StillLookahead::OneStep, ..nav.clone() };
     let (old, start) = thesis_start(2, 27, 5, &one_step);
