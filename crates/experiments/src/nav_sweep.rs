@@ -17,6 +17,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::report::save;
 
 /// Version of the record and config files.
 pub const FORMAT_VERSION: u32 = 1;
@@ -391,7 +392,7 @@ pub fn run_shards(
             )));
         }
     }
-    write_atomic(&config_path, json.as_bytes())?;
+    save(&config_path, json.as_bytes())?;
     let selected: Vec<usize> = (0..config.n_shards()).filter(|&s| selection.contains(s)).collect();
     let total = selected.len();
     let mut pending = Vec::new();
@@ -411,7 +412,7 @@ pub fn run_shards(
             text.push_str(&serde_json::to_string(r).map_err(|e| record_error(&path, e))?);
             text.push('\n');
         }
-        write_atomic(&path, text.as_bytes())?;
+        save(&path, text.as_bytes())?;
         let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
         progress(d, total);
         Ok(())
@@ -516,11 +517,6 @@ pub fn summary_csv(cells: &[CellSummary]) -> String {
         ));
     }
     s
-}
-
-/// Writes a sweep file with [`gomdp_core::write_atomic`], naming the path on failure.
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    gomdp_core::write_atomic(path, bytes).map_err(|e| Error::io(path, e))
 }
 
 fn record_error(path: &Path, e: serde_json::Error) -> Error {
