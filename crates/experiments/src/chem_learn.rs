@@ -185,10 +185,16 @@ pub fn specs(plan: &Plan, scale: Scale, seed: u64) -> Vec<RunSpec> {
                     // The thesis's DQN exploration (1.0 -> 0.01 over 30k steps) is the `thesis` preset.
                     preset: if algo == Algo::Dqn { Preset::Thesis } else { Preset::Sb3 },
                     seed: derive_seed(seed, ((b as u64) << 32) | ((a as u64) << 16) | k as u64),
-                    steps: if xl { 2 * plan.steps } else { plan.steps },
+                    steps: match (algo, scale) {
+                        (Algo::PpoXl, _) => 2 * plan.steps,
+                        // A gradient step per environment step: the quick scale gives them a quarter.
+                        (Algo::Sac | Algo::Td3, Scale::Quick) => plan.steps / 4,
+                        _ => plan.steps,
+                    },
                     num_envs,
                     num_steps: plan.num_steps,
-                    hidden: vec![64, 64],
+                    // SB3's networks: 256 x 256 for SAC and TD3, 64 x 64 for the others.
+                    hidden: if matches!((algo, scale), (Algo::Sac | Algo::Td3, Scale::Thesis)) { vec![256, 256] } else { vec![64, 64] },
                     eval_seeds: bench.eval_seeds(plan.eval_episodes),
                     eval_every: None,
                 });
@@ -316,7 +322,7 @@ pub fn reproduce_with(ctx: &ReproduceContext, plan: &Plan) -> Result<Section> {
         "Deep RL on the ChemGymRL benches (thesis §6.4-6.6), `chemgymrl` data set. Settings: SB3's defaults (the `sb3` preset; PPO: 10 epochs, \
          minibatch 64, learning rate 3e-4; A2C: RMSprop 7e-4; DQN with the thesis's exploration 1.0 -> 0.01 over the first 30k steps; \
          DQN, SAC and TD3 with SB3's 1M-step replay buffer and learning starts after at most a quarter of the run), {} environments with {} steps each between updates, {} steps per run \
-         (PPO-XL: {} environments, {} steps), networks of two hidden layers of 64 tanh units, {} run(s) per algorithm{}. \
+         (PPO-XL: {} environments, {} steps{}), networks of two hidden layers of 64 units{} (tanh for PPO and A2C, ReLU for DQN, SAC and TD3), {} run(s) per algorithm{}. \
          Each run's final deterministic policy plays {} evaluation episodes on fixed reset seeds (one per target first), \
          on which the original's heuristic and random actions are played as well.\n",
         plan.num_envs,
@@ -324,6 +330,8 @@ pub fn reproduce_with(ctx: &ReproduceContext, plan: &Plan) -> Result<Section> {
         plan.steps,
         if ctx.scale == Scale::Thesis { PPO_XL_ENVS } else { 4 * plan.num_envs },
         2 * plan.steps,
+        if ctx.scale == Scale::Quick { format!("; SAC and TD3, which take a gradient step per environment step: {} steps", plan.steps / 4) } else { String::new() },
+        if ctx.scale == Scale::Thesis { " (256 for SAC and TD3, SB3's)" } else { "" },
         plan.runs.map_or_else(|| "10 (RxN) or 30 (ExT, DiT)".to_owned(), |r| r.to_string()),
         if ctx.scale == Scale::Thesis { " as in the thesis" } else { "" },
         plan.eval_episodes
