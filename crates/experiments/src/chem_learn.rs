@@ -612,7 +612,8 @@ fn findings(bench: Bench, groups: &[AlgoRuns<'_>], heur: &BTreeMap<String, f64>,
             for a in [Algo::A2c, Algo::Dqn] {
                 match mean_of(a) {
                     Some(m) => {
-                        let _ = write!(out, "{} mean {m:.4} (thesis: A2C about 0, DQN below 0). ", a.name());
+                        let thesis = if a == Algo::A2c { "about 0, as ending at once" } else { "below 0" };
+                        let _ = write!(out, "{} mean {m:.4} (thesis: {thesis}). ", a.name());
                     }
                     None => {
                         let _ = write!(out, "{}: not yet run. ", a.name());

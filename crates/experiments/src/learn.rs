@@ -295,7 +295,7 @@ fn make_envs(spec: &RunSpec) -> Result<VecEnv> {
 /// Plays the deterministic policy in `dir`'s checkpoint for each of `spec.eval_seeds`.
 pub fn evaluate(spec: &RunSpec, dir: &Path, global_step: u64) -> Result<EvalPoint> {
     let path = checkpoint_path(dir);
-    let mut actor = if spec.algo.off_policy() { Actor::OffPolicy(OffPolicyPolicy::load(&path)?) } else { Actor::OnPolicy(Box::new(Policy::load(&path)?)) };
+    let mut actor = if spec.algo.off_policy() { Actor::OffPolicy(Box::new(OffPolicyPolicy::load(&path)?)) } else { Actor::OnPolicy(Box::new(Policy::load(&path)?)) };
     let registry = crate::registry();
     let options = spec.options()?;
     let mut env = registry.make(&spec.env_id, &options)?;
@@ -335,7 +335,7 @@ pub fn evaluate(spec: &RunSpec, dir: &Path, global_step: u64) -> Result<EvalPoin
 /// A trained policy of either family.
 enum Actor {
     OnPolicy(Box<Policy>),
-    OffPolicy(OffPolicyPolicy),
+    OffPolicy(Box<OffPolicyPolicy>),
 }
 
 fn info_number(v: &InfoValue) -> Option<f64> {
