@@ -109,7 +109,11 @@ pub fn band_plot(path: &Path, axes: &Axes, bands: &[Band], extra: &[Series]) -> 
     }
     for s in extra {
         let color = palette(s.color);
-        chart.draw_series(std::iter::once(PathElement::new(s.points.clone(), color.stroke_width(2)))).map_err(|e| plot_err(path, e))?;
+        if let [p] = s.points[..] {
+            chart.draw_series(std::iter::once(Circle::new(p, 4, color.filled()))).map_err(|e| plot_err(path, e))?;
+        } else {
+            chart.draw_series(std::iter::once(PathElement::new(s.points.clone(), color.stroke_width(2)))).map_err(|e| plot_err(path, e))?;
+        }
     }
     let entries: Vec<(String, usize)> =
         bands.iter().map(|b| (b.name.clone(), b.color)).chain(extra.iter().filter(|s| !s.name.is_empty()).map(|s| (s.name.clone(), s.color))).collect();
