@@ -14,6 +14,27 @@ pub enum Scale {
     Thesis,
 }
 
+impl Scale {
+    /// `quick` or `thesis`, as recorded in section records and shown in the report.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Scale::Quick => "quick",
+            Scale::Thesis => "thesis",
+        }
+    }
+
+    /// The report folder `gomdp reproduce` writes when no `--out` is given: `report` for the quick
+    /// scale, `report-thesis` for the thesis scale, so the two never share a folder.
+    #[must_use]
+    pub fn default_out_dir(self) -> PathBuf {
+        match self {
+            Scale::Quick => PathBuf::from("report"),
+            Scale::Thesis => PathBuf::from("report-thesis"),
+        }
+    }
+}
+
 /// What every experiment's `reproduce` gets.
 pub struct ReproduceContext<'a> {
     /// The report directory; an experiment writes its files under `out_dir/<its name>/`.
@@ -22,7 +43,9 @@ pub struct ReproduceContext<'a> {
     pub scale: Scale,
     /// The run seed; derive every stream from it with `gomdp_core::derive_seed`.
     pub seed: u64,
-    /// Called with (done, total) as work progresses, for a progress bar.
+    /// Called with (what, done, total) as work progresses, for the section's progress bar: `what`
+    /// names the current step, `done` of `total` units are finished. Long sections call it at
+    /// least every few seconds at thesis scale, so the bar's estimate of the remaining time holds.
     pub progress: &'a (dyn Fn(&str, u64, u64) + Sync),
 }
 
