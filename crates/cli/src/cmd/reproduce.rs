@@ -1,31 +1,44 @@
-//! `gomdp reproduce`: rerun the thesis's experiments and write the report.
+//! `gomdp reproduce`: rerun the thesis's experiments and write the report, one progress bar per
+//! section with an estimate of the time left, or merge section records computed elsewhere.
 
 use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::Duration;
 
 use clap::Args;
+use gomdp_experiments::reproduce::{Options, Outcome, SectionEvent, format_duration};
 use gomdp_experiments::{ReproduceContext, Scale};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
 /// Arguments of `gomdp reproduce`.
 #[derive(Debug, Args)]
 pub struct ReproduceArgs {
-    /// Write the report (README.md, figures, records) into DIR.
-    #[arg(long, value_name = "DIR", default_value = "report")]
-    out: PathBuf,
-    /// Run at the thesis's scale (hours) instead of the quick default (about a minute).
+    /// Write the report (README.md, figures, records) into DIR [default: report, or report-thesis
+    /// with --thesis-scale]; a folder holding another scale's or seed's sections is refused.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Run at the thesis's scale (hours) instead of the quick default (seconds).
     #[arg(long)]
     thesis_scale: bool,
     /// Seed every experiment's random streams from SEED.
     #[arg(long, value_name = "SEED", default_value_t = 0)]
     seed: u64,
-    /// Run only experiment NAME (repeatable); `--list` shows the names.
+    /// Run only experiment NAME (repeatable), e.g. one section per machine; `--list` shows the names.
     #[arg(long, value_name = "NAME")]
     only: Vec<String>,
-    /// Reuse sections already finished in DIR for the same scale and seed.
+    /// Reuse sections already finished in the output folder for the same scale and seed.
     #[arg(long)]
     resume: bool,
+    /// Delete sections of another scale or seed found in the output folder instead of refusing.
+    #[arg(long)]
+    replace: bool,
+    /// Compute nothing: write the report from the finished section records in these folders
+    /// (copied into the output folder), saying which sections are missing.
+    #[arg(long, value_name = "DIR", num_args = 1.., conflicts_with_all = ["only", "resume", "report_only"])]
+    merge: Vec<PathBuf>,
+    /// Compute nothing: rewrite the report from the finished records in the output folder.
+    #[arg(long, conflicts_with_all = ["only", "resume"])]
+    report_only: bool,
     /// List the experiments and exit.
     #[arg(long)]
     list: bool,
@@ -39,47 +52,80 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         }
         return Ok(());
     }
+    let scale = if args.thesis_scale { Scale::Thesis } else { Scale::Quick };
+    let out = args.out.clone().unwrap_or_else(|| scale.default_out_dir());
+    let outcome = if args.report_only || !args.merge.is_empty() {
+        let dirs = if args.merge.is_empty() { vec![out.clone()] } else { args.merge.clone() };
+        gomdp_experiments::reproduce::merge(&out, &dirs, scale, args.seed, args.replace)?
+    } else {
+        run_sections(&args, scale, out)?
+    };
+    print_outcome(&outcome, scale);
+    Ok(())
+}
+
+fn run_sections(args: &ReproduceArgs, scale: Scale, out: PathBuf) -> anyhow::Result<Outcome> {
     let multi = MultiProgress::new();
-    let bars: Mutex<Vec<(String, ProgressBar)>> = Mutex::new(Vec::new());
-    let style = ProgressStyle::with_template("{spinner} {prefix:<10} {msg:<28} [{bar:30}] {pos}/{len} {elapsed}")
+    let style = ProgressStyle::with_template("{prefix:<9} [{bar:30}] {pos}/{len} {msg:<32} {elapsed_precise} elapsed, about {eta} left")
         .unwrap_or_else(|_| ProgressStyle::default_bar())
         .progress_chars("=> ");
-    let progress = |label: &str, done: u64, total: u64| {
-        let Ok(mut bars) = bars.lock() else { return };
-        if let Some((_, bar)) = bars.iter().find(|(l, _)| l == label) {
-            bar.set_length(total);
-            bar.set_position(done);
-            return;
-        }
-        let bar = multi.add(ProgressBar::new(total));
-        bar.set_style(style.clone());
-        bar.set_prefix("");
-        bar.set_message(label.to_owned());
-        bar.set_position(done);
-        bars.push((label.to_owned(), bar));
-    };
-    let ctx = ReproduceContext {
-        out_dir: args.out.clone(),
-        scale: if args.thesis_scale { Scale::Thesis } else { Scale::Quick },
-        seed: args.seed,
-        progress: &progress,
-    };
-    let section_bar = multi.add(ProgressBar::new_spinner());
-    section_bar.enable_steady_tick(Duration::from_millis(200));
-    let on_section = |name: &str, done: bool| {
-        if done {
-            section_bar.println(format!("finished {name}"));
+    // The bar of the section now running; sections report (step, done, total) through it.
+    let bar: Mutex<Option<ProgressBar>> = Mutex::new(None);
+    let say = |line: String| {
+        if multi.is_hidden() {
+            println!("{line}");
         } else {
-            section_bar.set_message(format!("running {name}"));
+            let _ = multi.println(line);
         }
     };
-    let path = gomdp_experiments::reproduce::reproduce(&ctx, &args.only, args.resume, &on_section)?;
-    section_bar.finish_and_clear();
-    if let Ok(bars) = bars.lock() {
-        for (_, bar) in bars.iter() {
-            bar.finish_and_clear();
+    let progress = |what: &str, done: u64, total: u64| {
+        let Ok(bar) = bar.lock() else { return };
+        if let Some(bar) = bar.as_ref() {
+            if bar.length() != Some(total) {
+                bar.set_length(total);
+                bar.reset_eta();
+            }
+            bar.set_position(done);
+            bar.set_message(what.to_owned());
+        }
+    };
+    let ctx = ReproduceContext { out_dir: out.clone(), scale, seed: args.seed, progress: &progress };
+    let on_event = |event: SectionEvent| match event {
+        SectionEvent::Started(name) => {
+            say(format!("{name}: running at {} scale", scale.name()));
+            let b = multi.add(ProgressBar::new(1));
+            b.set_style(style.clone());
+            b.set_prefix(name.to_owned());
+            b.enable_steady_tick(Duration::from_millis(500));
+            if let Ok(mut slot) = bar.lock() {
+                *slot = Some(b);
+            }
+        }
+        SectionEvent::Finished(name, seconds) => {
+            if let Ok(mut slot) = bar.lock() {
+                if let Some(b) = slot.take() {
+                    b.finish_and_clear();
+                    multi.remove(&b);
+                }
+            }
+            say(format!("{name}: finished in {}", format_duration(seconds)));
+        }
+        SectionEvent::Resumed(name, seconds) => say(format!("{name}: resumed from its record (computed in {})", format_duration(seconds))),
+        SectionEvent::Recomputing(name, why) => say(format!("{name}: recomputing, {why}")),
+    };
+    let options = Options { only: args.only.clone(), resume: args.resume, replace: args.replace };
+    let outcome = gomdp_experiments::reproduce::reproduce(&ctx, &options, &on_event);
+    if let Ok(mut slot) = bar.lock() {
+        if let Some(b) = slot.take() {
+            b.abandon();
         }
     }
-    println!("report written to {}", path.display());
-    Ok(())
+    Ok(outcome?)
+}
+
+fn print_outcome(outcome: &Outcome, scale: Scale) {
+    println!("report written to {} ({} scale, {} sections)", outcome.report.display(), scale.name(), outcome.included.len());
+    for (name, why) in &outcome.missing {
+        println!("missing section {name}: {why}");
+    }
 }
