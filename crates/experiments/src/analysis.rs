@@ -5,6 +5,7 @@
 
 use std::fmt::Write as _;
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use gomdp_analysis::{
     Boundary, CheckVariant, Constants, CubicalComplex, Holes, OccupancyGrid, PathClass, PathLabeling, PolicyRule, ShortestPathDag,
@@ -24,26 +25,27 @@ use crate::report::{Figure, ReproduceContext, Scale, Section, Table};
 pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
     let dir = ctx.subdir("analysis")?;
     let mut section = Section { title: "Difficulty analysis: topology, path classes and sample complexity (thesis chapter 3, appendix 8.1-8.2)".into(), ..Section::default() };
-    let total = 6;
-    (ctx.progress)("analysis", 0, total);
+    // Progress in units of work: the three closed-form tables, the Q check's three L, the POMDP
+    // check's five beliefs and the chart table's charts, the long steps at thesis scale.
+    let ticker = Ticker { ctx, done: AtomicU64::new(0), total: 3 + 3 + POMDP_LAMBDAS.len() as u64 + chart_config(ctx).n_shards() as u64 };
+    ticker.tick("analysis: topology", 0);
     section.tables.push(topology_table()?);
-    (ctx.progress)("analysis", 1, total);
+    ticker.tick("analysis: path classes", 1);
     section.tables.push(path_class_table()?);
-    (ctx.progress)("analysis", 2, total);
+    ticker.tick("analysis: bounds", 1);
     section.tables.push(bounds_table()?);
-    (ctx.progress)("analysis", 3, total);
-    let (q_table, q_fig, q_text) = q_function_check(ctx, &dir)?;
+    ticker.tick("analysis: Q-function check", 1);
+    let (q_table, q_fig, q_text) = q_function_check(ctx, &dir, &ticker)?;
     section.tables.push(q_table);
     section.figures.push(q_fig);
-    (ctx.progress)("analysis", 4, total);
-    let (p_table, p_figs, p_text) = pomdp_check(ctx, &dir)?;
+    ticker.tick("analysis: POMDP check", 0);
+    let (p_table, p_figs, p_text) = pomdp_check(ctx, &dir, &ticker)?;
     section.tables.push(p_table);
     section.figures.extend(p_figs);
-    (ctx.progress)("analysis", 5, total);
-    let (c_table, c_fig, c_text) = chart_table(ctx, &dir)?;
+    ticker.tick("analysis: chart topology", 0);
+    let (c_table, c_fig, c_text) = chart_table(ctx, &dir, &ticker)?;
     section.tables.push(c_table);
     section.figures.push(c_fig);
-    (ctx.progress)("analysis", 6, total);
     section.body = format!(
         "Everything here is computed from `gomdp-analysis` (docs/theory-notes.md restates the thesis's formulas with its typos corrected). \
          TC is the non-reduced estimate read off the homotopy type (docs/theory-notes.md §7); Algorithm 8.5 is shown beside it as printed and corrected, \
@@ -52,6 +54,24 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
     );
     Ok(section)
 }
+
+/// Counts finished units of work (from several threads) and reports them to the progress bar.
+struct Ticker<'a, 'b> {
+    ctx: &'a ReproduceContext<'b>,
+    done: AtomicU64,
+    total: u64,
+}
+
+impl Ticker<'_, '_> {
+    /// Adds `units` finished units and reports the count under `what`.
+    fn tick(&self, what: &str, units: u64) {
+        let done = self.done.fetch_add(units, Ordering::Relaxed) + units;
+        (self.ctx.progress)(what, done.min(self.total), self.total);
+    }
+}
+
+/// The beliefs of the POMDP check: weight λ on the uniform belief, 1 - λ on state 0.
+const POMDP_LAMBDAS: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
 
 fn err(e: gomdp_analysis::Error) -> Error {
     Error::Analysis(e)
@@ -221,7 +241,7 @@ fn bounds_table() -> Result<Table> {
 }
 
 /// Q-function check: whole separated-path MDPs with K = 2 states and L actions, uniform allocation.
-fn q_function_check(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Figure, String)> {
+fn q_function_check(ctx: &ReproduceContext, dir: &Path, ticker: &Ticker) -> Result<(Table, Figure, String)> {
     let (gamma, eps, delta) = (0.9, 0.5, 0.05);
     let trials = match ctx.scale {
         Scale::Quick => 2_000,
@@ -267,6 +287,7 @@ fn q_function_check(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Figure
             mc_points.push((((t * n_pairs as u64) as f64).log10(), mc));
         }
         series.push(Series::new(format!("L = {l} Monte Carlo ({trials} trials)"), mc_points, li));
+        ticker.tick("analysis: Q-function check", 1);
         series.push(Series::new(format!("L = {l} bound (3.13)"), vec![(bound.total.real.log10(), 0.0), (bound.total.real.log10(), y_max)], li));
         let t_emp = t_emp_pair.map(|t| t * n_pairs as u64);
         rows.push(vec![
@@ -335,7 +356,7 @@ fn q_function_check(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Figure
 }
 
 /// POMDP check: belief-weighted Q estimate, beliefs from one-hot to uniform.
-fn pomdp_check(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Vec<Figure>, String)> {
+fn pomdp_check(ctx: &ReproduceContext, dir: &Path, ticker: &Ticker) -> Result<(Table, Vec<Figure>, String)> {
     let p = vec![vec![0.62, 0.81], vec![0.58, 0.77], vec![0.66, 0.71]];
     let col: Vec<f64> = p.iter().map(|r| r[0]).collect();
     let (gamma, eps, delta, a) = (0.9, 0.1, 0.05, 0usize);
@@ -343,7 +364,7 @@ fn pomdp_check(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Vec<Figure>
         Scale::Quick => 1_000,
         Scale::Thesis => 20_000,
     };
-    let lambdas = [0.0, 0.25, 0.5, 0.75, 1.0];
+    let lambdas = POMDP_LAMBDAS;
     let mut rows = Vec::new();
     let mut curves = Vec::new();
     let mut bound_pts = Vec::new();
@@ -371,6 +392,7 @@ fn pomdp_check(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Vec<Figure>
                     t_emp = Some(t);
                 }
             }
+            ticker.tick("analysis: POMDP check", 1);
             Ok((rho, b, pts, t_emp, min_below))
         })
         .collect::<Result<Vec<_>>>()?;
@@ -420,11 +442,10 @@ fn pomdp_check(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Vec<Figure>
     ))
 }
 
-/// Holes, TC and path classes of nautical charts of low, medium and high island density, next to
-/// the success rate of the navigation sweep (thesis §3.4 and §5.2).
-fn chart_table(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Figure, String)> {
-    use gomdp_nav::sweep::{SweepConfig, run_shard, sweep_starts};
-    let mut config = SweepConfig::quick(ctx.seed);
+/// The charts of [`chart_table`]: the quick navigation sweep's, fewer and with one (w_max, growth)
+/// cell at quick scale.
+fn chart_config(ctx: &ReproduceContext) -> gomdp_nav::sweep::SweepConfig {
+    let mut config = gomdp_nav::sweep::SweepConfig::quick(ctx.seed);
     if ctx.scale == Scale::Quick {
         for d in &mut config.densities {
             d.charts = 2;
@@ -433,6 +454,14 @@ fn chart_table(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Figure, Str
         config.w_max = vec![0.25];
         config.growth = vec![0.3];
     }
+    config
+}
+
+/// Holes, TC and path classes of nautical charts of low, medium and high island density, next to
+/// the success rate of the navigation sweep (thesis §3.4 and §5.2).
+fn chart_table(ctx: &ReproduceContext, dir: &Path, ticker: &Ticker) -> Result<(Table, Figure, String)> {
+    use gomdp_nav::sweep::{run_shard, sweep_starts};
+    let config = chart_config(ctx);
     let nav_err = |e: gomdp_nav::Error| Error::Config(e.to_string());
     let n_shards = config.n_shards();
     let per_chart: Vec<_> = (0..n_shards)
@@ -465,6 +494,7 @@ fn chart_table(ctx: &ReproduceContext, dir: &Path) -> Result<(Table, Figure, Str
             };
             let records = run_shard(&config, shard).map_err(nav_err)?;
             let successes = records.iter().filter(|r| r.outcome == gomdp_nav::NavOutcome::Success).count();
+            ticker.tick("analysis: chart topology", 1);
             Ok((d, c, n_islands, est, n0, n_ell, successes, records.len(), k, classes))
         })
         .collect::<Result<Vec<_>>>()?;

@@ -643,9 +643,10 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
             EngineKind::Pomdp,
             gomdp_core::derive_seed(ctx.seed, k as u64),
         );
+        let what = format!("heat: POMDP evolution {}/{n_seeds}", k + 1);
         let run = run_evolution(&config, &mut |_| {
             done += 1;
-            (ctx.progress)("heat", done, total);
+            (ctx.progress)(&what, done, total);
         })?;
         runs.push(run);
     }
@@ -654,7 +655,7 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
     mdp_config.evolution.generations = mdp_generations;
     let mdp = run_evolution(&mdp_config, &mut |_| {
         done += 1;
-        (ctx.progress)("heat", done, total);
+        (ctx.progress)("heat: MDP evolution", done, total);
     })?;
     for (run, what) in [(&runs[0], "POMDP"), (&mdp, "MDP")] {
         let files = write_evolution_outputs(&dir, run)?;

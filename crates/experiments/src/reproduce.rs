@@ -509,7 +509,7 @@ mod tests {
         // Merging a quick folder into the thesis one takes nothing from it.
         let quick = temp("shard-quick");
         run(&quick, Scale::Quick, 7, &list(beta), &Options::default()).unwrap();
-        let other = merge_experiments(&temp("merged-2"), &[quick.clone()], &no_runs, Scale::Thesis, 7, false).unwrap();
+        let other = merge_experiments(&temp("merged-2"), std::slice::from_ref(&quick), &no_runs, Scale::Thesis, 7, false).unwrap();
         assert!(other.included.is_empty());
         assert_eq!(other.missing.len(), 2);
         assert!(other.missing[0].1.contains("another run"), "{:?}", other.missing);

@@ -102,11 +102,9 @@ fn run_sections(args: &ReproduceArgs, scale: Scale, out: PathBuf) -> anyhow::Res
             }
         }
         SectionEvent::Finished(name, seconds) => {
-            if let Ok(mut slot) = bar.lock() {
-                if let Some(b) = slot.take() {
-                    b.finish_and_clear();
-                    multi.remove(&b);
-                }
+            if let Some(b) = bar.lock().ok().and_then(|mut slot| slot.take()) {
+                b.finish_and_clear();
+                multi.remove(&b);
             }
             say(format!("{name}: finished in {}", format_duration(seconds)));
         }
@@ -115,10 +113,8 @@ fn run_sections(args: &ReproduceArgs, scale: Scale, out: PathBuf) -> anyhow::Res
     };
     let options = Options { only: args.only.clone(), resume: args.resume, replace: args.replace };
     let outcome = gomdp_experiments::reproduce::reproduce(&ctx, &options, &on_event);
-    if let Ok(mut slot) = bar.lock() {
-        if let Some(b) = slot.take() {
-            b.abandon();
-        }
+    if let Some(b) = bar.lock().ok().and_then(|mut slot| slot.take()) {
+        b.abandon();
     }
     Ok(outcome?)
 }
