@@ -26,8 +26,10 @@ pub fn reproduce(ctx: &ReproduceContext) -> Result<Section> {
     let dir = ctx.subdir("analysis")?;
     let mut section = Section { title: "Difficulty analysis: topology, path classes and sample complexity (thesis chapter 3, appendix 8.1-8.2)".into(), ..Section::default() };
     // Progress in units of work: the three closed-form tables, the Q check's three L, the POMDP
-    // check's five beliefs and the chart table's charts, the long steps at thesis scale.
-    let ticker = Ticker { ctx, done: AtomicU64::new(0), total: 3 + 3 + POMDP_LAMBDAS.len() as u64 + chart_config(ctx).n_shards() as u64 };
+    // check's five beliefs times its sample sizes and the chart table's charts, the long steps at
+    // thesis scale.
+    let pomdp_units = (POMDP_LAMBDAS.len() * POMDP_GRID) as u64;
+    let ticker = Ticker { ctx, done: AtomicU64::new(0), total: 3 + 3 + pomdp_units + chart_config(ctx).n_shards() as u64 };
     ticker.tick("analysis: topology", 0);
     section.tables.push(topology_table()?);
     ticker.tick("analysis: path classes", 1);
@@ -72,6 +74,9 @@ impl Ticker<'_, '_> {
 
 /// The beliefs of the POMDP check: weight λ on the uniform belief, 1 - λ on state 0.
 const POMDP_LAMBDAS: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
+
+/// Sample sizes T of the POMDP check per belief, log-spaced.
+const POMDP_GRID: usize = 25;
 
 fn err(e: gomdp_analysis::Error) -> Error {
     Error::Analysis(e)
@@ -379,7 +384,8 @@ fn pomdp_check(ctx: &ReproduceContext, dir: &Path, ticker: &Ticker) -> Result<(T
             let mut t_emp = None;
             let mut min_below = 1.0f64;
             let t_hi = (20.0 * b.xi_prime).max(100.0);
-            let grid: Vec<u64> = (0..=24).map(|j| (10f64.powf(1.0 + (t_hi.log10() - 1.0) * j as f64 / 24.0)).round() as u64).collect();
+            let last = (POMDP_GRID - 1) as f64;
+            let grid: Vec<u64> = (0..POMDP_GRID).map(|j| (10f64.powf(1.0 + (t_hi.log10() - 1.0) * j as f64 / last)).round() as u64).collect();
             for (j, &t) in grid.iter().enumerate() {
                 let f = pomdp_failure_monte_carlo(&rho, &col, gamma, eps, t, trials, derive_seed(ctx.seed, 1000 + 100 * i as u64 + j as u64)).map_err(err)?;
                 pts.push(((t as f64).log10(), f));
@@ -391,8 +397,8 @@ fn pomdp_check(ctx: &ReproduceContext, dir: &Path, ticker: &Ticker) -> Result<(T
                 } else if t_emp.is_none() {
                     t_emp = Some(t);
                 }
+                ticker.tick("analysis: POMDP check", 1);
             }
-            ticker.tick("analysis: POMDP check", 1);
             Ok((rho, b, pts, t_emp, min_below))
         })
         .collect::<Result<Vec<_>>>()?;
