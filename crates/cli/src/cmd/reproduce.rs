@@ -17,7 +17,7 @@ pub struct ReproduceArgs {
     /// with --thesis-scale]; a folder holding another scale's or seed's sections is refused.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-    /// Run at the thesis's scale (hours) instead of the quick default (seconds).
+    /// Run at the thesis's scale (about 20 CPU minutes) instead of the quick default (seconds).
     #[arg(long)]
     thesis_scale: bool,
     /// Seed every experiment's random streams from SEED.
