@@ -120,6 +120,29 @@ fn register_font() {
     });
 }
 
+/// A tick label: integers without a decimal point ("200", not "200.0"), no negative zero, other
+/// values rounded to a few significant digits with trailing zeros dropped.
+#[must_use]
+pub fn tick_label(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if a < 1e-12 {
+        return "0".into();
+    }
+    if (v - v.round()).abs() <= 1e-9 * a.max(1.0) && a < 1e15 {
+        return format!("{}", v.round()).replace("-0", "0");
+    }
+    if a < 1e-3 {
+        return format!("{v:.1e}");
+    }
+    let decimals = if a >= 100.0 { 1 } else if a >= 1.0 { 2 } else { 3 };
+    let text = format!("{v:.decimals$}");
+    let text = text.trim_end_matches('0').trim_end_matches('.');
+    if text == "-0" { "0".into() } else { text.to_owned() }
+}
+
 fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Plot { path: path.to_path_buf(), message: e.to_string() }
 }
@@ -166,6 +189,8 @@ fn xy_plot(path: &Path, axes: &Axes, series: &[Series], markers: bool) -> Result
         .configure_mesh()
         .x_desc(&axes.x_label)
         .y_desc(&axes.y_label)
+        .x_label_formatter(&|v| tick_label(*v))
+        .y_label_formatter(&|v| tick_label(*v))
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
         .draw()
@@ -220,7 +245,7 @@ pub fn heatmap(path: &Path, axes: &Axes, grid: &Grid, overlays: &[Series]) -> Re
         let (lo, hi) = data_range(grid.values.iter().flatten().copied());
         (lo, hi)
     });
-    let root = BitMapBackend::new(path, (SIZE.0 + 130, SIZE.1)).into_drawing_area();
+    let root = BitMapBackend::new(path, (SIZE.0 + 150, SIZE.1)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
     let (main, bar) = root.split_horizontally(SIZE.0);
     let (x0, x1) = grid.x_range;
@@ -237,6 +262,8 @@ pub fn heatmap(path: &Path, axes: &Axes, grid: &Grid, overlays: &[Series]) -> Re
         .disable_mesh()
         .x_desc(&axes.x_label)
         .y_desc(&axes.y_label)
+        .x_label_formatter(&|v| tick_label(*v))
+        .y_label_formatter(&|v| tick_label(*v))
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
         .draw()
@@ -272,18 +299,21 @@ pub fn heatmap(path: &Path, axes: &Axes, grid: &Grid, overlays: &[Series]) -> Re
             .map_err(|e| plot_err(path, e))?;
     }
     // Colour bar.
+    // The bar's labels go on its right, in an area wide enough for them, so none is cut at the
+    // image's edge.
     let mut cbar = ChartBuilder::on(&bar)
         .margin_top(55)
         .margin_bottom(60)
-        .margin_left(5)
-        .margin_right(30)
-        .y_label_area_size(55)
+        .margin_left(10)
+        .margin_right(10)
+        .right_y_label_area_size(80)
         .build_cartesian_2d(0.0..1.0, vmin..vmax.max(vmin + 1e-12))
         .map_err(|e| plot_err(path, e))?;
     cbar.configure_mesh()
         .disable_mesh()
         .disable_x_axis()
-        .label_style(("sans-serif", 13))
+        .y_label_formatter(&|v| tick_label(*v))
+        .label_style(("sans-serif", 14))
         .draw()
         .map_err(|e| plot_err(path, e))?;
     let steps = 100;
@@ -448,6 +478,20 @@ mod tests {
         let pts = [(0.0, 0.0), (1.0, 1.0), (f64::NAN, f64::NAN), (2.0, 2.0), (f64::NAN, 0.0)];
         let segs: Vec<_> = segments(&pts).collect();
         assert_eq!(segs, vec![&pts[0..2], &pts[3..4]]);
+    }
+
+    #[test]
+    fn tick_labels_drop_needless_decimals_and_negative_zero() {
+        assert_eq!(tick_label(200.0), "200");
+        assert_eq!(tick_label(-0.0), "0");
+        assert_eq!(tick_label(-1e-15), "0");
+        assert_eq!(tick_label(-3.0), "-3");
+        assert_eq!(tick_label(0.25), "0.25");
+        assert_eq!(tick_label(0.1 + 0.2), "0.3");
+        assert_eq!(tick_label(-0.0004), "-4.0e-4");
+        assert_eq!(tick_label(1234.56), "1234.6");
+        assert_eq!(tick_label(2.5e-7), "2.5e-7");
+        assert_eq!(tick_label(-0.0001 * 0.1), "-1.0e-5");
     }
 
     #[test]
