@@ -1,6 +1,7 @@
 //! `gomdp reproduce`: rerun the thesis's experiments and write the report, one progress bar per
 //! section with an estimate of the time left, or merge section records computed elsewhere.
 
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::Duration;
@@ -73,7 +74,8 @@ fn run_sections(args: &ReproduceArgs, scale: Scale, out: PathBuf) -> anyhow::Res
     let bar: Mutex<Option<ProgressBar>> = Mutex::new(None);
     let say = |line: String| {
         if multi.is_hidden() {
-            println!("{line}");
+            // A closed stdout (e.g. piped into `head`) must not stop the run.
+            let _ = writeln!(std::io::stdout(), "{line}");
         } else {
             let _ = multi.println(line);
         }
@@ -120,8 +122,9 @@ fn run_sections(args: &ReproduceArgs, scale: Scale, out: PathBuf) -> anyhow::Res
 }
 
 fn print_outcome(outcome: &Outcome, scale: Scale) {
-    println!("report written to {} ({} scale, {} sections)", outcome.report.display(), scale.name(), outcome.included.len());
+    let mut out = std::io::stdout();
+    let _ = writeln!(out, "report written to {} ({} scale, {} sections)", outcome.report.display(), scale.name(), outcome.included.len());
     for (name, why) in &outcome.missing {
-        println!("missing section {name}: {why}");
+        let _ = writeln!(out, "missing section {name}: {why}");
     }
 }
