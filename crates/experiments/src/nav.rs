@@ -9,7 +9,7 @@ use gomdp_nav::sweep::{CellSummary, EpisodeRecord, SweepConfig, compare_densitie
 use gomdp_nav::{CurrentModel, NavOutcome, Navigator, NavigatorConfig, Scenario, Sea, ValueFunction, Voyage, sail};
 
 use crate::error::Result;
-use crate::plot::{Axes, Grid, Series, heatmap};
+use crate::plot::{Axes, Grid, Series, heatmap, heatmap_per_cell};
 use crate::report::{Figure, ReproduceContext, Scale, Section, Table, write_atomic};
 
 /// Palette indices (see [`crate::plot::palette`]).
@@ -138,7 +138,7 @@ pub fn plot_heatmaps(dir: &Path, config: &SweepConfig, cells: &[CellSummary]) ->
             let grid = Grid { values, x_range: span(&config.w_max), y_range: span(&config.growth), value_range: Some((0.0, 1.0)), annotate: config.w_max.len() <= 11 };
             let path = dir.join(format!("{metric}-{}.png", d.name));
             let axes = Axes::new(format!("{metric} rate, {} density ({}-{} islands)", d.name, d.islands.0, d.islands.1), "maximum current w_max", "uncertainty growth rate");
-            heatmap(&path, &axes, &grid, &[])?;
+            heatmap_per_cell(&path, &axes, &grid, &[])?;
             out.push(path);
         }
     }

@@ -235,6 +235,72 @@ pub fn scatter_plot(path: &Path, axes: &Axes, series: &[Series]) -> Result<()> {
 
 /// A heatmap of `grid` with optional line `overlays` (trajectories, contours), written to `path`.
 pub fn heatmap(path: &Path, axes: &Axes, grid: &Grid, overlays: &[Series]) -> Result<()> {
+    heatmap_with_ticks(path, axes, grid, overlays, None, None)
+}
+
+/// [`heatmap`] with one labelled tick per cell on both axes, at the cells' centres, for grids
+/// whose columns and rows are categories (parameter values of a sweep) rather than a continuum.
+pub fn heatmap_per_cell(path: &Path, axes: &Axes, grid: &Grid, overlays: &[Series]) -> Result<()> {
+    let n_rows = grid.values.len();
+    let n_cols = grid.values.first().map_or(0, Vec::len);
+    let centres = |(lo, hi): (f64, f64), n: usize| -> Vec<f64> { (0..n).map(|i| lo + (hi - lo) * (i as f64 + 0.5) / n as f64).collect() };
+    heatmap_with_ticks(path, axes, grid, overlays, Some(centres(grid.x_range, n_cols)), Some(centres(grid.y_range, n_rows)))
+}
+
+/// About `n` round tick positions (steps of 1, 2 or 5 times a power of ten) inside `[lo, hi]`.
+#[must_use]
+pub fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    if !lo.is_finite() || !hi.is_finite() || hi <= lo || n == 0 {
+        return vec![lo];
+    }
+    let raw = (hi - lo) / n as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * mag).find(|s| *s >= raw).unwrap_or(10.0 * mag);
+    let first = (lo / step).ceil();
+    let last = (hi / step).floor();
+    // The count is at most about n + 1, so it fits usize.
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let count = (last - first).max(0.0) as usize + 1;
+    (0..count).map(|i| (first + i as f64) * step).collect()
+}
+
+/// A linear f64 axis whose labelled ticks are given, labelled with [`tick_label`].
+#[derive(Clone)]
+struct TickedAxis {
+    lo: f64,
+    hi: f64,
+    ticks: Vec<f64>,
+}
+
+impl plotters::coord::ranged1d::Ranged for TickedAxis {
+    type FormatOption = plotters::coord::ranged1d::NoDefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        let t = if self.hi > self.lo { (value - self.lo) / (self.hi - self.lo) } else { 0.5 };
+        // Pixel coordinates of a plot are small, so the rounded value fits i32.
+        #[allow(clippy::cast_possible_truncation)]
+        let px = (f64::from(limit.0) + t * f64::from(limit.1 - limit.0)).round() as i32;
+        px
+    }
+
+    fn key_points<H: plotters::coord::ranged1d::KeyPointHint>(&self, hint: H) -> Vec<f64> {
+        // Bold points get labels; light points (mesh lines) are not drawn on heatmaps.
+        if hint.weight().allow_light_points() { Vec::new() } else { self.ticks.clone() }
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.lo..self.hi
+    }
+}
+
+impl plotters::coord::ranged1d::ValueFormatter<f64> for TickedAxis {
+    fn format_ext(&self, value: &f64) -> String {
+        tick_label(*value)
+    }
+}
+
+fn heatmap_with_ticks(path: &Path, axes: &Axes, grid: &Grid, overlays: &[Series], x_ticks: Option<Vec<f64>>, y_ticks: Option<Vec<f64>>) -> Result<()> {
     register_font();
     let n_rows = grid.values.len();
     let n_cols = grid.values.first().map_or(0, Vec::len);
@@ -250,12 +316,14 @@ pub fn heatmap(path: &Path, axes: &Axes, grid: &Grid, overlays: &[Series]) -> Re
     let (main, bar) = root.split_horizontally(SIZE.0);
     let (x0, x1) = grid.x_range;
     let (y0, y1) = grid.y_range;
+    let x_ticks = x_ticks.unwrap_or_else(|| nice_ticks(x0, x1, 8));
+    let y_ticks = y_ticks.unwrap_or_else(|| nice_ticks(y0, y1, 8));
     let mut chart = ChartBuilder::on(&main)
         .caption(&axes.title, ("sans-serif", 24))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(75)
-        .build_cartesian_2d(x0..x1, y0..y1)
+        .build_cartesian_2d(TickedAxis { lo: x0, hi: x1, ticks: x_ticks }, TickedAxis { lo: y0, hi: y1, ticks: y_ticks })
         .map_err(|e| plot_err(path, e))?;
     chart
         .configure_mesh()
@@ -478,6 +546,14 @@ mod tests {
         let pts = [(0.0, 0.0), (1.0, 1.0), (f64::NAN, f64::NAN), (2.0, 2.0), (f64::NAN, 0.0)];
         let segs: Vec<_> = segments(&pts).collect();
         assert_eq!(segs, vec![&pts[0..2], &pts[3..4]]);
+    }
+
+    #[test]
+    fn nice_ticks_are_round_and_inside_the_range() {
+        assert_eq!(nice_ticks(0.0, 1.0, 5), vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]);
+        assert_eq!(nice_ticks(-0.1, 0.7, 4), vec![-0.0, 0.2, 0.4, 0.6000000000000001]);
+        let t = nice_ticks(3.0, 997.0, 8);
+        assert_eq!(t.iter().map(|v| tick_label(*v)).collect::<Vec<_>>(), vec!["200", "400", "600", "800"]);
     }
 
     #[test]
