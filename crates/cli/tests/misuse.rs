@@ -73,7 +73,7 @@ fn unknown_commands_options_and_ids() {
     refused(&["frobnicate"], "unrecognized subcommand 'frobnicate'", Lines::Usage);
     refused(&["solve", &repo("examples/tiger.json"), "--no-such-option"], "unexpected argument '--no-such-option'", Lines::Usage);
     refused(&["envs", "check", "Nope-v0"], "unknown environment id `Nope-v0`", Lines::One);
-    refused(&["chem", "run", "--env", "Nope-v0"], "unknown bench `Nope-v0`", Lines::One);
+    refused(&["chem", "run", "--env", "Nope-v0"], "unknown environment id `Nope-v0`", Lines::One);
     refused(&["reproduce", "--out", scratch("only").to_str().unwrap(), "--only", "nope"], "unknown experiment `nope`", Lines::One);
 }
 

@@ -22,7 +22,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::report::write_atomic;
+use crate::report::save;
 
 /// Version of [`RunRecord`]'s layout; a record of another version is rerun.
 pub const RECORD_VERSION: u32 = 1;
@@ -32,7 +32,7 @@ pub const RECORD_VERSION: u32 = 1;
 pub enum Algo {
     /// PPO (thesis §4.3.2).
     Ppo,
-    /// PPO with more environments in parallel (thesis §6.6.2; the count is the spec's `num_envs`).
+    /// PPO with more environments in parallel (thesis §6.6.2, which gives no count; `num_envs` sets it).
     PpoXl,
     /// Advantage actor-critic.
     A2c,
@@ -394,7 +394,7 @@ pub fn run_one(spec: &RunSpec, root: &Path, progress: &mut dyn FnMut(u64, u64)) 
     let record = RunRecord { format_version: RECORD_VERSION, spec: spec.clone(), global_step, wall_s: started.elapsed().as_secs_f64(), curve, evals };
     let path = dir.join("record.json");
     let json = serde_json::to_vec(&record).map_err(|e| Error::Json { path: path.clone(), source: e })?;
-    write_atomic(&path, &json)?;
+    save(&path, &json)?;
     Ok(record)
 }
 

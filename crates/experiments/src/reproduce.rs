@@ -174,7 +174,7 @@ fn write_record(dir: &Path, name: &str, scale: Scale, seed: u64, seconds: f64, s
         section: section.clone(),
     };
     let json = serde_json::to_vec_pretty(&record).map_err(|e| Error::Json { path: path.clone(), source: e })?;
-    write_atomic(&path, &json)
+    save(&path, &json)
 }
 
 /// What happens to one section, for the caller's progress display.
@@ -225,6 +225,9 @@ fn check_only(all: &[Experiment], only: &[String]) -> Result<()> {
 /// Makes sure `out` holds nothing but sections of this run (deleting the others with `replace`,
 /// refusing otherwise) and records the run in `out/reproduce.json`.
 fn claim_folder(out: &Path, all: &[Experiment], scale: Scale, seed: u64, replace: bool) -> Result<()> {
+    if out.exists() && !out.is_dir() {
+        return Err(Error::Config(format!("output folder {} is a file: Not a directory", out.display())));
+    }
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let run_path = out.join(RUN_FILE);
     let mut others = Vec::new();
@@ -258,7 +261,7 @@ fn claim_folder(out: &Path, all: &[Experiment], scale: Scale, seed: u64, replace
     }
     let run = RunRecord { format_version: FORMAT_VERSION, scale: scale.name().to_owned(), seed };
     let json = serde_json::to_vec_pretty(&run).map_err(|e| Error::Json { path: run_path.clone(), source: e })?;
-    write_atomic(&run_path, &json)
+    save(&run_path, &json)
 }
 
 /// Runs the experiments of `options.only` (all when empty) into `ctx.out_dir`, then writes the
@@ -427,7 +430,7 @@ mod tests {
         let dir = ctx.subdir(name)?;
         let file = dir.join("data.txt");
         let text = format!("{name} {} {}", ctx.scale.name(), ctx.seed);
-        write_atomic(&file, text.as_bytes())?;
+        save(&file, text.as_bytes())?;
         (ctx.progress)(name, 1, 1);
         Ok(Section { title: format!("{name} at {} scale", ctx.scale.name()), body: text, tables: vec![], figures: vec![Figure { path: PathBuf::from(name).join("data.txt"), caption: name.into() }] })
     }
