@@ -1,7 +1,7 @@
 //! `gomdp train` and `gomdp eval`: gradient-trained agents on any registered environment.
 //!
-//! Each algorithm is one [`Algo`] variant and one `train_*` function below, so adding DQN, SAC
-//! or TD3 means adding a variant, its arm in [`run_train`] and its function (or file).
+//! Each algorithm is one [`Algo`] variant and one `train_*` function below. PPO and A2C share
+//! the on-policy summary; DQN, SAC and TD3 share `train_off_policy`.
 
 use std::path::PathBuf;
 
@@ -9,7 +9,7 @@ use anyhow::Context;
 use clap::{Args, ValueEnum};
 use gomdp_agents::a2c::{self, A2cConfig};
 use gomdp_agents::ppo::{self, PpoConfig};
-use gomdp_agents::{IterationLog, Policy, Preset, RunOptions, Timing, TrainOutcome};
+use gomdp_agents::{IterationLog, OffPolicyLog, OffPolicyPolicy, Policy, Preset, RunOptions, Timing, TrainOutcome, dqn, sac, td3};
 use gomdp_core::{AutoresetMode, Env, EnvOptions, Space, VecEnv};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
@@ -21,6 +21,12 @@ pub enum Algo {
     Ppo,
     /// Advantage actor-critic with SB3's settings (discrete, multi-discrete and box actions).
     A2c,
+    /// Deep Q-network (discrete actions only).
+    Dqn,
+    /// Soft actor-critic with automatic entropy tuning (box actions only).
+    Sac,
+    /// Twin delayed DDPG (box actions only).
+    Td3,
 }
 
 impl Algo {
@@ -28,6 +34,9 @@ impl Algo {
         match self {
             Algo::Ppo => "ppo",
             Algo::A2c => "a2c",
+            Algo::Dqn => "dqn",
+            Algo::Sac => "sac",
+            Algo::Td3 => "td3",
         }
     }
 }
@@ -142,6 +151,12 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<()> {
     let outcome = match args.algo {
         Algo::Ppo => train_ppo(&args, vec_env, &action_space, &options, spec.id, &mut progress)?,
         Algo::A2c => train_a2c(&args, vec_env, &options, spec.id, &mut progress)?,
+        Algo::Dqn | Algo::Sac | Algo::Td3 => {
+            bar.finish_and_clear();
+            train_off_policy(&args, vec_env, &options, spec.id)?;
+            println!("wrote {}", out.display());
+            return Ok(());
+        }
     };
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
@@ -180,6 +195,52 @@ fn train_a2c(args: &TrainArgs, envs: VecEnv, options: &RunOptions, env_id: &str,
     Ok(a2c::train(envs, &config, options, Some(env_id), progress)?)
 }
 
+/// DQN, SAC or TD3 from the preset, with a progress bar over environment steps.
+fn train_off_policy(args: &TrainArgs, envs: VecEnv, options: &RunOptions, env_id: &str) -> anyhow::Result<()> {
+    if args.num_steps.is_some() {
+        anyhow::bail!("--num-steps sets the rollout length of PPO and A2C; {} learns from a replay buffer", args.algo.name());
+    }
+    let bar = ProgressBar::new(0);
+    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} steps {elapsed} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    let mut progress = |log: &OffPolicyLog| {
+        bar.set_length(log.total_timesteps);
+        bar.set_position(log.global_step);
+        if let Some(r) = log.episodic_return {
+            bar.set_message(format!("return {r:.3} ({:.0} steps/s)", log.sps));
+        }
+    };
+    let preset: Preset = args.preset.into();
+    let started = std::time::Instant::now();
+    let (global_step, episodes) = match args.algo {
+        Algo::Dqn => {
+            let base = dqn::DqnConfig::preset(preset);
+            let config = dqn::DqnConfig { seed: args.seed, total_timesteps: args.steps.unwrap_or(base.total_timesteps), ..base };
+            let o = dqn::train(envs, &config, options, Some(env_id), &mut progress)?;
+            (o.global_step, o.episodes)
+        }
+        Algo::Sac => {
+            let base = sac::SacConfig::preset(preset);
+            let config = sac::SacConfig { seed: args.seed, total_timesteps: args.steps.unwrap_or(base.total_timesteps), ..base };
+            let o = sac::train(envs, &config, options, Some(env_id), &mut progress)?;
+            (o.global_step, o.episodes)
+        }
+        Algo::Td3 => {
+            let base = td3::Td3Config::preset(preset);
+            let config = td3::Td3Config { seed: args.seed, total_timesteps: args.steps.unwrap_or(base.total_timesteps), ..base };
+            let o = td3::train(envs, &config, options, Some(env_id), &mut progress)?;
+            (o.global_step, o.episodes)
+        }
+        Algo::Ppo | Algo::A2c => unreachable!("on-policy algorithms train in run_train"),
+    };
+    bar.finish_and_clear();
+    let last: Vec<f64> = episodes.iter().rev().take(100).map(|e| e.episodic_return).collect();
+    if !last.is_empty() {
+        println!("mean return of the last {} episodes: {:.4}", last.len(), last.iter().sum::<f64>() / last.len() as f64);
+    }
+    println!("{global_step} environment steps in {:.1} s", started.elapsed().as_secs_f64());
+    Ok(())
+}
+
 fn print_summary(outcome: &TrainOutcome, wall: f64) {
     let Timing { env_s, inference_s, update_s, update_flops } = outcome.timing;
     let last: Vec<f64> = outcome.episodes.iter().rev().take(100).map(|e| e.episodic_return).collect();
@@ -194,10 +255,29 @@ fn print_summary(outcome: &TrainOutcome, wall: f64) {
     );
 }
 
+/// A loaded checkpoint: PPO/A2C's stochastic policy or DQN/SAC/TD3's deterministic one.
+enum Actor {
+    OnPolicy(Box<Policy>),
+    OffPolicy(Box<OffPolicyPolicy>),
+}
+
 /// Runs `gomdp eval`: the mean and standard error of the return over the episodes.
 pub fn run_eval(args: EvalArgs) -> anyhow::Result<()> {
-    let mut policy = Policy::load(&args.checkpoint).with_context(|| format!("cannot load {}", args.checkpoint.display()))?;
-    let id = match (&args.env, &policy.env_id) {
+    let mut policy = match Policy::load(&args.checkpoint) {
+        Ok(p) => Actor::OnPolicy(Box::new(p)),
+        Err(on_policy_error) => match OffPolicyPolicy::load(&args.checkpoint) {
+            Ok(p) => Actor::OffPolicy(Box::new(p)),
+            Err(_) => return Err(on_policy_error).with_context(|| format!("cannot load {}", args.checkpoint.display())),
+        },
+    };
+    let (algo, env_id) = match &policy {
+        Actor::OnPolicy(p) => (p.algo.clone(), p.env_id.clone()),
+        Actor::OffPolicy(p) => (p.algo.clone(), p.env_id.clone()),
+    };
+    if args.seed.checked_add(args.episodes).is_none() {
+        anyhow::bail!("seeds {}.. for {} episodes run past {}", args.seed, args.episodes, u64::MAX);
+    }
+    let id = match (&args.env, &env_id) {
         (Some(id), _) => id.clone(),
         (None, Some(id)) => id.clone(),
         (None, None) => anyhow::bail!("the checkpoint records no environment id; pass one with --env"),
@@ -213,7 +293,11 @@ pub fn run_eval(args: EvalArgs) -> anyhow::Result<()> {
         let (mut obs, _) = env.reset(Some(args.seed + k))?;
         let mut total = 0.0;
         loop {
-            let action = policy.act(&obs, args.deterministic, &mut rng)?;
+            let action = match &mut policy {
+                Actor::OnPolicy(p) => p.act(&obs, args.deterministic, &mut rng)?,
+                // Off-policy checkpoints act deterministically (greedy Q, the actor's mean).
+                Actor::OffPolicy(p) => p.act(&obs)?,
+            };
             let (next, reward, terminated, truncated, _) = env.step(&action)?;
             total += reward;
             obs = next;
@@ -226,6 +310,6 @@ pub fn run_eval(args: EvalArgs) -> anyhow::Result<()> {
     let n = returns.len() as f64;
     let mean = returns.iter().sum::<f64>() / n;
     let var = if returns.len() > 1 { returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
-    println!("{id}: {} policy, {} episodes: mean return {mean:.4} ± {:.4} (standard error)", policy.algo, returns.len(), (var / n).sqrt());
+    println!("{id}: {algo} policy, {} episodes: mean return {mean:.4} ± {:.4} (standard error)", returns.len(), (var / n).sqrt());
     Ok(())
 }
