@@ -22,8 +22,8 @@ def _options_of(env_id):
     return _core.spec(env_id)["options"]
 
 
-# FIXME: options the constructors accept although the environment then fails (at reset or at some
-# later step) or leaves its space. An observation outside the space is asserted as it is today, so
+# Known gaps, recorded in docs/python.md: options the constructors accept although the environment
+# then fails (at reset or at some later step) or leaves its space. An observation outside the space is asserted as it is today, so
 # a fix shows up here; none of them aborts or panics.
 KNOWN_OUTSIDE_THE_SPACE = {("gomdp/HeatEngineMdp-v0", "heat_budget", 1e308)}
 KNOWN_DEFERRED_ERRORS = {
